@@ -1,0 +1,5 @@
+#pragma once
+/// \file
+/// Umbrella header of tec/cloud (§V-A1 surface acquisition).
+
+#include <tec/cloud/point_cloud.hpp>

@@ -1,0 +1,6 @@
+#pragma once
+/// \file
+/// Everything in tec, except tec/sim (which needs MuJoCo).
+
+#include <tec/core/core.hpp>
+#include <tec/cloud/cloud.hpp>

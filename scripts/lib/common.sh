@@ -1,0 +1,38 @@
+# Shared by scripts/demo and scripts/test: install what is missing, configure build/.
+# Sourced, not run.
+
+tec_root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+
+# Debian packages every build of tec needs (tests and demo alike).
+tec_packages=(g++ cmake make libeigen3-dev libspectra-dev libnanoflann-dev catch2 gnuplot-nox)
+
+# tec_ensure_packages PKG...: installs the missing ones with apt-get (as root or via sudo);
+# otherwise prints the exact command and stops.
+tec_ensure_packages() {
+  local missing=() pkg
+  for pkg in "$@"; do
+    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" ||
+      missing+=("$pkg")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  local sudo=""
+  if [ "$(id -u)" -ne 0 ]; then
+    if command -v sudo >/dev/null 2>&1 && sudo -n true 2>/dev/null; then
+      sudo="sudo"
+    else
+      echo "tec needs these Debian packages: ${missing[*]}" >&2
+      echo "install them with:  sudo apt-get install -y ${missing[*]}" >&2
+      exit 1
+    fi
+  fi
+  echo "installing: ${missing[*]}"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+}
+
+# tec_configure [CMAKE_ARGS...]: a Release build in build/, reused on the next call.
+tec_configure() {
+  cmake -S "$tec_root" -B "$tec_root/build" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+}
+
+tec_jobs() { nproc 2>/dev/null || echo 2; }

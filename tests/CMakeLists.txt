@@ -1,0 +1,57 @@
+# One test executable per module (tests/<module>/*.cpp), one ctest entry per Catch2 test
+# case. Warnings are errors here, never on the tec interface target.
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+
+add_library(tec_test_main OBJECT support/catch_main.cpp)
+target_link_libraries(tec_test_main PUBLIC Catch2::Catch2)
+
+add_library(tec_test_flags INTERFACE)
+target_link_libraries(tec_test_flags INTERFACE tec::tec tec_dev_flags Catch2::Catch2)
+target_compile_options(tec_test_flags INTERFACE -Werror)
+target_include_directories(tec_test_flags INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# Modules whose tests need more than tec::tec declare it in tests/<module>/deps.cmake,
+# which sets TEC_TEST_EXTRA_LIBS (and may set TEC_TEST_SKIP to skip the module).
+file(GLOB tec_test_modules LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
+     ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(module IN LISTS tec_test_modules)
+  if(NOT IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${module} OR module MATCHES "^(support|install|fuzz)$")
+    continue()
+  endif()
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
+  if(NOT sources)
+    continue()
+  endif()
+  set(TEC_TEST_EXTRA_LIBS "")
+  set(TEC_TEST_SKIP OFF)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/deps.cmake)
+    include(${CMAKE_CURRENT_SOURCE_DIR}/${module}/deps.cmake)
+  endif()
+  if(TEC_TEST_SKIP)
+    continue()
+  endif()
+  add_executable(tec_test_${module} ${sources} $<TARGET_OBJECTS:tec_test_main>)
+  target_link_libraries(tec_test_${module} PRIVATE tec_test_flags ${TEC_TEST_EXTRA_LIBS})
+  catch_discover_tests(tec_test_${module} TEST_PREFIX "${module}/"
+                       WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+endforeach()
+
+# Every public header compiles alone in its own translation unit.
+file(GLOB_RECURSE tec_public_headers CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/include
+     ${PROJECT_SOURCE_DIR}/include/tec/*.hpp)
+set(header_units "")
+foreach(header IN LISTS tec_public_headers)
+  if(header MATCHES "/detail/" OR header MATCHES "^tec/sim/")
+    continue()   # detail/ is private; sim/ needs MuJoCo and is checked by its own tests
+  endif()
+  string(MAKE_C_IDENTIFIER ${header} unit)
+  set(unit_file ${CMAKE_CURRENT_BINARY_DIR}/header_units/${unit}.cpp)
+  file(CONFIGURE OUTPUT ${unit_file} CONTENT "#include <${header}>\n#include <${header}>\n")
+  list(APPEND header_units ${unit_file})
+endforeach()
+add_library(tec_header_check OBJECT ${header_units})
+target_link_libraries(tec_header_check PRIVATE tec::tec tec_dev_flags)
+target_compile_options(tec_header_check PRIVATE -Werror)
+
+add_subdirectory(install)
