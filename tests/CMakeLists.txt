@@ -1,5 +1,5 @@
-# One test executable per module (tests/<module>/*.cpp), one ctest entry per Catch2 test
-# case. Warnings are errors here, never on the tec interface target.
+# One test executable per file (tests/<module>/<name>.cpp -> test_<module>_<name>), one
+# ctest entry per Catch2 test case. Warnings are errors here, never on the tec interface target.
 find_package(Catch2 2.13 REQUIRED)
 include(Catch)
 
@@ -31,10 +31,14 @@ foreach(module IN LISTS tec_test_modules)
   if(TEC_TEST_SKIP)
     continue()
   endif()
-  add_executable(tec_test_${module} ${sources} $<TARGET_OBJECTS:tec_test_main>)
-  target_link_libraries(tec_test_${module} PRIVATE tec_test_flags ${TEC_TEST_EXTRA_LIBS})
-  catch_discover_tests(tec_test_${module} TEST_PREFIX "${module}/"
-                       WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  foreach(source IN LISTS sources)
+    get_filename_component(name ${source} NAME_WE)
+    set(target test_${module}_${name})
+    add_executable(${target} ${source} $<TARGET_OBJECTS:tec_test_main>)
+    target_link_libraries(${target} PRIVATE tec_test_flags ${TEC_TEST_EXTRA_LIBS})
+    catch_discover_tests(${target} TEST_PREFIX "${module}/${name}: "
+                         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  endforeach()
 endforeach()
 
 # Every public header compiles alone in its own translation unit.
