@@ -3,3 +3,4 @@
 /// Umbrella header of tec/cloud (§V-A1 surface acquisition).
 
 #include <tec/cloud/point_cloud.hpp>
+#include <tec/cloud/triangle_mesh.hpp>

@@ -1,0 +1,132 @@
+#pragma once
+// Helpers shared by the benchmark binaries: timing, medians, CSV, gnuplot, progress,
+// and a streaming-read bandwidth probe for "fraction of the memory bound" figures.
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace tec::bench {
+
+using Clock = std::chrono::steady_clock;
+
+inline double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// Median of a sample (copy, so the caller keeps the order).
+inline double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  if (v.size() % 2) return *mid;
+  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
+}
+
+/// Runs f() `repeats` times (after `warmup` untimed runs) and returns each time in seconds.
+template <class F>
+std::vector<double> time_runs(F&& f, int repeats, int warmup = 1) {
+  for (int i = 0; i < warmup; ++i) f();
+  std::vector<double> t;
+  t.reserve(static_cast<std::size_t>(repeats));
+  for (int i = 0; i < repeats; ++i) {
+    const auto t0 = Clock::now();
+    f();
+    t.push_back(seconds_since(t0));
+  }
+  return t;
+}
+
+/// Keeps the optimiser from discarding a computed value.
+template <class T>
+inline void do_not_optimize(const T& value) {
+  asm volatile("" : : "r,m"(value) : "memory");
+}
+
+/// Streaming-read bandwidth (bytes/s): median of summing a `bytes`-sized array of doubles.
+/// Size it like the data the kernel under test reads, so caches play the same role.
+inline double streaming_read_bandwidth(std::size_t bytes, int repeats = 31) {
+  std::vector<double> a(std::max<std::size_t>(bytes / sizeof(double), 1), 1.0);
+  double sink = 0;
+  const auto times = time_runs([&] {
+    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    std::size_t i = 0;
+    for (; i + 4 <= a.size(); i += 4) { s0 += a[i]; s1 += a[i + 1]; s2 += a[i + 2]; s3 += a[i + 3]; }
+    for (; i < a.size(); ++i) s0 += a[i];
+    sink += s0 + s1 + s2 + s3;
+    do_not_optimize(sink);
+  }, repeats, 3);
+  return static_cast<double>(a.size() * sizeof(double)) / median(times);
+}
+
+/// The output folder from argv[1] (created), or a usage error.
+inline std::filesystem::path output_dir(int argc, char** argv, const char* what) {
+  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
+    std::cerr << "usage: " << argv[0] << " OUTPUT_DIR [options]\n" << what << "\n";
+    std::exit(argc < 2 ? 2 : 0);
+  }
+  std::filesystem::path dir(argv[1]);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+/// A CSV file with a header row; rows are written as they come (a crash keeps the data).
+class Csv {
+ public:
+  Csv(const std::filesystem::path& file, const std::vector<std::string>& columns) : out_(file) {
+    if (!out_) throw std::runtime_error("cannot write " + file.string());
+    for (std::size_t i = 0; i < columns.size(); ++i) out_ << (i ? "," : "") << columns[i];
+    out_ << '\n';
+  }
+  template <class... T>
+  void row(const T&... values) {
+    std::size_t i = 0;
+    ((out_ << (i++ ? "," : "") << values), ...);
+    out_ << '\n';
+    out_.flush();
+  }
+
+ private:
+  std::ofstream out_;
+};
+
+/// Runs a gnuplot script twice, once per terminal: `<stem>.png` and `<stem>.svg` in `dir`.
+/// `body` is the plotting part of the script (no terminal/output lines). Returns false, with
+/// a message, if gnuplot is missing or fails: the CSV is still there.
+inline bool gnuplot(const std::filesystem::path& dir, const std::string& stem, const std::string& body) {
+  bool ok = true;
+  for (const char* kind : {"png", "svg"}) {
+    const auto script = dir / (stem + "." + kind + ".gp");
+    {
+      std::ofstream gp(script);
+      gp << (std::string(kind) == "png" ? "set terminal pngcairo size 900,600 noenhanced\n"
+                                        : "set terminal svg size 900,600 noenhanced\n")
+         << "set output '" << (dir / (stem + "." + kind)).string() << "'\n"
+         << "set datafile separator ','\n"
+         << body << "\n";
+    }
+    const std::string cmd = "cd '" + dir.string() + "' && gnuplot '" + script.string() + "' 2>&1";
+    if (std::system(cmd.c_str()) != 0) {
+      std::cerr << "warning: gnuplot failed for " << script << " (is gnuplot-nox installed?)\n";
+      ok = false;
+    }
+    std::filesystem::remove(script);
+  }
+  return ok;
+}
+
+/// A progress line on stderr: "[3/12] what".
+inline void progress(std::size_t done, std::size_t total, const std::string& what) {
+  std::cerr << "\r[" << done << "/" << total << "] " << what << "\033[K" << std::flush;
+  if (done == total) std::cerr << '\n';
+}
+
+}  // namespace tec::bench
