@@ -2,5 +2,6 @@
 /// \file
 /// Umbrella header of tec/cloud (§V-A1 surface acquisition).
 
+#include <tec/cloud/kdtree.hpp>
 #include <tec/cloud/point_cloud.hpp>
 #include <tec/cloud/triangle_mesh.hpp>
