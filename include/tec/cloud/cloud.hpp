@@ -3,5 +3,7 @@
 /// Umbrella header of tec/cloud (§V-A1 surface acquisition).
 
 #include <tec/cloud/kdtree.hpp>
+#include <tec/cloud/mask.hpp>
 #include <tec/cloud/point_cloud.hpp>
+#include <tec/cloud/target.hpp>
 #include <tec/cloud/triangle_mesh.hpp>
