@@ -4,6 +4,7 @@
 
 #include <tec/cloud/kdtree.hpp>
 #include <tec/cloud/mask.hpp>
+#include <tec/cloud/ply.hpp>
 #include <tec/cloud/point_cloud.hpp>
 #include <tec/cloud/target.hpp>
 #include <tec/cloud/triangle_mesh.hpp>
