@@ -1,0 +1,398 @@
+#pragma once
+// Private: triangle soup -> (L, M) through mollification, the tufted cover and intrinsic
+// Delaunay flips (Sharp & Crane 2020, steps 6-11 of ../shared/notes/robust-laplacian.md).
+// Flat arrays only: a cover face cf has the three halfedges 3cf, 3cf+1, 3cf+2 (halfedge
+// 3cf+c runs from corner c to corner c+1 mod 3), `twin` pairs them, lengths live on
+// halfedges (equal on both twins). No general mesh structure, no hash maps.
+
+#include <tec/core/error.hpp>
+#include <tec/core/types.hpp>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace tec::detail {
+
+/// Every buffer of the soup -> matrices stage, kept between calls so repeated builds do not
+/// page-fault fresh memory in.
+template <class Scalar>
+struct TuftedWorkspace {
+  std::vector<std::int32_t> bucket;      // counting sort of soup halfedges by their lower vertex
+  std::vector<std::uint64_t> records;    // (upper vertex << 32 | soup halfedge), sorted per bucket
+  std::vector<std::int32_t> edge_of;     // soup halfedge -> unique edge
+  std::vector<Scalar> edge_length;       // unique edge -> 3-D length
+  std::vector<std::int32_t> run;         // scratch: one edge's incident soup halfedges
+  std::vector<Scalar> run_angle;
+  std::vector<std::int32_t> order;
+  std::vector<std::int32_t> vertex;      // cover face corners (3 per cover face)
+  std::vector<std::int32_t> twin;        // cover halfedge twins
+  std::vector<Scalar> length;            // cover halfedge lengths
+  std::vector<std::uint8_t> queued;
+  std::vector<std::int32_t> queue;
+  std::vector<std::int32_t> row_count;   // assembly
+  std::vector<std::int32_t> row_start;
+  std::vector<std::int32_t> entry_col;
+  std::vector<Scalar> entry_val;
+  std::vector<std::int32_t> contrib_u, contrib_v;
+  std::vector<Scalar> contrib_w;
+  std::vector<std::uint8_t> has_face;
+};
+
+/// Result counters, for tests and benchmarks.
+struct TuftedStats {
+  Index unique_edges = 0;
+  Index flips = 0;
+  double epsilon = 0;  // mollification added to every edge length
+};
+
+template <class Scalar>
+inline Scalar heron_area(Scalar a, Scalar b, Scalar c) {
+  using std::sqrt;
+  const Scalar s16 = (a + b + c) * (-a + b + c) * (a - b + c) * (a + b - c);
+  return s16 > Scalar(0) ? Scalar(0.25) * sqrt(s16) : Scalar(0);
+}
+
+/// cot of the corner opposite the edge of length `opp`, in the triangle (opp, b, c).
+template <class Scalar>
+inline Scalar cot_opposite(Scalar opp, Scalar b, Scalar c, Scalar area) {
+  return (b * b + c * c - opp * opp) / (Scalar(4) * area);
+}
+
+inline std::int32_t next_in_face(std::int32_t h) { return (h % 3 == 2) ? h - 2 : h + 1; }
+
+/// Builds L (weak, PSD, zero row sums) and the lumped mass M from a triangle soup over the
+/// points `P` (3 x n). `faces` holds 3 vertex indices per face, none repeated within a face.
+/// `scale` multiplies every contribution (the cover's 1/2 is applied here on top of it).
+/// `compat_ties` selects upstream's order for exactly coincident incident faces.
+template <class Scalar>
+void tufted_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const std::vector<std::int32_t>& faces,
+                      Scalar mollify_factor, Scalar scale, bool compat_ties, TuftedWorkspace<Scalar>& ws,
+                      Eigen::SparseMatrix<Scalar>& L, Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& M,
+                      Index& degenerate_points, TuftedStats* stats = nullptr) {
+  using std::abs;
+  using std::atan2;
+  using std::isfinite;
+  using std::sqrt;
+  const Index n = P.cols();
+  const std::size_t nf = faces.size() / 3;
+  const std::size_t nh = 3 * nf;
+  if (n >= std::numeric_limits<std::int32_t>::max() || 6 * nf >= static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
+    throw InvalidArgument("laplacian: " + std::to_string(n) + " points / " + std::to_string(nf) +
+                          " triangles exceed the 32-bit index range");
+
+  // ---- 1. unique edges: counting sort of soup halfedges by lower vertex, then by upper ----
+  ws.bucket.assign(static_cast<std::size_t>(n) + 1, 0);
+  for (std::size_t h = 0; h < nh; ++h) {
+    const auto a = faces[h], b = faces[next_in_face(static_cast<std::int32_t>(h))];
+    ++ws.bucket[static_cast<std::size_t>(std::min(a, b)) + 1];
+  }
+  for (Index v = 0; v < n; ++v) ws.bucket[v + 1] += ws.bucket[v];
+  ws.records.resize(nh);
+  ws.row_count.assign(static_cast<std::size_t>(n), 0);  // used as fill cursor here
+  for (std::size_t h = 0; h < nh; ++h) {
+    const auto a = faces[h], b = faces[next_in_face(static_cast<std::int32_t>(h))];
+    const auto lo = std::min(a, b), hi = std::max(a, b);
+    const auto slot = ws.bucket[lo] + ws.row_count[lo]++;
+    ws.records[slot] = (static_cast<std::uint64_t>(hi) << 32) | static_cast<std::uint64_t>(h);
+  }
+  for (Index v = 0; v < n; ++v) {
+    auto* b = ws.records.data() + ws.bucket[v];
+    auto* e = ws.records.data() + ws.bucket[v + 1];
+    for (auto* p = b + 1; p < e; ++p) {  // insertion sort: buckets are small
+      const auto key = *p;
+      auto* q = p;
+      for (; q > b && *(q - 1) > key; --q) *q = *(q - 1);
+      *q = key;
+    }
+  }
+  ws.edge_of.resize(nh);
+  ws.edge_length.clear();
+  Scalar length_sum = 0;
+  for (Index v = 0; v < n; ++v) {
+    for (auto r = ws.bucket[v]; r < ws.bucket[v + 1];) {
+      const auto hi = static_cast<std::int32_t>(ws.records[r] >> 32);
+      const auto e = static_cast<std::int32_t>(ws.edge_length.size());
+      const Scalar l = (P.col(hi) - P.col(v)).norm();
+      ws.edge_length.push_back(l);
+      length_sum += l;
+      for (; r < ws.bucket[v + 1] && static_cast<std::int32_t>(ws.records[r] >> 32) == hi; ++r)
+        ws.edge_of[ws.records[r] & 0xffffffffu] = e;
+    }
+  }
+  const std::size_t ne = ws.edge_length.size();
+
+  // ---- 2. mollification: the smallest uniform length increase giving strict triangles ----
+  const Scalar delta = ne ? mollify_factor * length_sum / static_cast<Scalar>(ne) : Scalar(0);
+  Scalar eps = 0;
+  for (std::size_t f = 0; f < nf; ++f) {
+    const Scalar l0 = ws.edge_length[ws.edge_of[3 * f]], l1 = ws.edge_length[ws.edge_of[3 * f + 1]],
+                 l2 = ws.edge_length[ws.edge_of[3 * f + 2]];
+    eps = std::max({eps, l0 - l1 - l2 + delta, l1 - l2 - l0 + delta, l2 - l0 - l1 + delta});
+  }
+
+  // ---- 3. tufted cover: front copy 2f, reversed back copy 2f+1, glued around each edge ----
+  const std::size_t nc = 2 * nf;  // cover faces
+  ws.vertex.resize(3 * nc);
+  ws.length.resize(3 * nc);
+  ws.twin.resize(3 * nc);
+  for (std::size_t f = 0; f < nf; ++f) {
+    const auto v0 = faces[3 * f], v1 = faces[3 * f + 1], v2 = faces[3 * f + 2];
+    const Scalar l0 = ws.edge_length[ws.edge_of[3 * f]] + eps, l1 = ws.edge_length[ws.edge_of[3 * f + 1]] + eps,
+                 l2 = ws.edge_length[ws.edge_of[3 * f + 2]] + eps;
+    auto* V = ws.vertex.data() + 6 * f;
+    auto* Ln = ws.length.data() + 6 * f;
+    V[0] = v0; V[1] = v1; V[2] = v2;  // front: halfedges v0v1, v1v2, v2v0
+    Ln[0] = l0; Ln[1] = l1; Ln[2] = l2;
+    V[3] = v0; V[4] = v2; V[5] = v1;  // back: halfedges v0v2, v2v1, v1v0 (soup corners 2, 1, 0)
+    Ln[3] = l2; Ln[4] = l1; Ln[5] = l0;
+  }
+  // The cover halfedge of soup halfedge h=3f+c running lo->hi ("ab") and hi->lo ("ba").
+  auto front = [](std::int32_t h) { return 6 * (h / 3) + h % 3; };
+  auto back = [](std::int32_t h) { return 6 * (h / 3) + 3 + (2 - h % 3); };
+  for (Index v = 0; v < n; ++v) {
+    for (auto r = ws.bucket[v]; r < ws.bucket[v + 1];) {
+      const auto hi = static_cast<std::int32_t>(ws.records[r] >> 32);
+      ws.run.clear();
+      for (; r < ws.bucket[v + 1] && static_cast<std::int32_t>(ws.records[r] >> 32) == hi; ++r)
+        ws.run.push_back(static_cast<std::int32_t>(ws.records[r] & 0xffffffffu));
+      const std::size_t m = ws.run.size();
+      if (m >= 3) {
+        // Order the incident faces by the angle of their opposite vertex about v->hi, descending.
+        const Vector3<Scalar> a = P.col(v);
+        Vector3<Scalar> d = P.col(hi) - a;
+        const Scalar dn = d.norm();
+        if (dn > Scalar(0)) d /= dn;
+        Vector3<Scalar> u = Vector3<Scalar>::Zero();
+        ws.run_angle.resize(m);
+        for (std::size_t k = 0; k < m && u.squaredNorm() == Scalar(0); ++k) {
+          const auto h = ws.run[k];
+          const Vector3<Scalar> w = P.col(faces[3 * (h / 3) + (h % 3 + 2) % 3]) - a;
+          u = w - w.dot(d) * d;
+        }
+        const Scalar un = u.norm();
+        if (un > Scalar(0)) u /= un;
+        const Vector3<Scalar> w = d.cross(u);
+        for (std::size_t k = 0; k < m; ++k) {
+          const auto h = ws.run[k];
+          const Vector3<Scalar> x = P.col(faces[3 * (h / 3) + (h % 3 + 2) % 3]) - a;
+          ws.run_angle[k] = un > Scalar(0) ? atan2(x.dot(w), x.dot(u)) : Scalar(0);
+        }
+        ws.order.resize(m);
+        for (std::size_t k = 0; k < m; ++k) ws.order[k] = static_cast<std::int32_t>(k);
+        // descending angle; equal angles by ascending appearance (run is in face order)
+        std::stable_sort(ws.order.begin(), ws.order.end(),
+                         [&](std::int32_t x, std::int32_t y) { return ws.run_angle[x] > ws.run_angle[y]; });
+        if (compat_ties) {
+          // upstream: among exactly tied faces, the first occurrence, then the rest in reverse.
+          for (std::size_t s = 0; s < m;) {
+            std::size_t e = s + 1;
+            while (e < m && ws.run_angle[ws.order[e]] == ws.run_angle[ws.order[s]]) ++e;
+            if (e - s > 2) std::reverse(ws.order.begin() + static_cast<std::ptrdiff_t>(s) + 1,
+                                        ws.order.begin() + static_cast<std::ptrdiff_t>(e));
+            s = e;
+          }
+        }
+        for (std::size_t k = 0; k < m; ++k) ws.order[k] = ws.run[ws.order[k]];
+        std::copy(ws.order.begin(), ws.order.end(), ws.run.begin());
+      }
+      for (std::size_t k = 0; k < m; ++k) {
+        const auto h0 = ws.run[k], h1 = ws.run[(k + 1) % m];
+        const bool fwd0 = faces[h0] == v, fwd1 = faces[h1] == v;
+        const auto ba0 = fwd0 ? back(h0) : front(h0);
+        const auto ab1 = fwd1 ? front(h1) : back(h1);
+        ws.twin[ba0] = ab1;
+        ws.twin[ab1] = ba0;
+      }
+    }
+  }
+
+  // ---- 4. intrinsic Delaunay flips ----
+  const auto nch = static_cast<std::int32_t>(3 * nc);
+  ws.queued.assign(static_cast<std::size_t>(nch), 0);
+  ws.queue.clear();
+  for (std::int32_t h = 0; h < nch; ++h)
+    if (h < ws.twin[h]) {
+      ws.queued[h] = 1;
+      ws.queue.push_back(h);
+    }
+  auto push = [&](std::int32_t h) {
+    if (ws.queued[h] || ws.queued[ws.twin[h]]) return;
+    ws.queued[h] = 1;
+    ws.queue.push_back(h);
+  };
+  Index flips = 0;
+  const Index max_flips = 64 * static_cast<Index>(nch) + 1000;  // safety net against cycling on NaN
+  for (std::size_t qi = 0; qi < ws.queue.size() && flips < max_flips; ++qi) {
+    const auto h = ws.queue[qi];
+    if (!ws.queued[h]) continue;
+    const auto t = ws.twin[h];
+    ws.queued[h] = ws.queued[t] = 0;
+    const auto A = h / 3, B = t / 3;
+    if (A == B) continue;  // an edge folded onto itself (a degree-1 endpoint): not flippable
+    const auto hn = next_in_face(h), hp = next_in_face(hn), tn = next_in_face(t), tp = next_in_face(tn);
+    const Scalar lij = ws.length[h], ljk = ws.length[hn], lki = ws.length[hp], lil = ws.length[tn],
+                 llj = ws.length[tp];
+    const Scalar areaA = heron_area(lij, ljk, lki), areaB = heron_area(lij, lil, llj);
+    const Scalar w = Scalar(0.5) * (cot_opposite(lij, ljk, lki, areaA) + cot_opposite(lij, lil, llj, areaB));
+    if (!(w < Scalar(-1e-6))) continue;
+    // lay the two triangles flat: i = (0,0), j = (lij,0), k above, l below
+    const Scalar xk = (lij * lij + lki * lki - ljk * ljk) / (2 * lij);
+    const Scalar yk = sqrt(std::max(Scalar(0), lki * lki - xk * xk));
+    const Scalar xl = (lij * lij + lil * lil - llj * llj) / (2 * lij);
+    const Scalar yl = -sqrt(std::max(Scalar(0), lil * lil - xl * xl));
+    const Scalar lkl = sqrt((xk - xl) * (xk - xl) + (yk - yl) * (yk - yl));
+    if (!isfinite(lkl) || !(lkl > Scalar(0))) continue;
+    const auto vi = ws.vertex[h], vj = ws.vertex[t], vk = ws.vertex[hp], vl = ws.vertex[tp];
+    // old halfedge -> new slot; A' = (k, l, j), B' = (l, k, i)
+    const std::int32_t old_h[4] = {hn, hp, tn, tp};
+    const std::int32_t new_h[4] = {3 * A + 2, 3 * B + 1, 3 * B + 2, 3 * A + 1};
+    const Scalar old_len[4] = {ljk, lki, lil, llj};
+    std::int32_t old_twin[4];
+    for (int q = 0; q < 4; ++q) old_twin[q] = ws.twin[old_h[q]];
+    auto remap = [&](std::int32_t x) {
+      for (int q = 0; q < 4; ++q)
+        if (old_h[q] == x) return new_h[q];
+      return x;
+    };
+    ws.vertex[3 * A] = vk; ws.vertex[3 * A + 1] = vl; ws.vertex[3 * A + 2] = vj;
+    ws.vertex[3 * B] = vl; ws.vertex[3 * B + 1] = vk; ws.vertex[3 * B + 2] = vi;
+    ws.length[3 * A] = ws.length[3 * B] = lkl;
+    ws.twin[3 * A] = 3 * B;
+    ws.twin[3 * B] = 3 * A;
+    for (int q = 0; q < 4; ++q) {
+      const auto nt = remap(old_twin[q]);
+      ws.length[new_h[q]] = old_len[q];
+      ws.twin[new_h[q]] = nt;
+      ws.twin[nt] = new_h[q];
+    }
+    for (int c = 0; c < 3; ++c) ws.queued[3 * A + c] = ws.queued[3 * B + c] = 0;
+    for (int q = 0; q < 4; ++q) push(new_h[q]);
+    ++flips;
+  }
+
+  // ---- 5. assembly: cotan weights and barycentric mass, CSR built directly ----
+  const Scalar half_scale = Scalar(0.5) * scale;
+  M.setZero(n);
+  ws.has_face.assign(static_cast<std::size_t>(n), 0);
+  ws.contrib_u.resize(3 * nc);
+  ws.contrib_v.resize(3 * nc);
+  ws.contrib_w.resize(3 * nc);
+  std::size_t ncontrib = 0;
+  ws.row_count.assign(static_cast<std::size_t>(n), 0);
+  for (std::size_t cf = 0; cf < nc; ++cf) {
+    const auto* V = ws.vertex.data() + 3 * cf;
+    const auto* Ln = ws.length.data() + 3 * cf;
+    for (int c = 0; c < 3; ++c) ws.has_face[V[c]] = 1;
+    const Scalar area = heron_area(Ln[0], Ln[1], Ln[2]);
+    if (!(area > Scalar(0)) || !isfinite(area)) continue;
+    for (int c = 0; c < 3; ++c) M[V[c]] += half_scale * area / Scalar(3);
+    for (int c = 0; c < 3; ++c) {  // halfedge c (V[c] -> V[c+1]) is opposite corner c+2
+      const auto u = V[c], v = V[(c + 1) % 3];
+      if (u == v) continue;  // self-loops cancel
+      const Scalar w = half_scale * Scalar(0.5) * cot_opposite(Ln[c], Ln[(c + 1) % 3], Ln[(c + 2) % 3], area);
+      ws.contrib_u[ncontrib] = u;
+      ws.contrib_v[ncontrib] = v;
+      ws.contrib_w[ncontrib] = w;
+      ++ncontrib;
+      ++ws.row_count[u];
+      ++ws.row_count[v];
+    }
+  }
+  ws.row_start.resize(static_cast<std::size_t>(n) + 1);
+  ws.row_start[0] = 0;
+  for (Index v = 0; v < n; ++v) ws.row_start[v + 1] = ws.row_start[v] + ws.row_count[v];
+  ws.entry_col.resize(2 * ncontrib);
+  ws.entry_val.resize(2 * ncontrib);
+  std::fill(ws.row_count.begin(), ws.row_count.end(), 0);
+  for (std::size_t c = 0; c < ncontrib; ++c) {  // same contribution order in both rows: exact symmetry
+    const auto u = ws.contrib_u[c], v = ws.contrib_v[c];
+    const auto pu = ws.row_start[u] + ws.row_count[u]++, pv = ws.row_start[v] + ws.row_count[v]++;
+    ws.entry_col[pu] = v;
+    ws.entry_val[pu] = ws.contrib_w[c];
+    ws.entry_col[pv] = u;
+    ws.entry_val[pv] = ws.contrib_w[c];
+  }
+  // per row: stable sort by column, merge duplicates in place
+  std::size_t nnz = 0;
+  for (Index v = 0; v < n; ++v) {
+    auto* col = ws.entry_col.data() + ws.row_start[v];
+    auto* val = ws.entry_val.data() + ws.row_start[v];
+    const std::int32_t cnt = ws.row_start[v + 1] - ws.row_start[v];
+    for (std::int32_t p = 1; p < cnt; ++p) {
+      const auto c = col[p];
+      const Scalar x = val[p];
+      std::int32_t q = p;
+      for (; q > 0 && col[q - 1] > c; --q) {
+        col[q] = col[q - 1];
+        val[q] = val[q - 1];
+      }
+      col[q] = c;
+      val[q] = x;
+    }
+    std::int32_t out = 0;
+    for (std::int32_t p = 0; p < cnt;) {
+      const auto c = col[p];
+      Scalar s = 0;
+      for (; p < cnt && col[p] == c; ++p) s += val[p];
+      col[out] = c;
+      val[out] = s;
+      ++out;
+    }
+    ws.row_count[v] = out;
+    nnz += static_cast<std::size_t>(out) + 1;  // + diagonal
+  }
+  Scalar min_mass = std::numeric_limits<Scalar>::infinity();
+  for (Index v = 0; v < n; ++v)
+    if (M[v] > Scalar(0)) min_mass = std::min(min_mass, M[v]);
+  degenerate_points = 0;
+  L.resize(n, n);
+  L.resizeNonZeros(static_cast<Index>(nnz));
+  auto* outer = L.outerIndexPtr();
+  auto* inner = L.innerIndexPtr();
+  auto* value = L.valuePtr();
+  using StorageIndex = typename Eigen::SparseMatrix<Scalar>::StorageIndex;
+  StorageIndex pos = 0;
+  for (Index v = 0; v < n; ++v) {
+    outer[v] = pos;
+    const auto* col = ws.entry_col.data() + ws.row_start[v];
+    const auto* val = ws.entry_val.data() + ws.row_start[v];
+    const std::int32_t cnt = ws.row_count[v];
+    Scalar diag = 0;
+    for (std::int32_t p = 0; p < cnt; ++p) diag += val[p];
+    const bool degenerate = !ws.has_face[v];
+    if (degenerate) {
+      ++degenerate_points;
+      diag = Scalar(1);
+      M[v] = Scalar(1e-3) * (isfinite(min_mass) ? min_mass : Scalar(1));
+    }
+    bool placed = false;
+    for (std::int32_t p = 0; p < cnt; ++p) {
+      if (!placed && col[p] > v) {
+        inner[pos] = static_cast<StorageIndex>(v);
+        value[pos++] = diag;
+        placed = true;
+      }
+      inner[pos] = static_cast<StorageIndex>(col[p]);
+      value[pos++] = -val[p];
+    }
+    if (!placed) {
+      inner[pos] = static_cast<StorageIndex>(v);
+      value[pos++] = diag;
+    }
+  }
+  outer[n] = pos;
+  if (stats) {
+    stats->unique_edges = static_cast<Index>(ne);
+    stats->flips = flips;
+    stats->epsilon = static_cast<double>(eps);
+  }
+}
+
+}  // namespace tec::detail

@@ -1,0 +1,6 @@
+#pragma once
+/// \file
+/// Umbrella header of tec/spectral (§IV-A geometry-intrinsic basis): the robust point-cloud
+/// and mesh Laplacian, the eigenbasis and the heat integrators.
+
+#include <tec/spectral/laplacian.hpp>

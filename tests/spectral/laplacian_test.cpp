@@ -1,0 +1,137 @@
+// Robust Laplacian: structural properties (symmetry, L·1 = 0, PSD, ΣM = area), invariances
+// (rigid motion, scaling, permutation), and bad input. Spectra against known values live in
+// laplacian_spectrum_test.cpp.
+#include "laplacian_support.hpp"
+
+#include <tec/spectral/laplacian.hpp>
+#include <support/approx.hpp>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <limits>
+#include <numbers>
+#include <numeric>
+
+using namespace tec;
+using tec::test::Points;
+
+namespace {
+
+Eigen::MatrixXd dense(const Eigen::SparseMatrix<double>& A) { return Eigen::MatrixXd(A); }
+
+void check_structure(const LaplacianMatrices<double>& lm, double tol = 1e-12) {
+  const Index n = lm.L.rows();
+  REQUIRE(lm.L.cols() == n);
+  REQUIRE(lm.M.size() == n);
+  REQUIRE(lm.L.isCompressed());
+  const Eigen::SparseMatrix<double> Lt = lm.L.transpose();
+  CHECK((Lt - lm.L).norm() == 0.0);  // exactly symmetric by construction
+  const Eigen::VectorXd row_sums = lm.L * Eigen::VectorXd::Ones(n);
+  const double scale = lm.L.diagonal().cwiseAbs().maxCoeff();
+  Index degenerate = 0;
+  for (Index i = 0; i < n; ++i) {
+    CHECK(lm.M[i] > 0);
+    CHECK(lm.L.coeff(i, i) > 0);
+    if (row_sums[i] == 1.0 && lm.L.col(i).nonZeros() == 1) {
+      ++degenerate;
+      continue;
+    }
+    CHECK(std::abs(row_sums[i]) <= tol * scale);
+  }
+  CHECK(degenerate == lm.degenerate_points);
+  CHECK(lm.L.coeffs().allFinite());
+  CHECK(lm.M.allFinite());
+}
+
+double min_eigenvalue(const Eigen::SparseMatrix<double>& L) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(dense(L), Eigen::EigenvaluesOnly);
+  return es.eigenvalues()[0];
+}
+
+}  // namespace
+
+TEST_CASE("point_cloud_laplacian: symmetric, zero row sums, PSD, mass = area on a sphere", "[laplacian]") {
+  for (const auto mode : {LaplacianMode::accurate, LaplacianMode::compat}) {
+    CAPTURE(mode == LaplacianMode::compat);
+    const Points P = test::random_sphere(600, 11);
+    const auto lm = point_cloud_laplacian(P, {.mode = mode});
+    check_structure(lm);
+    CHECK(lm.degenerate_points == 0);
+    CHECK(min_eigenvalue(lm.L) > -1e-9 * lm.L.diagonal().maxCoeff());
+    // ΣM at 600 random points: accurate +5.7% (overlapping triangles of inconsistent fans;
+    // +1.8% at 3000, +1% at 20000), compat +0.5% here (at origin; low for larger clouds).
+    const double area = lm.M.sum();
+    CHECK(std::abs(area / (4 * std::numbers::pi) - 1) < 0.07);
+    // off-diagonals of an intrinsic Delaunay cotan Laplacian are <= 0
+    double max_off = -1;
+    for (Index j = 0; j < lm.L.outerSize(); ++j)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(lm.L, j); it; ++it)
+        if (it.row() != it.col()) max_off = std::max(max_off, it.value());
+    CHECK(max_off <= 1e-9);
+  }
+}
+
+TEST_CASE("point_cloud_laplacian: float instantiation agrees with double", "[laplacian]") {
+  const Points P = test::random_sphere(400, 5);
+  const Eigen::Matrix<float, 3, Eigen::Dynamic> Pf = P.cast<float>();
+  const auto lf = point_cloud_laplacian(Pf);
+  const auto ld = point_cloud_laplacian(P);
+  REQUIRE(lf.L.rows() == 400);
+  CHECK(std::abs(lf.M.sum() / ld.M.sum() - 1) < 1e-3);
+  const Eigen::VectorXf r = lf.L * Eigen::VectorXf::Ones(400);
+  CHECK(r.cwiseAbs().maxCoeff() < 1e-4f * lf.L.diagonal().maxCoeff());
+}
+
+TEST_CASE("point_cloud_laplacian: the PointCloud overload equals the positions overload", "[laplacian]") {
+  PointCloud<double> cloud;
+  cloud.positions = test::random_torus(500, 3);
+  const auto a = point_cloud_laplacian(cloud);
+  const auto b = point_cloud_laplacian(cloud.positions);
+  CHECK((a.L - b.L).norm() == 0.0);
+  CHECK((a.M - b.M).norm() == 0.0);
+}
+
+TEST_CASE("point_cloud_laplacian: thread count does not change the result", "[laplacian]") {
+  const Points P = test::random_sphere(5000, 21);
+  for (const auto mode : {LaplacianMode::accurate, LaplacianMode::compat}) {
+    const auto one = point_cloud_laplacian(P, {.mode = mode, .threads = 1});
+    const auto two = point_cloud_laplacian(P, {.mode = mode, .threads = 2});
+    const auto three = point_cloud_laplacian(P, {.mode = mode, .threads = 3});
+    CHECK((one.L - two.L).norm() == 0.0);
+    CHECK((one.L - three.L).norm() == 0.0);
+    CHECK((one.M - two.M).norm() == 0.0);
+  }
+}
+
+TEST_CASE("point_cloud_laplacian: bad input is rejected with the point named", "[laplacian][errors]") {
+  Points P = test::random_sphere(100, 1);
+  SECTION("fewer points than n_neighbors + 1") {
+    const Points few = P.leftCols(30);
+    CHECK_THROWS_AS(point_cloud_laplacian(few), InvalidArgument);
+    CHECK_THROWS_WITH(point_cloud_laplacian(few), Catch::Contains("30 points") && Catch::Contains("31"));
+    CHECK_NOTHROW(point_cloud_laplacian(Points(P.leftCols(31))));
+    CHECK_NOTHROW(point_cloud_laplacian(few, {.n_neighbors = 10}));
+  }
+  SECTION("NaN and Inf coordinates") {
+    P(1, 42) = std::numeric_limits<double>::quiet_NaN();
+    CHECK_THROWS_AS(point_cloud_laplacian(P), InvalidArgument);
+    CHECK_THROWS_WITH(point_cloud_laplacian(P), Catch::Contains("point 42"));
+    P(1, 42) = 0;
+    P(2, 7) = -std::numeric_limits<double>::infinity();
+    CHECK_THROWS_WITH(point_cloud_laplacian(P), Catch::Contains("point 7"));
+  }
+  SECTION("bad options") {
+    CHECK_THROWS_AS(point_cloud_laplacian(P, {.n_neighbors = 2}), InvalidArgument);
+    CHECK_THROWS_AS(point_cloud_laplacian(P, {.mollify_factor = -1}), InvalidArgument);
+    CHECK_THROWS_AS(point_cloud_laplacian(P, {.mollify_factor = std::numeric_limits<double>::infinity()}),
+                    InvalidArgument);
+  }
+  SECTION("all points collinear: no triangle at all") {
+    Points line(3, 50);
+    for (Index i = 0; i < 50; ++i) line.col(i) << 0.1 * static_cast<double>(i), 0, 0;
+    CHECK_THROWS_AS(point_cloud_laplacian(line), Error);
+    CHECK_THROWS_WITH(point_cloud_laplacian(line), Catch::Contains("collinear"));
+  }
+}
