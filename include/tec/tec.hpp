@@ -4,3 +4,4 @@
 
 #include <tec/core/core.hpp>
 #include <tec/cloud/cloud.hpp>
+#include <tec/spectral/spectral.hpp>
