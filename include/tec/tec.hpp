@@ -5,3 +5,4 @@
 #include <tec/core/core.hpp>
 #include <tec/cloud/cloud.hpp>
 #include <tec/spectral/spectral.hpp>
+#include <tec/cga/cga.hpp>

@@ -1,0 +1,10 @@
+#pragma once
+/// \file
+/// Umbrella header of tec/cga (§III-B conformal geometric algebra): typed multivectors,
+/// primitives, motors with exp/log, twists and wrenches, the motor between two lines, and
+/// the sphere/plane fit with projections for the tangent space. Guide: docs/cga.md.
+
+#include <tec/cga/multivector.hpp>
+#include <tec/cga/primitives.hpp>
+#include <tec/cga/twist.hpp>
+#include <tec/cga/motor.hpp>

@@ -1,0 +1,234 @@
+#pragma once
+// Private: compile-time products of basis blades of G(4,1) in the null (outer-product) basis.
+//
+// A basis blade is a 5-bit set over the basis vectors, bit 0 = e0, bit 1..3 = e1..e3,
+// bit 4 = e∞; the blade is the outer product of its vectors in increasing bit order
+// (e.g. 0b10001 = e0 ∧ e∞). Products are computed by going through the orthonormal basis
+// {e+, e1, e2, e3, e−} (e+² = 1, e−² = −1) with e0 = (e− − e+)/2, e∞ = e− + e+, so that
+// e0·e∞ = −1, e0² = e∞² = 0. All coefficients are dyadic rationals, exact in double.
+
+#include <array>
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+
+namespace tec::cga::detail {
+
+using BladeBits = unsigned;
+
+/// Sign (+1/−1) of reordering the vectors of blade a followed by blade b into canonical order.
+constexpr int reorder_sign(BladeBits a, BladeBits b) {
+  int swaps = 0;
+  a >>= 1;
+  while (a != 0) {
+    swaps += std::popcount(a & b);
+    a >>= 1;
+  }
+  return (swaps & 1) ? -1 : 1;
+}
+
+constexpr int grade_of(BladeBits b) { return std::popcount(b); }
+
+/// A short sparse linear combination of basis blades.
+struct Terms {
+  std::array<BladeBits, 8> blade{};
+  std::array<double, 8> coef{};
+  int n = 0;
+  constexpr void add(BladeBits b, double c) {
+    for (int i = 0; i < n; ++i)
+      if (blade[static_cast<std::size_t>(i)] == b) {
+        coef[static_cast<std::size_t>(i)] += c;
+        return;
+      }
+    blade[static_cast<std::size_t>(n)] = b;
+    coef[static_cast<std::size_t>(n)] = c;
+    ++n;
+  }
+};
+
+// Orthonormal basis bits: bit 0 = e+, bits 1..3 = e1..e3, bit 4 = e−.
+constexpr double ortho_metric(int bit) { return bit == 4 ? -1.0 : 1.0; }
+
+/// Null-basis vector `bit` written in the orthonormal basis.
+constexpr Terms null_vector_in_ortho(int bit) {
+  Terms t;
+  if (bit == 0) {  // e0 = (e− − e+)/2
+    t.add(1u << 4, 0.5);
+    t.add(1u << 0, -0.5);
+  } else if (bit == 4) {  // e∞ = e− + e+
+    t.add(1u << 4, 1.0);
+    t.add(1u << 0, 1.0);
+  } else {
+    t.add(1u << bit, 1.0);
+  }
+  return t;
+}
+
+/// Orthonormal vector `bit` written in the null basis.
+constexpr Terms ortho_vector_in_null(int bit) {
+  Terms t;
+  if (bit == 0) {  // e+ = e∞/2 − e0
+    t.add(1u << 4, 0.5);
+    t.add(1u << 0, -1.0);
+  } else if (bit == 4) {  // e− = e∞/2 + e0
+    t.add(1u << 4, 0.5);
+    t.add(1u << 0, 1.0);
+  } else {
+    t.add(1u << bit, 1.0);
+  }
+  return t;
+}
+
+/// Outer product, term by term, of a combination of blades with a combination of vectors
+/// (metric-free: disjoint blades get the reordering sign, overlapping ones vanish).
+constexpr Terms wedge_vector(const Terms& x, const Terms& v) {
+  Terms r;
+  for (int i = 0; i < x.n; ++i)
+    for (int j = 0; j < v.n; ++j) {
+      const BladeBits a = x.blade[static_cast<std::size_t>(i)];
+      const BladeBits b = v.blade[static_cast<std::size_t>(j)];
+      if (a & b) continue;
+      r.add(a | b, x.coef[static_cast<std::size_t>(i)] * v.coef[static_cast<std::size_t>(j)] *
+                       reorder_sign(a, b));
+    }
+  return r;
+}
+
+template <class VectorMap>
+constexpr Terms change_basis(BladeBits b, VectorMap vec) {
+  Terms r;
+  r.add(0, 1.0);
+  for (int bit = 0; bit < 5; ++bit)
+    if (b & (1u << bit)) r = wedge_vector(r, vec(bit));
+  Terms clean;
+  for (int i = 0; i < r.n; ++i)
+    if (r.coef[static_cast<std::size_t>(i)] != 0.0)
+      clean.add(r.blade[static_cast<std::size_t>(i)], r.coef[static_cast<std::size_t>(i)]);
+  return clean;
+}
+
+/// Geometric product of two null-basis blades, as a combination of null-basis blades.
+constexpr Terms blade_product(BladeBits a, BladeBits b) {
+  const Terms ta = change_basis(a, null_vector_in_ortho);
+  const Terms tb = change_basis(b, null_vector_in_ortho);
+  std::array<double, 32> acc{};
+  for (int i = 0; i < ta.n; ++i)
+    for (int j = 0; j < tb.n; ++j) {
+      const BladeBits oa = ta.blade[static_cast<std::size_t>(i)];
+      const BladeBits ob = tb.blade[static_cast<std::size_t>(j)];
+      double c = ta.coef[static_cast<std::size_t>(i)] * tb.coef[static_cast<std::size_t>(j)] *
+                 reorder_sign(oa, ob);
+      for (int bit = 0; bit < 5; ++bit)
+        if ((oa & ob) & (1u << bit)) c *= ortho_metric(bit);
+      const Terms back = change_basis(oa ^ ob, ortho_vector_in_null);
+      for (int k = 0; k < back.n; ++k)
+        acc[back.blade[static_cast<std::size_t>(k)]] += c * back.coef[static_cast<std::size_t>(k)];
+    }
+  Terms r;
+  for (BladeBits k = 0; k < 32; ++k)
+    if (acc[k] != 0.0) r.add(k, acc[k]);
+  return r;
+}
+
+/// Which part of the geometric product a product keeps.
+enum class ProductKind { geometric, outer, left_contraction, right_contraction, scalar };
+
+constexpr bool keeps(ProductKind kind, BladeBits a, BladeBits b, BladeBits out) {
+  const int ga = grade_of(a), gb = grade_of(b), go = grade_of(out);
+  switch (kind) {
+    case ProductKind::geometric: return true;
+    case ProductKind::outer: return go == ga + gb;
+    case ProductKind::left_contraction: return ga <= gb && go == gb - ga;
+    case ProductKind::right_contraction: return ga >= gb && go == ga - gb;
+    case ProductKind::scalar: return go == 0;
+  }
+  return false;
+}
+
+constexpr std::size_t count_of(std::uint32_t mask) { return static_cast<std::size_t>(std::popcount(mask)); }
+
+/// Storage index of blade b in a multivector with blade set `mask` (precondition: present).
+constexpr std::size_t index_in(std::uint32_t mask, BladeBits b) {
+  return count_of(mask & ((1u << b) - 1u));
+}
+
+/// The blade set of the product of blade sets A and B (restricted to `filter`).
+constexpr std::uint32_t product_mask(std::uint32_t A, std::uint32_t B, ProductKind kind, std::uint32_t filter) {
+  std::uint32_t r = 0;
+  for (BladeBits a = 0; a < 32; ++a) {
+    if (!(A & (1u << a))) continue;
+    for (BladeBits b = 0; b < 32; ++b) {
+      if (!(B & (1u << b))) continue;
+      const Terms t = blade_product(a, b);
+      for (int k = 0; k < t.n; ++k) {
+        const BladeBits o = t.blade[static_cast<std::size_t>(k)];
+        if (keeps(kind, a, b, o) && (filter & (1u << o))) r |= 1u << o;
+      }
+    }
+  }
+  return r;
+}
+
+constexpr std::size_t term_count(std::uint32_t A, std::uint32_t B, ProductKind kind, std::uint32_t filter) {
+  std::size_t n = 0;
+  for (BladeBits a = 0; a < 32; ++a) {
+    if (!(A & (1u << a))) continue;
+    for (BladeBits b = 0; b < 32; ++b) {
+      if (!(B & (1u << b))) continue;
+      const Terms t = blade_product(a, b);
+      for (int k = 0; k < t.n; ++k)
+        if (keeps(kind, a, b, t.blade[static_cast<std::size_t>(k)]) &&
+            (filter & (1u << t.blade[static_cast<std::size_t>(k)])))
+          ++n;
+    }
+  }
+  return n;
+}
+
+/// One multiply-add of a product: out[o] (+)= coef · a[ia] · b[ib]; `first` marks the first
+/// term written to out[o] (assigned instead of accumulated).
+struct Term {
+  std::size_t ia = 0, ib = 0, o = 0;
+  double coef = 0;
+  bool first = false;
+};
+
+template <std::size_t N>
+struct TermList {
+  std::array<Term, N> t{};
+};
+
+/// All terms of a product, grouped by output blade (so `first` is well defined).
+template <std::uint32_t A, std::uint32_t B, ProductKind K, std::uint32_t F>
+constexpr auto make_terms() {
+  constexpr std::size_t N = term_count(A, B, K, F);
+  constexpr std::uint32_t R = product_mask(A, B, K, F);
+  TermList<N> list;
+  std::size_t n = 0;
+  for (BladeBits o = 0; o < 32; ++o) {
+    if (!(R & (1u << o))) continue;
+    bool first = true;
+    for (BladeBits a = 0; a < 32; ++a) {
+      if (!(A & (1u << a))) continue;
+      for (BladeBits b = 0; b < 32; ++b) {
+        if (!(B & (1u << b))) continue;
+        const Terms t = blade_product(a, b);
+        for (int k = 0; k < t.n; ++k) {
+          if (t.blade[static_cast<std::size_t>(k)] != o || !keeps(K, a, b, o)) continue;
+          list.t[n++] = Term{index_in(A, a), index_in(B, b), index_in(R, o),
+                             t.coef[static_cast<std::size_t>(k)], first};
+          first = false;
+        }
+      }
+    }
+  }
+  return list;
+}
+
+template <std::uint32_t A, std::uint32_t B, ProductKind K, std::uint32_t F>
+inline constexpr auto terms_v = make_terms<A, B, K, F>();
+
+template <std::uint32_t A, std::uint32_t B, ProductKind K, std::uint32_t F>
+inline constexpr std::uint32_t product_mask_v = product_mask(A, B, K, F);
+
+}  // namespace tec::cga::detail

@@ -1,0 +1,280 @@
+#pragma once
+/// \file
+/// Rotors, translators and motors (rigid motions) of CGA (§III-B, Eqs. 13-14), their
+/// exponential and logarithm, interpolation and the conversions to and from Eigen.
+///
+/// **Conventions.** A rotor R = cos(θ/2) − sin(θ/2)(n1 e23 + n2 e31 + n3 e12) rotates by +θ
+/// about the unit axis n (right-hand rule); it corresponds to the unit quaternion
+/// (w, x, y, z) = (cos θ/2, sin θ/2 n). A translator T = 1 − ½ (t1 e1∞ + t2 e2∞ + t3 e3∞)
+/// translates by t. The motor M = T R is the map x ↦ R x + t (rotate, then translate), the
+/// same as `Eigen::Isometry3` with linear() = R, translation() = t. Objects move by the
+/// sandwich X' = M X M̃ (Eq. 13, `apply`); M1 * M2 applies M2 first. M and −M are the same
+/// motion (double cover).
+///
+/// **Exponential and logarithm.** `Motor::exp(Ξ)` = e^{−½ Ξ} for a twist Ξ = (ω, v) (see
+/// twist.hpp): the screw motion of unit duration, x ↦ exp([ω]×) x + V(ω) v with
+/// V = I + (1 − cos θ)/θ² [ω]× + (θ − sin θ)/θ³ [ω]×², θ = |ω|; not the decoupled
+/// translation·rotation. `log(M)` is its inverse for θ ∈ [0, π] (M is first replaced by
+/// −M if its scalar part is negative). Both use Taylor series near θ = 0, so they are exact
+/// at the identity and for pure translations, and stay accurate up to θ = π (at θ = π the
+/// axis sign is ambiguous; log picks the one given by the rotor's bivector).
+/// Precondition of `log`: a normalised motor (M M̃ = 1; use `normalized()` after long
+/// products).
+///
+/// \code
+/// using namespace tec::cga;
+/// Motord M = Motord::from_isometry(world_T_tool);
+/// Lined z = M.apply(Lined(Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ()));   // Eq. 35
+/// Twistd xi = log(M);                   // M == Motord::exp(xi) (up to sign)
+/// \endcode
+///
+/// Complexity: composition 48 multiply-adds; `apply(Point)` is the typed sandwich;
+/// `apply(Vector3)` and `transform(points)` use the rotation matrix / quaternion formula.
+
+#include <tec/cga/primitives.hpp>
+#include <tec/cga/twist.hpp>
+#include <tec/core/types.hpp>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cmath>
+
+namespace tec::cga {
+
+/// A rotation (unit rotor), see the file docs.
+template <RealScalar Scalar>
+class Rotor : public Multivector<Scalar, sets::rotor> {
+  TEC_CGA_NAMED_TYPE(Rotor, sets::rotor)
+  /// Identity.
+  constexpr Rotor() : Base() { (*this)[0] = Scalar(1); }
+  /// Rotation by `angle` (rad) about the unit `axis`.
+  Rotor(const Vector3<Scalar>& axis, const Scalar& angle) : Base() {
+    using std::cos;
+    using std::sin;
+    const Scalar h = angle / Scalar(2);
+    const Scalar s = sin(h);
+    (*this)[0] = cos(h);
+    this->template at<blade::e23>() = -s * axis.x();
+    this->template at<blade::e13>() = s * axis.y();
+    this->template at<blade::e12>() = -s * axis.z();
+  }
+  [[nodiscard]] static Rotor from_quaternion(const Eigen::Quaternion<Scalar>& q) {
+    Rotor r;
+    r[0] = q.w();
+    r.template at<blade::e23>() = -q.x();
+    r.template at<blade::e13>() = q.y();
+    r.template at<blade::e12>() = -q.z();
+    return r;
+  }
+  [[nodiscard]] static Rotor from_matrix(const Eigen::Matrix<Scalar, 3, 3>& m) {
+    return from_quaternion(Eigen::Quaternion<Scalar>(m));
+  }
+  [[nodiscard]] Eigen::Quaternion<Scalar> quaternion() const {
+    return Eigen::Quaternion<Scalar>((*this)[0], -this->template at<blade::e23>(), this->template at<blade::e13>(),
+                                     -this->template at<blade::e12>());
+  }
+  [[nodiscard]] Eigen::Matrix<Scalar, 3, 3> matrix() const { return quaternion().toRotationMatrix(); }
+  [[nodiscard]] Vector3<Scalar> apply(const Vector3<Scalar>& x) const { return quaternion() * x; }
+  template <class X>
+  [[nodiscard]] X apply(const X& x) const {
+    return X(product_restricted<X::blades>(*this * x, reverse(*this)));
+  }
+  [[nodiscard]] Rotor inverse() const { return Rotor(reverse(this->mv())); }
+  [[nodiscard]] Rotor normalized() const { return Rotor(this->mv() / norm(this->mv())); }
+  friend Rotor operator*(const Rotor& a, const Rotor& b) { return Rotor(a.mv() * b.mv()); }
+};
+
+/// A translation, see the file docs.
+template <RealScalar Scalar>
+class Translator : public Multivector<Scalar, sets::translator> {
+  TEC_CGA_NAMED_TYPE(Translator, sets::translator)
+  constexpr Translator() : Base() { (*this)[0] = Scalar(1); }
+  explicit Translator(const Vector3<Scalar>& t) : Base() {
+    (*this)[0] = Scalar(1);
+    this->template at<blade::e1i>() = -t.x() / Scalar(2);
+    this->template at<blade::e2i>() = -t.y() / Scalar(2);
+    this->template at<blade::e3i>() = -t.z() / Scalar(2);
+  }
+  [[nodiscard]] Vector3<Scalar> translation() const {
+    return Vector3<Scalar>(Scalar(-2) * this->template at<blade::e1i>(), Scalar(-2) * this->template at<blade::e2i>(),
+                           Scalar(-2) * this->template at<blade::e3i>());
+  }
+  template <class X>
+  [[nodiscard]] X apply(const X& x) const {
+    return X(product_restricted<X::blades>(*this * x, reverse(*this)));
+  }
+  [[nodiscard]] Translator inverse() const { return Translator(reverse(this->mv())); }
+  friend Translator operator*(const Translator& a, const Translator& b) { return Translator(a.mv() * b.mv()); }
+};
+
+namespace detail {
+// Series-safe coefficients of the SO(3)/SE(3) exponential and logarithm.
+template <class Scalar>
+struct ExpCoefficients {
+  Scalar half_sinc;  // sin(θ/2)/θ
+  Scalar a;          // (1 − cos θ)/θ²
+  Scalar b;          // (θ − sin θ)/θ³
+};
+template <class Scalar>
+ExpCoefficients<Scalar> exp_coefficients(const Scalar& theta2) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  // Below this θ² the 3-term series are exact to rounding (error ~ θ⁶/10⁵).
+  const Scalar small = Scalar(Eigen::NumTraits<Scalar>::epsilon()) > Scalar(1e-10) ? Scalar(1e-3) : Scalar(1e-5);
+  if (theta2 < small) {
+    return {Scalar(0.5) - theta2 / Scalar(48) + theta2 * theta2 / Scalar(3840),
+            Scalar(0.5) - theta2 / Scalar(24) + theta2 * theta2 / Scalar(720),
+            Scalar(1) / Scalar(6) - theta2 / Scalar(120) + theta2 * theta2 / Scalar(5040)};
+  }
+  const Scalar theta = sqrt(theta2);
+  return {sin(theta / Scalar(2)) / theta, (Scalar(1) - cos(theta)) / theta2, (theta - sin(theta)) / (theta2 * theta)};
+}
+}  // namespace detail
+
+/// A rigid motion (motor), see the file docs.
+template <RealScalar Scalar>
+class Motor : public Multivector<Scalar, sets::motor> {
+  TEC_CGA_NAMED_TYPE(Motor, sets::motor)
+  /// Identity.
+  constexpr Motor() : Base() { (*this)[0] = Scalar(1); }
+  /// M = T(t) R: rotate by R, then translate by t.
+  Motor(const Rotor<Scalar>& r, const Vector3<Scalar>& t) : Motor(Translator<Scalar>(t) * r) {}
+  [[nodiscard]] static Motor identity() { return Motor(); }
+  [[nodiscard]] static Motor from_isometry(const Eigen::Transform<Scalar, 3, Eigen::Isometry>& iso) {
+    return Motor(Rotor<Scalar>::from_matrix(iso.linear()), iso.translation());
+  }
+  /// From a 4×4 homogeneous matrix (precondition: its 3×3 block is a rotation).
+  [[nodiscard]] static Motor from_matrix4(const Eigen::Matrix<Scalar, 4, 4>& m) {
+    return Motor(Rotor<Scalar>::from_matrix(m.template topLeftCorner<3, 3>()), m.template topRightCorner<3, 1>());
+  }
+  /// The screw motion e^{−½ Ξ} by the twist Ξ during unit time.
+  [[nodiscard]] static Motor exp(const Twist<Scalar>& xi) {
+    const Vector3<Scalar> w = xi.angular();
+    const Vector3<Scalar> v = xi.linear();
+    const auto k = detail::exp_coefficients<Scalar>(w.squaredNorm());
+    using std::cos;
+    using std::sqrt;
+    Rotor<Scalar> r;
+    const Scalar theta = sqrt(w.squaredNorm());
+    r[0] = cos(theta / Scalar(2));
+    r.template at<blade::e23>() = -k.half_sinc * w.x();
+    r.template at<blade::e13>() = k.half_sinc * w.y();
+    r.template at<blade::e12>() = -k.half_sinc * w.z();
+    const Vector3<Scalar> wv = w.cross(v);
+    const Vector3<Scalar> t = v + k.a * wv + k.b * w.cross(wv);
+    return Motor(r, t);
+  }
+
+  /// The rotation part R (scalar and e12, e13, e23 blades).
+  [[nodiscard]] Rotor<Scalar> rotor() const { return Rotor<Scalar>(this->mv().template project<sets::rotor>()); }
+  /// The translation t of M = T(t) R (precondition: normalised).
+  [[nodiscard]] Vector3<Scalar> translation() const {
+    const auto tr = product_restricted<blade::set(blade::e1i, blade::e2i, blade::e3i)>(this->mv(), reverse(rotor().mv()));
+    return Vector3<Scalar>(Scalar(-2) * tr[0], Scalar(-2) * tr[1], Scalar(-2) * tr[2]);
+  }
+  [[nodiscard]] Eigen::Matrix<Scalar, 3, 3> rotation_matrix() const { return rotor().matrix(); }
+  [[nodiscard]] Eigen::Transform<Scalar, 3, Eigen::Isometry> isometry() const {
+    Eigen::Transform<Scalar, 3, Eigen::Isometry> iso;
+    iso.linear() = rotation_matrix();
+    iso.translation() = translation();
+    iso.makeAffine();
+    return iso;
+  }
+  [[nodiscard]] Eigen::Matrix<Scalar, 4, 4> matrix4() const { return isometry().matrix(); }
+
+  /// The sandwich M X M̃ (Eq. 13), same type as X. X's blade set must be closed under motors
+  /// (true for every named type; for a Wrench the e∞ blades that appear are dropped, which
+  /// is the wrench transform, see twist.hpp).
+  template <class X>
+  [[nodiscard]] X apply(const X& x) const {
+    return X(product_restricted<X::blades>(*this * x, reverse(this->mv())));
+  }
+  /// A Euclidean point: R x + t.
+  [[nodiscard]] Vector3<Scalar> apply(const Vector3<Scalar>& x) const { return rotor().apply(x) + translation(); }
+  /// A direction (free vector): R d.
+  [[nodiscard]] Vector3<Scalar> apply_direction(const Vector3<Scalar>& d) const { return rotor().apply(d); }
+  /// Many Euclidean points (3 × n, in place): one rotation matrix, then a matrix product.
+  template <class Derived>
+  void transform(Eigen::MatrixBase<Derived>& points) const {
+    const Eigen::Matrix<Scalar, 3, 3> r = rotation_matrix();
+    const Vector3<Scalar> t = translation();
+    points = (r * points).colwise() + t;
+  }
+
+  /// M̃ (the inverse motion for a normalised motor).
+  [[nodiscard]] Motor inverse() const { return Motor(reverse(this->mv())); }
+  /// The nearest proper motor: R/|R| and the translation read from M R̃ / |R|².
+  [[nodiscard]] Motor normalized() const {
+    const Scalar r2 = norm_squared(rotor().mv());
+    using std::sqrt;
+    const Scalar rn = sqrt(r2);
+    const Rotor<Scalar> r(rotor().mv() / rn);
+    const auto tr = product_restricted<blade::set(blade::e1i, blade::e2i, blade::e3i)>(this->mv(), reverse(rotor().mv()));
+    const Vector3<Scalar> t(Scalar(-2) * tr[0] / r2, Scalar(-2) * tr[1] / r2, Scalar(-2) * tr[2] / r2);
+    return Motor(r, t);
+  }
+  /// The motor with non-negative scalar part representing the same motion.
+  [[nodiscard]] Motor canonical() const { return (*this)[0] < Scalar(0) ? Motor(-this->mv()) : *this; }
+
+  friend Motor operator*(const Motor& a, const Motor& b) { return Motor(a.mv() * b.mv()); }
+};
+
+template <RealScalar Scalar>
+Motor<Scalar> operator*(const Translator<Scalar>& t, const Rotor<Scalar>& r) {
+  return Motor<Scalar>(t.mv() * r.mv());
+}
+
+/// The twist Ξ with Motor::exp(Ξ) = ±M, rotation angle in [0, π] (precondition: M normalised).
+template <RealScalar Scalar>
+[[nodiscard]] Twist<Scalar> log(const Motor<Scalar>& motor) {
+  using std::atan2;
+  using std::sqrt;
+  const Motor<Scalar> m = motor.canonical();
+  const Scalar w = m[0];
+  const Vector3<Scalar> qv(-m.template at<blade::e23>(), m.template at<blade::e13>(), -m.template at<blade::e12>());
+  const Scalar n2 = qv.squaredNorm();
+  const Scalar n = sqrt(n2);
+  // ω = (θ / |q_v|) q_v with θ = 2 atan2(|q_v|, w); series for small |q_v|.
+  Scalar scale;
+  const Scalar small = Scalar(Eigen::NumTraits<Scalar>::epsilon()) > Scalar(1e-10) ? Scalar(1e-3) : Scalar(1e-5);
+  if (n2 < small * w * w) {
+    const Scalar r2 = n2 / (w * w);
+    scale = (Scalar(2) / w) * (Scalar(1) - r2 / Scalar(3) + r2 * r2 / Scalar(5));
+  } else {
+    scale = Scalar(2) * atan2(n, w) / n;
+  }
+  const Vector3<Scalar> omega = scale * qv;
+  const Vector3<Scalar> t = m.translation();
+  // v = V⁻¹ t, V⁻¹ = I − ½[ω]× + c [ω]×², c = (1 − θ sin θ / (2 (1 − cos θ))) / θ².
+  const Scalar theta2 = omega.squaredNorm();
+  Scalar c;
+  if (theta2 < small) {
+    c = Scalar(1) / Scalar(12) + theta2 / Scalar(720) + theta2 * theta2 / Scalar(30240);
+  } else {
+    using std::cos;
+    using std::sin;
+    const Scalar theta = sqrt(theta2);
+    c = (Scalar(1) - theta * sin(theta) / (Scalar(2) * (Scalar(1) - cos(theta)))) / theta2;
+  }
+  const Vector3<Scalar> wt = omega.cross(t);
+  const Vector3<Scalar> v = t - wt / Scalar(2) + c * omega.cross(wt);
+  return Twist<Scalar>(omega, v);
+}
+
+/// Screw interpolation M(s) = M0 exp(s log(M̃0 M1)), s ∈ [0, 1] (shortest way).
+template <RealScalar Scalar>
+[[nodiscard]] Motor<Scalar> interpolate(const Motor<Scalar>& m0, const Motor<Scalar>& m1, const Scalar& s) {
+  const Twist<Scalar> xi = log(Motor<Scalar>(m0.inverse() * m1));
+  return m0 * Motor<Scalar>::exp(Twist<Scalar>(xi.mv() * s));
+}
+
+using Rotord = Rotor<double>;
+using Rotorf = Rotor<float>;
+using Translatord = Translator<double>;
+using Translatorf = Translator<float>;
+using Motord = Motor<double>;
+using Motorf = Motor<float>;
+
+}  // namespace tec::cga
