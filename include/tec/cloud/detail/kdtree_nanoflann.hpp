@@ -85,9 +85,10 @@ struct Candidate {
 };
 
 /// nanoflann result set that keeps the `capacity` smallest (squared distance, index) pairs
-/// with squared distance <= `limit` (inclusive). While fewer than `capacity` have been seen
-/// it only appends; when full it is a max-heap on (distance, index), so a tie on the
-/// boundary is decided for the smaller index. Allocates only if `items` must grow.
+/// with squared distance <= `limit` (inclusive), so a tie on the boundary is decided for the
+/// smaller index. Small capacities (kNN-sized, <= 64) keep a sorted array with insertion;
+/// larger ones (capped radius queries) append until full, then keep a max-heap on
+/// (distance, index), and sort at the end. Allocates only if `items` must grow.
 ///
 /// nanoflann rejects a point before calling addPoint() unless its distance is *strictly*
 /// below worstDist(), and prunes a subtree unless its (rounded) lower bound is <=
@@ -98,7 +99,7 @@ template <class Scalar>
 class BoundedCollector {
  public:
   BoundedCollector(std::vector<Candidate<Scalar>>& items, std::size_t capacity, Scalar limit)
-      : items_(items), capacity_(capacity), limit_(limit), bound_(inflate(limit)) {
+      : items_(items), capacity_(capacity), sorted_(capacity <= kSortedMax), limit_(limit), bound_(inflate(limit)) {
     items_.clear();
   }
 
@@ -110,29 +111,54 @@ class BoundedCollector {
   bool addPoint(Scalar sq_distance, std::size_t index) {
     if (!(sq_distance <= limit_)) return true;  // also rejects NaN
     const Candidate<Scalar> c{sq_distance, static_cast<Index>(index)};
+    if (sorted_)
+      insert_sorted(c);
+    else
+      insert_heap(c);
+    return true;  // never stop the search early
+  }
+
+  /// Leaves the kept candidates sorted by (distance, index).
+  void finish() {
+    if (!sorted_) std::sort(items_.begin(), items_.end());
+  }
+
+ private:
+  static constexpr std::size_t kSortedMax = 64;
+
+  void insert_sorted(const Candidate<Scalar>& c) {
+    std::size_t j;
+    if (items_.size() < capacity_) {
+      j = items_.size();
+      items_.push_back(c);
+    } else {
+      if (!(c < items_.back())) return;
+      j = items_.size() - 1;  // the current worst is dropped
+    }
+    for (; j > 0 && c < items_[j - 1]; --j) items_[j] = items_[j - 1];
+    items_[j] = c;
+    if (items_.size() == capacity_) tighten(items_.back().sq_distance);
+  }
+
+  void insert_heap(const Candidate<Scalar>& c) {
     if (items_.size() < capacity_) {
       items_.push_back(c);
       if (items_.size() == capacity_) {
         std::make_heap(items_.begin(), items_.end());
-        tighten();
+        tighten(items_.front().sq_distance);
       }
-      return true;
+      return;
     }
-    if (!(c < items_.front())) return true;
+    if (!(c < items_.front())) return;
     std::pop_heap(items_.begin(), items_.end());
     items_.back() = c;
     std::push_heap(items_.begin(), items_.end());
-    tighten();
-    return true;
+    tighten(items_.front().sq_distance);
   }
 
-  /// Sorts the kept candidates by (distance, index).
-  void finish() { std::sort(items_.begin(), items_.end()); }
-
- private:
-  void tighten() noexcept {
-    limit_ = items_.front().sq_distance;
-    bound_ = inflate(limit_);
+  void tighten(Scalar worst) noexcept {
+    limit_ = worst;
+    bound_ = inflate(worst);
   }
 
   static Scalar inflate(Scalar w) noexcept {
@@ -143,6 +169,7 @@ class BoundedCollector {
 
   std::vector<Candidate<Scalar>>& items_;
   std::size_t capacity_;
+  bool sorted_;
   Scalar limit_;
   Scalar bound_;
 };
