@@ -71,18 +71,18 @@ TEST_CASE("PLY truncated and malformed ascii bodies name the line", "[cloud][ply
   const std::string h = ascii(xyz + "element face 1\nproperty list uchar int vertex_indices\nend_header\n");
   // header: lines 1..9, body from line 10
   // too short for the declared counts: caught by the header's size check
-  CHECK_THAT(error_of(h), Contains("bad.ply:line 3") && Contains("declares 1 records of at least 3 bytes") &&
+  CHECK_THAT(error_of(h), Contains("bad.ply:line 3") && Contains("declares 1 records of at least 6 bytes") &&
                               Contains("only 0 bytes follow the header"));
-  CHECK_THAT(error_of(h + "\n\n\n\n"), Contains("bad.ply:line 14") &&
+  CHECK_THAT(error_of(h + std::string(8, '\n')), Contains("bad.ply:line 18") &&
                                            Contains("unexpected end of file; expected 'vertex' element 1 of 1"));
-  CHECK_THAT(error_of(h + "1 2\n"), Contains("bad.ply:line 10") &&
+  CHECK_THAT(error_of(h + "1 2\n\n\n\n\n"), Contains("bad.ply:line 10") &&
                                        Contains("expected a float value for property 'z' of 'vertex' element 1 of 1") &&
                                        Contains("end of the line"));
   CHECK_THAT(error_of(h + "1 2    "), Contains("bad.ply:line 10") && Contains("end of the file"));
   CHECK_THAT(error_of(h + "1 2 3 4\n"), Contains("bad.ply:line 10") && Contains("expected the end of 'vertex' element 1") &&
                                            Contains("found '4'"));
   CHECK_THAT(error_of(h + "1 two 3\n"), Contains("bad.ply:line 10") && Contains("property 'y'") && Contains("found 'two'"));
-  CHECK_THAT(error_of(h + "1 2 3\n"), Contains("bad.ply:line 11") && Contains("expected 'face' element 1 of 1"));
+  CHECK_THAT(error_of(h + "1 2 3\n\n\n"), Contains("bad.ply:line 13") && Contains("expected 'face' element 1 of 1"));
   CHECK_THAT(error_of(h + "1 2 3\n\n3 0 0\n"), Contains("bad.ply:line 12") && Contains("'vertex_indices'"));
   CHECK_THAT(error_of(h + "1 2 3\n-1 0\n"), Contains("bad.ply:line 11") && Contains("negative"));
   CHECK_THAT(error_of(h + "1 2 3\n1.5 0\n"), Contains("bad.ply:line 11") && Contains("not an integer"));
@@ -127,7 +127,7 @@ TEST_CASE("PLY truncated and malformed binary bodies name the byte offset", "[cl
   f.put<std::int32_t>(0).put<std::int32_t>(1).put<std::int32_t>(7);
   CHECK_NOTHROW(tec::test::ply::read_string(f.s));
   const auto msg = tec::test::ply::parse_error([&] { tec::test::ply::read_mesh_string(f.s, "bad.ply"); });
-  CHECK_THAT(msg, Contains(at(header + 37)) && Contains("vertex index '7") && Contains("2 vertices"));
+  CHECK_THAT(msg, Contains(at(header + 37)) && Contains("vertex index 7 ") && Contains("2 vertices"));
 }
 
 TEST_CASE("PLY truncated binary file of unknown size fails at the byte where data ends", "[cloud][ply]") {

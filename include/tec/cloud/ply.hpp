@@ -111,20 +111,6 @@ struct PlyWriteOptions {
 
 namespace detail::ply {
 
-template <class Scalar>
-PointCloud<Scalar> to_cloud(Body<Scalar>& b) {
-  PointCloud<Scalar> c;
-  const auto n = static_cast<Index>(b.positions.size() / 3);
-  c.positions = Eigen::Map<const typename PointCloud<Scalar>::Positions>(b.positions.data(), 3, n);
-  if (b.has_normals) c.normals = Eigen::Map<const typename PointCloud<Scalar>::Positions>(b.normals.data(), 3, n);
-  if (b.has_colors) c.colors = Eigen::Map<const typename PointCloud<Scalar>::Colors>(b.colors.data(), 3, n);
-  if (b.has_alpha) c.alphas = Eigen::Map<const typename PointCloud<Scalar>::Alphas>(b.alphas.data(), 1, n);
-  for (std::size_t f = 0; f < b.fields.size(); ++f)
-    c.fields.push_back(typename PointCloud<Scalar>::Field{
-        b.field_names[f], Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>>(b.fields[f].data(), n)});
-  return c;
-}
-
 inline void fill_report(PlyReadReport* report, const Header& h, auto& body) {
   if (!report) return;
   report->format = h.format;
@@ -198,11 +184,11 @@ PointCloud<Scalar> read_ply(std::istream& in, const std::string& name, PlyReadRe
                             const PlyReadOptions& options = {}) {
   namespace d = detail::ply;
   const auto total = d::stream_size(in);
-  d::ByteSource src(in);
+  d::ByteSource src(in, total);
   const d::Header h = d::read_header(src, name, total);
   auto body = d::read_body<Scalar>(src, h, name, total, d::BodyOptions{options.read_extra_fields, false});
   d::fill_report(report, h, body);
-  return d::to_cloud(body);
+  return std::move(body.cloud);
 }
 
 /// Reads a point cloud from a PLY file.
@@ -223,12 +209,11 @@ template <RealScalar Scalar = double>
 TriangleMesh<Scalar> read_ply_mesh(std::istream& in, const std::string& name) {
   namespace d = detail::ply;
   const auto total = d::stream_size(in);
-  d::ByteSource src(in);
+  d::ByteSource src(in, total);
   const d::Header h = d::read_header(src, name, total);
   auto body = d::read_body<Scalar>(src, h, name, total, d::BodyOptions{false, true});
   TriangleMesh<Scalar> mesh;
-  const auto n = static_cast<Index>(body.positions.size() / 3);
-  mesh.vertices = Eigen::Map<const typename TriangleMesh<Scalar>::Vertices>(body.positions.data(), 3, n);
+  mesh.vertices = std::move(body.cloud.positions);
   std::vector<std::int32_t> faces;
   faces.reserve(body.triangles.size());
   for (std::size_t t = 0; t + 2 < body.triangles.size(); t += 3) {

@@ -132,8 +132,12 @@ inline double decode(Type t, const char* p, bool swap) noexcept {
 /// Buffered reads from a std::istream in large chunks, with the absolute byte offset.
 class ByteSource {
  public:
-  explicit ByteSource(std::istream& in, std::size_t chunk = std::size_t{1} << 20)
-      : in_(in), chunk_(chunk), buf_(chunk) {}
+  /// `size_hint`: the stream's size when known, so small inputs get a small buffer.
+  explicit ByteSource(std::istream& in, std::optional<std::uint64_t> size_hint = std::nullopt,
+                      std::size_t chunk = std::size_t{1} << 20)
+      : in_(in),
+        chunk_(size_hint ? static_cast<std::size_t>(std::clamp<std::uint64_t>(*size_hint + 1, 64, chunk)) : chunk),
+        buf_(chunk_) {}
 
   [[nodiscard]] std::size_t available() const noexcept { return end_ - pos_; }
   [[nodiscard]] const char* data() const noexcept { return buf_.data() + pos_; }
@@ -206,9 +210,9 @@ struct Element {
     return std::any_of(properties.begin(), properties.end(), [](const Property& p) { return p.is_list; });
   }
   /// Smallest size of one record in bytes (binary: fixed sizes + list counts; ascii: one
-  /// character per property).
+  /// character and one separator per property).
   [[nodiscard]] std::uint64_t min_record_bytes(bool ascii) const noexcept {
-    if (ascii) return properties.size();
+    if (ascii) return 2 * properties.size();  // a character and a separator per value
     std::uint64_t bytes = 0;
     for (const auto& p : properties) bytes += type_size(p.is_list ? p.count_type : p.type);
     return bytes;
@@ -390,7 +394,8 @@ inline Header read_header(ByteSource& src, const std::string& file, std::optiona
       const std::uint64_t min_bytes = e.min_record_bytes(ascii);
       if (min_bytes == 0 || e.count == 0) continue;
       const bool overflow = e.count > (std::numeric_limits<std::uint64_t>::max() - needed) / min_bytes;
-      if (overflow || needed + e.count * min_bytes > remaining)
+      // (+1: the last ascii value of the file needs no separator)
+      if (overflow || needed + e.count * min_bytes > remaining + (ascii ? 1 : 0))
         fail_line(file, e.header_line,
                   "element " + quote(e.name) + " declares " + std::to_string(e.count) +
                       " records of at least " + std::to_string(min_bytes) + " bytes each, but only " +

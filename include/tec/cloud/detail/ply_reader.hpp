@@ -4,6 +4,7 @@
 /// point cloud and, optionally, triangulated faces. Not a public interface.
 
 #include <tec/cloud/detail/ply_header.hpp>
+#include <tec/cloud/point_cloud.hpp>
 #include <tec/core/error.hpp>
 #include <tec/core/types.hpp>
 
@@ -18,6 +19,13 @@
 #include <vector>
 
 namespace tec::detail::ply {
+
+/// The shortest text of `v` ("-3", "1.5", "nan").
+inline std::string number_text(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof(buf), v);
+  return std::string(buf, res.ptr);
+}
 
 /// Reads values one at a time from the body; knows the encoding and the current place
 /// (line for ascii, byte offset for binary) for error messages.
@@ -39,6 +47,8 @@ class BodyReader {
   };
 
   [[nodiscard]] bool ascii() const noexcept { return ascii_; }
+  [[nodiscard]] bool swap() const noexcept { return swap_; }
+  [[nodiscard]] ByteSource& source() noexcept { return src_; }
 
   [[noreturn]] void fail(const std::string& msg) const {
     throw ParseError(file_, ascii_ ? "line " + std::to_string(line_) : "byte " + std::to_string(src_.offset()),
@@ -164,7 +174,7 @@ class BodyReader {
   std::uint64_t read_count(Type t, const Where& w) {
     const double v = read_value(t, w);
     if (!(v >= 0))
-      fail("list count " + std::to_string(static_cast<long long>(std::isfinite(v) ? v : -1)) + " of " +
+      fail("list count " + number_text(v) + " of " +
            describe(w) + " is negative or not a number; expected a count >= 0");
     if (v != std::floor(v) || v > type_max(t))
       fail("list count of " + describe(w) + " is not an integer that fits its type " + type_name(t));
@@ -237,17 +247,17 @@ enum class Role : std::uint8_t { skip, x, y, z, nx, ny, nz, red, green, blue, al
 inline std::uint8_t color_value(Type t, double v) noexcept {
   if (!is_integer(t)) v = std::isfinite(v) ? v * 255.0 : 0.0;
   else if (t == Type::uint16) v = v * (255.0 / 65535.0);
-  v = std::round(v);
-  return static_cast<std::uint8_t>(std::clamp(v, 0.0, 255.0));
+  if (!(v > 0)) return 0;  // also NaN
+  if (v >= 255) return 255;
+  return static_cast<std::uint8_t>(std::round(v));
 }
 
-/// Everything the body yields.
+/// Everything the body yields. The attributes live in `cloud`, whose matrices have
+/// `capacity` columns of which the first `kept` are filled (see grow/finish).
 template <class Scalar>
 struct Body {
-  std::vector<Scalar> positions, normals;   // 3 per kept point
-  std::vector<std::uint8_t> colors, alphas;  // 3 / 1 per kept point
-  std::vector<std::string> field_names;
-  std::vector<std::vector<Scalar>> fields;
+  PointCloud<Scalar> cloud;
+  Index kept = 0;
   bool has_normals = false, has_colors = false, has_alpha = false;
   std::uint64_t vertices_in_file = 0;
   std::uint64_t dropped = 0;
@@ -255,6 +265,26 @@ struct Body {
   // mesh only
   std::vector<std::int32_t> new_index;  // per vertex in the file: index in the cloud, or -1
   std::vector<std::int64_t> triangles;  // 3 per triangle, indices into the file's vertices
+
+  /// Makes room for `need` points (geometric growth).
+  void grow(Index need) {
+    const Index cap = cloud.positions.cols();
+    if (need <= cap) return;
+    resize(std::max(need, 2 * cap));
+  }
+  /// Trims the storage to the points kept.
+  void finish() {
+    if (cloud.positions.cols() != kept) resize(kept);
+  }
+
+ private:
+  void resize(Index cols) {
+    cloud.positions.conservativeResize(3, cols);
+    if (has_normals) cloud.normals.conservativeResize(3, cols);
+    if (has_colors) cloud.colors.conservativeResize(3, cols);
+    if (has_alpha) cloud.alphas.conservativeResize(1, cols);
+    for (auto& f : cloud.fields) f.values.conservativeResize(cols);
+  }
 };
 
 struct BodyOptions {
@@ -315,32 +345,95 @@ Body<Scalar> read_body(ByteSource& src, const Header& h, const std::string& file
     const Property& p = vertex->properties[i];
     if (opt.read_extra_fields && !p.is_list) {
       roles[i] = Role::field;
-      field_slot[i] = out.field_names.size();
-      out.field_names.push_back(p.name);
+      field_slot[i] = out.cloud.fields.size();
+      out.cloud.fields.push_back(typename PointCloud<Scalar>::Field{p.name, {}});
     } else {
       out.skipped_properties.push_back(p.name);
     }
   }
-  out.fields.resize(out.field_names.size());
   out.vertices_in_file = vertex->count;
   if (opt.faces && vertex->count > static_cast<std::uint64_t>(std::numeric_limits<std::int32_t>::max()))
     fail_line(file, vertex->header_line, "more vertices than a 32-bit face index can address");
 
-  // Memory grows with what is actually read, never with a claimed count alone.
-  const auto reserve = static_cast<std::size_t>(std::min<std::uint64_t>(vertex->count, std::uint64_t{1} << 20));
-  out.positions.reserve(3 * reserve);
-  if (out.has_normals) out.normals.reserve(3 * reserve);
-  if (out.has_colors) out.colors.reserve(3 * reserve);
-  if (out.has_alpha) out.alphas.reserve(reserve);
-  for (auto& f : out.fields) f.reserve(reserve);
-  if (opt.faces) out.new_index.reserve(reserve);
+  // With a known input size the count was checked against the bytes that follow the header
+  // (memory is then a small multiple of the file size); otherwise memory grows with what is
+  // actually read, never with a claimed count alone.
+  const std::uint64_t initial = total ? vertex->count : std::min<std::uint64_t>(vertex->count, std::uint64_t{1} << 20);
+  out.grow(static_cast<Index>(initial));
+  if (opt.faces) out.new_index.reserve(static_cast<std::size_t>(initial));
 
-  std::int32_t kept = 0;
   for (const Element& e : h.elements) {
     if (&e == vertex) {
       double v[11] = {};
-      std::vector<double> fv(out.fields.size());
-      for (std::uint64_t r = 0; r < e.count; ++r) {
+      std::vector<double> fv(out.cloud.fields.size());
+      auto& cl = out.cloud;
+      std::uint64_t r = 0;
+      if (!ascii && !e.has_lists()) {
+        // Fast path: fixed-size binary records, decoded straight from the buffer in batches
+        // of about 1 MiB. A short last batch falls through to the per-value loop below,
+        // which names the byte and the property where the data ends.
+        struct Op {
+          std::size_t offset;
+          Type type;
+          Role role;
+          std::size_t slot;
+        };
+        std::vector<Op> ops;
+        std::size_t rec = 0;
+        for (std::size_t i = 0; i < e.properties.size(); ++i) {
+          if (roles[i] != Role::skip) ops.push_back(Op{rec, e.properties[i].type, roles[i], field_slot[i]});
+          rec += type_size(e.properties[i].type);
+        }
+        const bool swap = in.swap();
+        ByteSource& bytes = in.source();
+        const std::uint64_t per_batch = std::max<std::uint64_t>(1, (std::uint64_t{1} << 20) / rec);
+        while (r < e.count) {
+          auto batch = static_cast<std::size_t>(std::min(e.count - r, per_batch));
+          if (!bytes.ensure(batch * rec)) {
+            batch = bytes.available() / rec;
+            if (batch == 0) break;
+          }
+          const char* base = bytes.data();
+          const Index k0 = out.kept;
+          out.grow(k0 + static_cast<Index>(batch));
+          Scalar* pos = cl.positions.data() + 3 * k0;
+          Scalar* nrm = out.has_normals ? cl.normals.data() + 3 * k0 : nullptr;
+          std::uint8_t* col = out.has_colors ? cl.colors.data() + 3 * k0 : nullptr;
+          std::uint8_t* alp = out.has_alpha ? cl.alphas.data() + k0 : nullptr;
+          std::size_t m = 0;
+          for (std::size_t b = 0; b < batch; ++b) {
+            const char* q = base + b * rec;
+            for (const Op& o : ops) {
+              const double value = decode(o.type, q + o.offset, swap);
+              if (o.role == Role::field) fv[o.slot] = value;
+              else if (o.role >= Role::red) v[static_cast<int>(o.role)] = color_value(o.type, value);
+              else v[static_cast<int>(o.role)] = value;
+            }
+            const Scalar x = static_cast<Scalar>(v[1]), y = static_cast<Scalar>(v[2]), z = static_cast<Scalar>(v[3]);
+            if (!(Eigen::numext::isfinite(x) && Eigen::numext::isfinite(y) && Eigen::numext::isfinite(z))) {
+              ++out.dropped;
+              if (opt.faces) out.new_index.push_back(-1);
+              continue;
+            }
+            if (opt.faces) out.new_index.push_back(static_cast<std::int32_t>(k0) + static_cast<std::int32_t>(m));
+            pos[3 * m] = x;
+            pos[3 * m + 1] = y;
+            pos[3 * m + 2] = z;
+            if (nrm)
+              for (int k = 0; k < 3; ++k) nrm[3 * m + static_cast<std::size_t>(k)] = static_cast<Scalar>(v[4 + k]);
+            if (col)
+              for (int k = 0; k < 3; ++k) col[3 * m + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(v[7 + k]);
+            if (alp) alp[m] = static_cast<std::uint8_t>(v[10]);
+            for (std::size_t f = 0; f < fv.size(); ++f)
+              cl.fields[f].values(k0 + static_cast<Index>(m)) = static_cast<Scalar>(fv[f]);
+            ++m;
+          }
+          out.kept = k0 + static_cast<Index>(m);
+          bytes.advance(batch * rec);
+          r += batch;
+        }
+      }
+      for (; r < e.count; ++r) {
         BodyReader::Where w{&e, r, nullptr};
         in.begin_record(w);
         for (std::size_t i = 0; i < e.properties.size(); ++i) {
@@ -367,17 +460,17 @@ Body<Scalar> read_body(ByteSource& src, const Header& h, const std::string& file
           if (opt.faces) out.new_index.push_back(-1);
           continue;
         }
-        if (opt.faces) out.new_index.push_back(kept);
-        ++kept;
-        out.positions.push_back(x);
-        out.positions.push_back(y);
-        out.positions.push_back(z);
+        const Index k = out.kept;
+        if (opt.faces) out.new_index.push_back(static_cast<std::int32_t>(k));
+        out.grow(k + 1);
+        cl.positions.col(k) << x, y, z;
         if (out.has_normals)
-          for (int k = 4; k <= 6; ++k) out.normals.push_back(static_cast<Scalar>(v[k]));
+          cl.normals.col(k) << static_cast<Scalar>(v[4]), static_cast<Scalar>(v[5]), static_cast<Scalar>(v[6]);
         if (out.has_colors)
-          for (int k = 7; k <= 9; ++k) out.colors.push_back(static_cast<std::uint8_t>(v[k]));
-        if (out.has_alpha) out.alphas.push_back(static_cast<std::uint8_t>(v[10]));
-        for (std::size_t f = 0; f < fv.size(); ++f) out.fields[f].push_back(static_cast<Scalar>(fv[f]));
+          cl.colors.col(k) << static_cast<std::uint8_t>(v[7]), static_cast<std::uint8_t>(v[8]), static_cast<std::uint8_t>(v[9]);
+        if (out.has_alpha) cl.alphas(k) = static_cast<std::uint8_t>(v[10]);
+        for (std::size_t f = 0; f < fv.size(); ++f) cl.fields[f].values(k) = static_cast<Scalar>(fv[f]);
+        ++out.kept;
       }
       continue;
     }
@@ -415,7 +508,7 @@ Body<Scalar> read_body(ByteSource& src, const Header& h, const std::string& file
         for (std::uint64_t k = 0; k < n; ++k) {
           const double value = in.read_value(p.type, w);
           if (!(value >= 0 && value < static_cast<double>(vertex->count) && value == std::floor(value)))
-            in.fail("vertex index " + quote(std::to_string(value)) + " of " + BodyReader::describe(w) +
+            in.fail("vertex index " + number_text(value) + " of " + BodyReader::describe(w) +
                     " is not one of the " + std::to_string(vertex->count) + " vertices");
           const auto idx = static_cast<std::int64_t>(value);
           if (k == 0) first = idx;
@@ -430,6 +523,7 @@ Body<Scalar> read_body(ByteSource& src, const Header& h, const std::string& file
       in.end_record(w);
     }
   }
+  out.finish();
   return out;
 }
 
