@@ -8,5 +8,6 @@
 #include <tec/cloud/ply.hpp>
 #include <tec/cloud/point_cloud.hpp>
 #include <tec/cloud/sampling.hpp>
+#include <tec/cloud/shapes.hpp>
 #include <tec/cloud/target.hpp>
 #include <tec/cloud/triangle_mesh.hpp>
