@@ -8,3 +8,6 @@
 #include <tec/cga/primitives.hpp>
 #include <tec/cga/twist.hpp>
 #include <tec/cga/motor.hpp>
+#include <tec/cga/motor_between_lines.hpp>
+#include <tec/cga/fit.hpp>
+#include <tec/cga/tangent_space.hpp>

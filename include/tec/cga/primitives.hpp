@@ -110,16 +110,22 @@ class PointPair : public Multivector<Scalar, sets::bivector> {
   [[nodiscard]] Scalar square() const { return scalar_product(*this, *this); }
   /// The two points {P, Q} of T = P ∧ Q in that order, normalised; precondition square() > 0
   /// (for square() ≤ 0 both returned points are the same, the pair's centre-like point).
-  /// P ∝ (T − √T²)(e∞⌋T), Q ∝ (T + √T²)(e∞⌋T).
+  /// P ∝ (T − √T²)(v⌋T), Q ∝ (T + √T²)(v⌋T) for any vector v with v·P ≠ 0 ≠ v·Q; v = e0 + e∞.
   [[nodiscard]] std::pair<Point<Scalar>, Point<Scalar>> split() const {
+    const auto [p, q] = split_unnormalized();
+    return {p.normalized(), q.normalized()};
+  }
+  /// The two points before normalisation (a point at infinity, such as the e∞ of a flat
+  /// point P ∧ e∞, has weight 0 and cannot be normalised).
+  [[nodiscard]] std::pair<Point<Scalar>, Point<Scalar>> split_unnormalized() const {
     using std::sqrt;
     const Scalar t2 = square();
     const Scalar s = t2 > Scalar(0) ? sqrt(t2) : Scalar(0);
-    const auto d = e_inf<Scalar>() | *this;  // P − Q for P ∧ Q of unit points
+    // v⌋T = (v·P) Q − (v·Q) P with v = e0 + e∞: v·X ≠ 0 for every finite point and for e∞,
+    // so this also splits a flat point P ∧ e∞ (e∞⌋T would lose P there).
+    const auto d = (e_zero<Scalar>() + e_inf<Scalar>()) | *this;
     const auto tp = product_restricted<sets::vector>(*this, d);
-    const Point<Scalar> p(tp - d * s);
-    const Point<Scalar> q(tp + d * s);
-    return {p.normalized(), q.normalized()};
+    return {Point<Scalar>(tp - d * s), Point<Scalar>(tp + d * s)};
   }
 };
 
