@@ -243,3 +243,14 @@ TEST_CASE("bunny_cloud reaches the paper's Table I sizes exactly") {
   CHECK(bunny.has_normals());
   CHECK_THROWS_AS(tec::bunny_cloud(TEC_DATA_DIR, 0), tec::InvalidArgument);
 }
+
+TEST_CASE("voxel_grid_to_count in float") {
+  tec::TriangleMeshd mesh = cube();
+  mesh.vertices = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix() * mesh.vertices;
+  const tec::TriangleMeshf meshf{mesh.vertices.cast<float>(), mesh.faces};
+  const tec::PointCloudf dense = tec::sample_surface(meshf, 100000, 4);
+  const auto result = tec::voxel_grid_to_count(dense, 1500);
+  CHECK(result.report.exact);
+  CHECK(result.cloud.size() == 1500);
+  CHECK(tec::voxel_grid(dense, result.report.leaf_size).size() == 1500);
+}

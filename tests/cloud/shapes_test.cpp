@@ -347,3 +347,19 @@ TEST_CASE("partial views of the bowl and cup see the inside from above, not the 
   CHECK(side.size() > 500);
   CHECK(side.size() < bowl.size() / 2);
 }
+
+TEST_CASE("the shapes and views work in float too") {
+  tec::CupParams<float> cp;
+  cp.outer_surface = true;
+  cp.handle = true;
+  const tec::PointCloudf cup = tec::cup_cloud(cp);
+  const tec::PointCloudd cupd = tec::cup_cloud<double>();
+  CHECK(cup.size() > cupd.size());  // the outside and the handle add points
+  tec::PartialViewOptions<float> opt;
+  opt.noise_sigma = 0.0f;
+  const tec::PointCloudf view = tec::partial_view(cup, Eigen::Vector3f(0.2f, -0.15f, 0.35f), opt);
+  CHECK(view.size() > 500);
+  CHECK(view.size() < cup.size());
+  CHECK(tec::bowl_cloud<float>().size() == tec::bowl_cloud<double>().size());
+  CHECK(tec::plate_cloud<float>().size() == tec::plate_cloud<double>().size());
+}

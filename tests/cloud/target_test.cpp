@@ -377,3 +377,14 @@ TEST_CASE("paint_target colours red over grey and pure_red reads it back") {
   CHECK(cloud.colors(0, 0) == 255);
   CHECK_THROWS_AS(tec::paint_target(cloud, Eigen::Vector2f(1, 1)), tec::InvalidArgument);
 }
+
+TEST_CASE("mask projections in float") {
+  tec::PointCloudf cloud;
+  cloud.positions.resize(3, 2);
+  cloud.positions << 0, 0, 0, 0, 1, -1;  // +z and -z from the centroid (the origin)
+  const Eigen::VectorXf p = tec::spherical_target(cloud, tec::x_mask(64, 64, 8.0));
+  CHECK(p(0) == Approx(1.0f));  // the X's centre on +z
+  CHECK(p(1) == 0.0f);           // -z: the seam, the middle of the X's right edge, dark
+  const Eigen::VectorXf q = tec::planar_target(cloud, tec::GreyImage(2, 2, 1.0f), tec::PlanarMapping<float>{});
+  CHECK(q(0) == Approx(1.0f));  // (0, 0, 1) projects to u = v = 0 of the default plane
+}
