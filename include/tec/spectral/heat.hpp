@@ -1,0 +1,352 @@
+#pragma once
+/// \file
+/// Heat integrators on a cloud: one diffusion step u ← H u of length δt for
+/// M ∂u/∂t = −L u (diffusivity 1, so δt has units length²). Two models of the
+/// `HeatIntegrator` concept (<tec/spectral/concepts.hpp>) and the coefficient-state form.
+///
+/// - `SpectralHeatIntegrator` (spectral acceleration, paper Eq. 19):
+///   u ← Φ diag(e^{−λ_k δt}) Φᵀ M u, with δt = α h² (Eq. 21, `diffusion_time_step`).
+///   Two passes over Φ per step (a = Φᵀ(M u), then u = Φ(e ⊙ a)): O(nP·nK).
+///   It is the exact heat flow e^{−δt M⁻¹L} applied to the M-orthogonal projection Πu of u
+///   onto span Φ: H u = e^{−δt M⁻¹L} Π u.
+///   Mass: 1ᵀ M H u = Σ_k (1ᵀMφ_k) e^{−λ_k δt} a_k; when φ_0 is constant (connected cloud,
+///   L·1 = 0) 1ᵀMφ_k = 0 for k ≥ 1 and the mass is kept up to the factor e^{−λ_0 δt} and
+///   the orthonormality error, i.e. to round-off. Maximum principle: since e^{−δt M⁻¹L}
+///   is positive when L's off-diagonals are ≤ 0, min Πu ≤ H u ≤ max Πu, hence
+///   min u − ‖u − Πu‖_∞ ≤ H u ≤ max u + ‖u − Πu‖_∞ (exact for u ∈ span Φ).
+/// - `ImplicitHeatIntegrator` (exact baseline of Figs. 4-5): (M + δt L) u⁺ = M u, one sparse
+///   Cholesky factorisation (SimplicialLLT, AMD ordering) at construction, two triangular
+///   solves per step. Mass: 1ᵀMu⁺ = 1ᵀMu exactly in exact arithmetic (L·1 = 0), to
+///   round-off here. Maximum principle: if L's off-diagonals are ≤ 0, M + δt L is an
+///   M-matrix, so min u ≤ u⁺ ≤ max u (to round-off).
+/// - `SpectralHeatState` (coefficient state, `../shared/notes/method.md` §2.4): the
+///   exploration's loop is `u ← H u; u ← u + s_t` (one diffusion step per tick, then the new
+///   source). Writing u_t = Φ c_t + r_t with r_t the sparse source added since the last step,
+///   H u_t = Φ e ⊙ (c_t + Φᵀ M r_t), so a step is
+///       c ← e ⊙ (c + Φᵀ M r),  r ← 0,
+///   which reads Φ only at the rows where r ≠ 0, and u_i = Φ_i c + r_i is evaluated at the
+///   points one needs (nK work each). It equals the two-pass loop up to Φᵀ M Φ = I (to
+///   round-off: the eigenbasis is re-orthonormalised). The full u is built on demand.
+///
+/// Per-step code allocates nothing and throws nothing (workspaces are allocated at
+/// construction; checked with EIGEN_RUNTIME_NO_MALLOC in tests). An integrator keeps a
+/// reference to its eigenbasis / matrices' data: they must outlive it.
+///
+/// \code
+/// tec::Eigenbasis<double> basis = tec::compute_eigenbasis(L, M, 100);
+/// const double dt = tec::diffusion_time_step(10.0, h);          // α = 10, Eq. 21
+/// tec::SpectralHeatIntegrator<double> heat(basis, dt);
+/// heat.step(u);                                                  // two-pass, Eq. 19
+/// tec::SpectralHeatState<double> state(heat);
+/// state.assign(p_hat);                                           // u_0
+/// for (int tick = 0; tick < 500; ++tick) {
+///   state.step();                                                // u ← H u
+///   state.add_source(index, value);                              // u ← u + s (sparse)
+///   double u_i = state.value(i);                                 // u at one point
+/// }
+/// \endcode
+
+#include <tec/core/error.hpp>
+#include <tec/core/types.hpp>
+#include <tec/spectral/concepts.hpp>
+#include <tec/spectral/detail/sparse_factor.hpp>
+#include <tec/spectral/eigenbasis.hpp>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+
+#include <cmath>
+#include <concepts>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace tec {
+
+/// δt = α h² (Eq. 21): α the dimensionless diffusion coefficient (paper: 1..100,
+/// recommended 10), h the mean point spacing. Throws InvalidArgument unless both are
+/// positive and finite.
+template <RealScalar Scalar>
+[[nodiscard]] Scalar diffusion_time_step(Scalar alpha, Scalar h) {
+  if (!(alpha > Scalar(0)) || !std::isfinite(static_cast<double>(alpha)))
+    throw InvalidArgument("diffusion_time_step: alpha = " + std::to_string(double(alpha)) +
+                          " must be positive and finite");
+  if (!(h > Scalar(0)) || !std::isfinite(static_cast<double>(h)))
+    throw InvalidArgument("diffusion_time_step: spacing h = " + std::to_string(double(h)) +
+                          " must be positive and finite");
+  return alpha * h * h;
+}
+
+namespace detail {
+template <class Scalar>
+void check_time_step(Scalar dt, const char* who) {
+  if (!(dt > Scalar(0)) || !std::isfinite(static_cast<double>(dt)))
+    throw InvalidArgument(std::string(who) + ": time step " + std::to_string(double(dt)) +
+                          " must be positive and finite");
+}
+}  // namespace detail
+
+/// Spectral acceleration (Eq. 19): u ← Φ diag(e^{−λδt}) Φᵀ M u. Model of HeatIntegrator.
+template <RealScalar Scalar_>
+class SpectralHeatIntegrator {
+ public:
+  using Scalar = Scalar_;
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+  using Basis = Eigenbasis<Scalar>;
+
+  /// Keeps a reference to `basis` (it must outlive the integrator). Throws InvalidArgument
+  /// for an empty basis or a time step that is not positive and finite.
+  SpectralHeatIntegrator(const Basis& basis, Scalar time_step) : basis_(&basis), dt_(time_step) {
+    detail::check_time_step(time_step, "SpectralHeatIntegrator");
+    if (basis.n_eigen() < 1 || basis.n_points() < 1)
+      throw InvalidArgument("SpectralHeatIntegrator: the eigenbasis is empty");
+    decay_ = (-basis.eigenvalues().array() * time_step).exp().matrix();
+    a_.resize(basis.n_eigen());
+    w_.resize(basis.n_points());
+    mass_phi_ = basis.phi().transpose() * basis.mass();
+  }
+
+  [[nodiscard]] Index size() const noexcept { return basis_->n_points(); }
+  [[nodiscard]] Index n_eigen() const noexcept { return basis_->n_eigen(); }
+  [[nodiscard]] Scalar time_step() const noexcept { return dt_; }
+  /// e^{−λ_k δt}, k = 0..nK−1.
+  [[nodiscard]] const Vector& decay() const noexcept { return decay_; }
+  /// Φᵀ M 1 (nK): the mass of each mode, 1ᵀMu = (ΦᵀM1)·a for u = Φa.
+  [[nodiscard]] const Vector& mode_mass() const noexcept { return mass_phi_; }
+  [[nodiscard]] const Basis& basis() const noexcept { return *basis_; }
+
+  /// u ← Φ diag(e^{−λδt}) Φᵀ M u, in place (two passes over Φ). No allocation.
+  void step(Eigen::Ref<Vector> u) noexcept {
+    eigen_assert(u.size() == size());
+    project(u, a_);
+    a_.array() *= decay_.array();
+    reconstruct(a_, u);
+  }
+
+  /// a = Φᵀ M u (nK spectral coefficients). No allocation.
+  void project(const Eigen::Ref<const Vector>& u, Eigen::Ref<Vector> a) noexcept {
+    eigen_assert(u.size() == size() && a.size() == n_eigen());
+    w_.array() = basis_->mass().array() * u.array();
+    a.noalias() = basis_->phi().transpose() * w_;
+  }
+
+  /// u = Φ a. No allocation.
+  void reconstruct(const Eigen::Ref<const Vector>& a, Eigen::Ref<Vector> u) const noexcept {
+    eigen_assert(u.size() == size() && a.size() == n_eigen());
+    u.noalias() = basis_->phi() * a;
+  }
+
+ private:
+  const Basis* basis_;
+  Scalar dt_;
+  Vector decay_, a_, w_, mass_phi_;
+};
+
+/// Exact implicit Euler: (M + δt L) u⁺ = M u, sparse Cholesky factored once. Model of
+/// HeatIntegrator; the baseline of Figs. 4-5.
+template <RealScalar Scalar_>
+class ImplicitHeatIntegrator {
+ public:
+  using Scalar = Scalar_;
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+  using Sparse = Eigen::SparseMatrix<Scalar>;
+
+  /// Factorises M + δt L. L: nP × nP symmetric PSD, M: nP positive. Throws InvalidArgument
+  /// for mismatched sizes, a non-positive mass or time step; NumericalError if the
+  /// factorisation fails (L not PSD, NaN/Inf).
+  ImplicitHeatIntegrator(const Sparse& L, const Vector& M, Scalar time_step) : mass_(M), dt_(time_step) {
+    detail::check_time_step(time_step, "ImplicitHeatIntegrator");
+    if (L.rows() != L.cols() || L.rows() != M.size())
+      throw InvalidArgument("ImplicitHeatIntegrator: L is " + std::to_string(L.rows()) + "x" +
+                            std::to_string(L.cols()) + ", M has " + std::to_string(M.size()) + " entries");
+    for (Index i = 0; i < M.size(); ++i)
+      if (!(M[i] > Scalar(0)) || !std::isfinite(static_cast<double>(M[i])))
+        throw InvalidArgument("ImplicitHeatIntegrator: mass M[" + std::to_string(i) + "] is not positive and finite");
+    Sparse A = time_step * L;
+    Sparse D(M.size(), M.size());
+    D.reserve(Eigen::VectorXi::Constant(M.size(), 1));
+    for (Index i = 0; i < M.size(); ++i) D.insert(i, i) = M[i];
+    A += D;
+    llt_.compute(A);
+    if (llt_.info() != Eigen::Success)
+      throw NumericalError("ImplicitHeatIntegrator: the Cholesky factorisation of M + dt L failed (L must be "
+                           "symmetric positive semi-definite and finite)");
+    w_.resize(M.size());
+    work_.resize(M.size());
+  }
+
+  /// From a Laplacian bundle with members `L` and `M` (e.g. `tec::LaplacianMatrices`).
+  template <class Matrices>
+    requires requires(const Matrices& m) {
+      { m.L } -> std::convertible_to<const Sparse&>;
+      { m.M } -> std::convertible_to<const Vector&>;
+    }
+  ImplicitHeatIntegrator(const Matrices& matrices, Scalar time_step)
+      : ImplicitHeatIntegrator(matrices.L, matrices.M, time_step) {}
+
+  [[nodiscard]] Index size() const noexcept { return mass_.size(); }
+  [[nodiscard]] Scalar time_step() const noexcept { return dt_; }
+  /// Non-zeros of the Cholesky factor (memory and per-step work).
+  [[nodiscard]] Index factor_nonzeros() const { return llt_.matrixL().nestedExpression().nonZeros(); }
+
+  /// u ← (M + δt L)⁻¹ M u, in place. No allocation.
+  void step(Eigen::Ref<Vector> u) noexcept {
+    eigen_assert(u.size() == size());
+    w_.array() = mass_.array() * u.array();
+    detail::factor_solve(llt_, work_.data(), w_.data(), u.data(), size());
+  }
+
+ private:
+  Vector mass_;
+  Scalar dt_;
+  Eigen::SimplicialLLT<Sparse, Eigen::Lower, Eigen::AMDOrdering<typename Sparse::StorageIndex>> llt_;
+  Vector w_, work_;
+};
+
+/// The coefficient-state form of the spectral loop `u ← H u; u ← u + s` (see the file
+/// comment): u = Φ c + r with c the smooth coefficients and r the sparse source added since
+/// the last step. Per tick it reads Φ only at the source's rows and at the points evaluated.
+///
+/// Invariants: `r` is zero outside the recorded support; the support has no duplicates.
+/// Not thread-safe for writes; const members may run concurrently.
+template <RealScalar Scalar_>
+class SpectralHeatState {
+ public:
+  using Scalar = Scalar_;
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+  using Integrator = SpectralHeatIntegrator<Scalar>;
+
+  /// u = 0. Keeps a reference to `integrator` (its decay factors and eigenbasis).
+  explicit SpectralHeatState(const Integrator& integrator)
+      : heat_(&integrator),
+        c_(Vector::Zero(integrator.n_eigen())),
+        r_(Vector::Zero(integrator.size())),
+        in_support_(static_cast<std::size_t>(integrator.size()), 0) {
+    support_.reserve(static_cast<std::size_t>(integrator.size()));
+  }
+
+  [[nodiscard]] Index size() const noexcept { return heat_->size(); }
+  [[nodiscard]] Index n_eigen() const noexcept { return heat_->n_eigen(); }
+  [[nodiscard]] Scalar time_step() const noexcept { return heat_->time_step(); }
+
+  /// u ← u0 exactly (c = 0, r = u0; the next step projects it). No allocation.
+  void assign(const Eigen::Ref<const Vector>& u0) noexcept {
+    eigen_assert(u0.size() == size());
+    clear_residual();
+    c_.setZero();
+    for (Index i = 0; i < u0.size(); ++i)
+      if (u0[i] != Scalar(0)) add_source(i, u0[i]);
+  }
+
+  /// u ← Φ a (a smooth field given by its coefficients). No allocation.
+  void assign_coefficients(const Eigen::Ref<const Vector>& a) noexcept {
+    eigen_assert(a.size() == n_eigen());
+    clear_residual();
+    c_ = a;
+  }
+
+  /// One diffusion step u ← H u: c ← e ⊙ (c + Φᵀ M r), r ← 0. O(nK · |support|). No allocation.
+  void step() noexcept {
+    const auto& phi = heat_->basis().phi();
+    const auto& mass = heat_->basis().mass();
+    for (const Index i : support_) {
+      c_.noalias() += (mass[i] * r_[i]) * phi.row(i).transpose();
+      r_[i] = Scalar(0);
+      in_support_[static_cast<std::size_t>(i)] = 0;
+    }
+    support_.clear();
+    c_.array() *= heat_->decay().array();
+  }
+
+  /// u_i ← u_i + value (the source term s of the loop). O(1). No allocation.
+  void add_source(Index i, Scalar value) noexcept {
+    eigen_assert(i >= 0 && i < size());
+    auto& flag = in_support_[static_cast<std::size_t>(i)];
+    if (!flag) {
+      flag = 1;
+      support_.push_back(i);  // capacity nP reserved: never reallocates
+    }
+    r_[i] += value;
+  }
+
+  /// u ← u + s for a dense source s (only its non-zeros are recorded). No allocation.
+  void add_source(const Eigen::Ref<const Vector>& s) noexcept {
+    eigen_assert(s.size() == size());
+    for (Index i = 0; i < s.size(); ++i)
+      if (s[i] != Scalar(0)) add_source(i, s[i]);
+  }
+
+  /// u_i = Φ_i c + r_i. O(nK).
+  [[nodiscard]] Scalar value(Index i) const noexcept {
+    eigen_assert(i >= 0 && i < size());
+    return heat_->basis().phi().row(i).dot(c_) + r_[i];
+  }
+
+  /// out_j = u at points[j]. O(nK · |points|). No allocation.
+  void evaluate(std::span<const Index> points, Eigen::Ref<Vector> out) const noexcept {
+    eigen_assert(out.size() == static_cast<Index>(points.size()));
+    const auto& phi = heat_->basis().phi();
+    for (std::size_t j = 0; j < points.size(); ++j) {
+      const Index i = points[j];
+      out[static_cast<Index>(j)] = phi.row(i).dot(c_) + r_[i];
+    }
+  }
+
+  /// The full field u = Φ c + r (one pass over Φ). No allocation.
+  void field(Eigen::Ref<Vector> u) const noexcept {
+    eigen_assert(u.size() == size());
+    u.noalias() = heat_->basis().phi() * c_;
+    for (const Index i : support_) u[i] += r_[i];
+  }
+
+  /// The spectral coefficients of u, a = Φᵀ M u = c + Φᵀ M r. O(nK · |support|).
+  void coefficients(Eigen::Ref<Vector> a) const noexcept {
+    eigen_assert(a.size() == n_eigen());
+    a = c_;
+    const auto& phi = heat_->basis().phi();
+    const auto& mass = heat_->basis().mass();
+    for (const Index i : support_) a.noalias() += (mass[i] * r_[i]) * phi.row(i).transpose();
+  }
+
+  /// Total heat 1ᵀ M u = (Φᵀ M 1)·c + Σ M_i r_i. O(nK + |support|).
+  [[nodiscard]] Scalar total_mass() const noexcept {
+    Scalar m = heat_->mode_mass().dot(c_);
+    for (const Index i : support_) m += heat_->basis().mass()[i] * r_[i];
+    return m;
+  }
+
+  /// c: the smooth part's coefficients.
+  [[nodiscard]] const Vector& smooth_coefficients() const noexcept { return c_; }
+  /// Points holding a source added since the last step (the rows the next step reads).
+  [[nodiscard]] std::span<const Index> source_support() const noexcept { return support_; }
+
+ private:
+  void clear_residual() noexcept {
+    for (const Index i : support_) {
+      r_[i] = Scalar(0);
+      in_support_[static_cast<std::size_t>(i)] = 0;
+    }
+    support_.clear();
+  }
+
+  const Integrator* heat_;
+  Vector c_, r_;
+  std::vector<Index> support_;
+  std::vector<std::uint8_t> in_support_;
+};
+
+static_assert(HeatIntegrator<SpectralHeatIntegrator<double>>);
+static_assert(HeatIntegrator<SpectralHeatIntegrator<float>>);
+static_assert(HeatIntegrator<ImplicitHeatIntegrator<double>>);
+static_assert(HeatIntegrator<ImplicitHeatIntegrator<float>>);
+
+using SpectralHeatIntegratord = SpectralHeatIntegrator<double>;
+using SpectralHeatIntegratorf = SpectralHeatIntegrator<float>;
+using ImplicitHeatIntegratord = ImplicitHeatIntegrator<double>;
+using ImplicitHeatIntegratorf = ImplicitHeatIntegrator<float>;
+using SpectralHeatStated = SpectralHeatState<double>;
+using SpectralHeatStatef = SpectralHeatState<float>;
+
+}  // namespace tec

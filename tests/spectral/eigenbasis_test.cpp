@@ -1,0 +1,211 @@
+// Eigenbasis: exact spectra of grid Laplacians (with multiplicities), a dense reference,
+// M-orthonormality and residuals, spectrum slicing with its inertia check, several
+// components, bad input and non-convergence.
+#include <tec/spectral/eigenbasis.hpp>
+
+#include "spectral/fem_grid.hpp"
+#include "support/approx.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <string>
+
+namespace {
+
+using tec::Index;
+using tec::test::grid_laplacian;
+using Dense = Eigen::MatrixXd;
+
+// Independent re-check of a basis: max |ΦᵀMΦ − I| and max relative residual
+// ‖Lφ − λMφ‖_{M⁻¹} / max(λ, λ_1).
+struct Check {
+  double orth = 0, residual = 0;
+};
+Check check(const Eigen::SparseMatrix<double>& L, const Eigen::VectorXd& M, const tec::Eigenbasisd& b) {
+  const Dense phi = b.phi();
+  Check c;
+  c.orth = (phi.transpose() * M.asDiagonal() * phi - Dense::Identity(b.n_eigen(), b.n_eigen())).cwiseAbs().maxCoeff();
+  const Dense R = L * phi - M.asDiagonal() * phi * b.eigenvalues().asDiagonal();
+  const double scale = std::max(1.0, b.eigenvalues()[std::min<Index>(1, b.n_eigen() - 1)]);
+  for (Index k = 0; k < b.n_eigen(); ++k) {
+    const double r = (R.col(k).array() / M.array().sqrt()).matrix().norm();
+    c.residual = std::max(c.residual, r / std::max(scale, b.eigenvalues()[k]));
+  }
+  return c;
+}
+
+double max_rel_eig_error(const tec::Eigenbasisd& b, const Eigen::VectorXd& exact) {
+  double e = 0;
+  for (Index k = 0; k < b.n_eigen(); ++k)
+    e = std::max(e, std::abs(b.eigenvalues()[k] - exact[k]) / std::max(1.0, exact[k]));
+  return e;
+}
+
+// ‖P_a − P_b‖ for the M-orthogonal projectors onto two bases' spans (in the M^{1/2} frame).
+double subspace_distance(const tec::Eigenbasisd& a, const tec::Eigenbasisd& b) {
+  const Eigen::VectorXd s = a.mass().cwiseSqrt();
+  const Dense ya = s.asDiagonal() * Dense(a.phi()), yb = s.asDiagonal() * Dense(b.phi());
+  return (ya * ya.transpose() - yb * yb.transpose()).cwiseAbs().maxCoeff();
+}
+
+}  // namespace
+
+TEST_CASE("single shift: exact eigenvalues of a rectangle grid, M-orthonormal, small residuals") {
+  const auto g = grid_laplacian<double>(40, 25, 1.0, 0.6);
+  tec::EigenbasisOptions o;
+  o.method = tec::EigenMethod::single_shift;
+  const auto b = tec::compute_eigenbasis(g.L, g.M, 30, o);
+  REQUIRE(b.n_eigen() == 30);
+  REQUIRE(b.n_points() == 1000);
+  CHECK(b.info().method == tec::EigenMethod::single_shift);
+  CHECK(max_rel_eig_error(b, g.exact) < 1e-10);
+  const Check c = check(g.L, g.M, b);
+  CHECK(c.orth < 1e-13);
+  CHECK(c.residual < 3e-8);
+  CHECK(b.info().orthonormality < 1e-13);
+  CHECK(b.info().max_residual < 1e-10);
+  CHECK(b.info().max_residual > 0);
+  // φ_0 is the constant 1/√area; λ ascending; the continuum limit π²(m²/a² + n²/b²).
+  const double c0 = 1 / std::sqrt(g.M.sum());
+  CHECK(std::abs(std::abs(b.phi().col(0).maxCoeff()) - c0) < 1e-9 * c0);
+  CHECK(std::abs(b.phi().col(0).maxCoeff() - b.phi().col(0).minCoeff()) < 1e-9 * c0);
+  CHECK(std::abs(b.eigenvalues()[1] - M_PI * M_PI) < 0.01 * M_PI * M_PI);
+  for (Index k = 1; k < 30; ++k) CHECK(b.eigenvalues()[k - 1] <= b.eigenvalues()[k]);
+}
+
+TEST_CASE("single shift agrees with a dense generalized eigensolver") {
+  const auto g = grid_laplacian<double>(20, 15, 1.3, 1.0);
+  const Dense Ld = Dense(g.L);
+  Eigen::GeneralizedSelfAdjointEigenSolver<Dense> dense(Ld, Dense(g.M.asDiagonal()));
+  REQUIRE(dense.info() == Eigen::Success);
+  const auto b = tec::compute_eigenbasis(g.L, g.M, 40);
+  CHECK(max_rel_eig_error(b, dense.eigenvalues()) < 1e-10);
+  CHECK(max_rel_eig_error(b, g.exact) < 1e-10);
+}
+
+TEST_CASE("spectrum slicing on a square (double eigenvalues): complete, verified by inertia") {
+  const auto g = grid_laplacian<double>(36, 36);
+  // nK at a spectral gap so that the subspace is well defined.
+  Index nK = 120;
+  while (g.exact[nK] - g.exact[nK - 1] < 1e-6 * g.exact[nK]) ++nK;
+  tec::EigenbasisOptions o;
+  o.method = tec::EigenMethod::sliced;
+  o.slice_size = 30;
+  o.threads = 2;
+  const auto s = tec::compute_eigenbasis(g.L, g.M, nK, o);
+  INFO("fallback: " << s.info().fallback_reason);
+  REQUIRE(s.info().method == tec::EigenMethod::sliced);
+  CHECK(s.info().fallback_reason.empty());
+  CHECK(s.info().slices >= 4);
+  CHECK(s.info().inertia_count >= nK);
+  CHECK(max_rel_eig_error(s, g.exact) < 1e-10);
+  const Check c = check(g.L, g.M, s);
+  CHECK(c.orth < 1e-13);
+  CHECK(c.residual < 3e-8);
+
+  o.method = tec::EigenMethod::single_shift;
+  const auto one = tec::compute_eigenbasis(g.L, g.M, nK, o);
+  CHECK(subspace_distance(s, one) < 1e-8);
+}
+
+TEST_CASE("slicing is complete for several slice sizes and thread counts") {
+  const auto g = grid_laplacian<double>(50, 31, 1.0, 0.7);
+  for (Index slice : {20, 35, 64}) {
+    for (int threads : {1, 2}) {
+      tec::EigenbasisOptions o;
+      o.method = tec::EigenMethod::sliced;
+      o.slice_size = slice;
+      o.threads = threads;
+      const auto s = tec::compute_eigenbasis(g.L, g.M, 130, o);
+      INFO("slice " << slice << " threads " << threads << " fallback: " << s.info().fallback_reason);
+      CHECK(s.info().method == tec::EigenMethod::sliced);
+      CHECK(max_rel_eig_error(s, g.exact) < 1e-10);
+      CHECK(check(g.L, g.M, s).orth < 1e-13);
+    }
+  }
+}
+
+TEST_CASE("automatic method: single below 2 slices, sliced above") {
+  const auto g = grid_laplacian<double>(30, 30);
+  CHECK(tec::compute_eigenbasis(g.L, g.M, 20).info().method == tec::EigenMethod::single_shift);
+  tec::EigenbasisOptions o;
+  o.slice_size = 10;
+  const auto b = tec::compute_eigenbasis(g.L, g.M, 40, o);
+  CHECK(b.info().method == tec::EigenMethod::sliced);
+  CHECK(max_rel_eig_error(b, g.exact) < 1e-10);
+}
+
+TEST_CASE("two components give two zero eigenvalues, each constant on one component") {
+  const auto g = tec::test::two_components(grid_laplacian<double>(15, 12));
+  for (auto method : {tec::EigenMethod::single_shift, tec::EigenMethod::sliced}) {
+    tec::EigenbasisOptions o;
+    o.method = method;
+    o.slice_size = 8;
+    const auto b = tec::compute_eigenbasis(g.L, g.M, 24, o);
+    CHECK(std::abs(b.eigenvalues()[0]) < 1e-9);
+    CHECK(std::abs(b.eigenvalues()[1]) < 1e-9);
+    CHECK(b.eigenvalues()[2] > 1.0);
+    CHECK(max_rel_eig_error(b, g.exact) < 1e-9);
+    CHECK(check(g.L, g.M, b).orth < 1e-13);
+  }
+}
+
+TEST_CASE("float instantiation") {
+  const auto g = grid_laplacian<float>(20, 20);
+  const auto b = tec::compute_eigenbasis(g.L, g.M, 12);
+  REQUIRE(b.n_eigen() == 12);
+  for (Index k = 1; k < 12; ++k) CHECK(std::abs(b.eigenvalues()[k] - g.exact[k]) < 2e-3f * g.exact[k]);
+  const Eigen::MatrixXf phi = b.phi();
+  CHECK((phi.transpose() * g.M.asDiagonal() * phi - Eigen::MatrixXf::Identity(12, 12)).cwiseAbs().maxCoeff() < 1e-3f);
+}
+
+TEST_CASE("bad arguments are InvalidArgument, naming the problem") {
+  const auto g = grid_laplacian<double>(10, 10);
+  CHECK_THROWS_AS(tec::compute_eigenbasis(g.L, g.M, 0), tec::InvalidArgument);
+  CHECK_THROWS_AS(tec::compute_eigenbasis(g.L, g.M, 100), tec::InvalidArgument);
+  CHECK_THROWS_WITH(tec::compute_eigenbasis(g.L, g.M, 100), Catch::Contains("nK = 100"));
+  Eigen::VectorXd bad = g.M;
+  bad[7] = -1;
+  CHECK_THROWS_WITH(tec::compute_eigenbasis(g.L, bad, 5), Catch::Contains("M[7]"));
+  CHECK_THROWS_AS(tec::compute_eigenbasis(g.L, Eigen::VectorXd(g.M.head(50)), 5), tec::InvalidArgument);
+  Eigen::SparseMatrix<double> asym = g.L;
+  asym.coeffRef(0, 1) += 0.5;
+  CHECK_THROWS_WITH(tec::compute_eigenbasis(asym, g.M, 5), Catch::Contains("not symmetric"));
+  Eigen::SparseMatrix<double> nan = g.L;
+  nan.coeffRef(3, 3) = NAN;
+  CHECK_THROWS_AS(tec::compute_eigenbasis(nan, g.M, 5), tec::InvalidArgument);
+  CHECK_THROWS_AS(tec::Eigenbasisd(tec::Eigenbasisd::Matrix::Zero(4, 2), Eigen::Vector2d(2, 1), Eigen::Vector4d::Ones()),
+                  tec::InvalidArgument);
+}
+
+TEST_CASE("non-convergence is a NumericalError that says what to change") {
+  const auto g = grid_laplacian<double>(30, 30);
+  tec::EigenbasisOptions o;
+  o.method = tec::EigenMethod::single_shift;
+  o.max_iterations = 1;
+  o.ncv = 41;
+  o.tolerance = 1e-14;
+  CHECK_THROWS_AS(tec::compute_eigenbasis(g.L, g.M, 40, o), tec::NumericalError);
+  CHECK_THROWS_WITH(tec::compute_eigenbasis(g.L, g.M, 40, o), Catch::Contains("max_iterations") &&
+                                                                  Catch::Contains("connectivity"));
+}
+
+TEST_CASE("verify_eigenpairs rejects pairs that are not eigenpairs") {
+  const auto g = grid_laplacian<double>(12, 12);
+  const auto b = tec::compute_eigenbasis(g.L, g.M, 6);
+  Dense v = b.phi();
+  Eigen::VectorXd lam = b.eigenvalues();
+  v.col(3) += 1e-3 * v.col(4);  // no longer an eigenvector (and not orthonormal)
+  CHECK_THROWS_AS(tec::verify_eigenpairs<double>(g.L, g.M, lam, v), tec::NumericalError);
+  // Duplicate vectors are linearly dependent.
+  v = b.phi();
+  v.col(2) = v.col(1);
+  lam[2] = lam[1];
+  CHECK_THROWS_WITH(tec::verify_eigenpairs<double>(g.L, g.M, lam, v), Catch::Contains("linearly independent"));
+  // Exact pairs pass and stay put.
+  const auto again = tec::verify_eigenpairs<double>(g.L, g.M, b.eigenvalues(), Dense(b.phi()));
+  CHECK_THAT(Dense(again.phi()), tec::test::IsClose(Dense(b.phi()), 1e-12));
+}
