@@ -211,6 +211,41 @@ TEMPLATE_TEST_CASE("KdTree keeps the smallest indices among tied distances", "[c
     }
 }
 
+TEMPLATE_TEST_CASE("KdTree exact on a deep tree over a lattice with inexact spacing", "[cloud][kdtree]", float,
+                   double) {
+  using S = TestType;
+  // 40^3 lattice, spacing 0.1 (not representable: ties come out of rounding), leaf size 1, so
+  // the tree is ~16 levels deep and nanoflann's incremental bounds round many times.
+  const auto p = grid_cloud<S>(40, S(0.1), 1, 7);
+  const tec::KdTree<S> tree(p, 1);
+  tec::Neighbors<S> nb;
+  std::mt19937 rng(99);
+  std::uniform_int_distribution<int> cell(0, 39);
+  for (int t = 0; t < 30; ++t) {
+    Eigen::Matrix<S, 3, 1> q(static_cast<S>(cell(rng)) * S(0.1), static_cast<S>(cell(rng)) * S(0.1),
+                             static_cast<S>(cell(rng)) * S(0.1));
+    if (t % 2) q += Eigen::Matrix<S, 3, 1>::Constant(S(0.05));  // cell centre
+    const auto all = brute_sorted(p, q);  // once per query: 64k points
+    for (Index k : {Index(7), Index(19), Index(33)}) {
+      INFO("q " << q.transpose() << " k " << k);
+      tree.knn(q, k, nb);
+      REQUIRE(same(nb, std::vector<Hit<S>>(all.begin(), all.begin() + k)));
+    }
+    for (S r : {S(0.1), S(0.2)}) {
+      INFO("q " << q.transpose() << " r " << r);
+      std::vector<Hit<S>> in;
+      for (const auto& h : all)
+        if (h.d2 <= r * r) in.push_back(h);
+      REQUIRE(!in.empty());  // at least q's own lattice point (or the cell's corners at r = 0.2)
+      tree.radius(q, r, 1000, nb);
+      REQUIRE(same(nb, in));
+      const auto cap = std::min<std::size_t>(in.size(), 5);
+      tree.radius(q, r, static_cast<Index>(cap), nb);
+      REQUIRE(same(nb, std::vector<Hit<S>>(in.begin(), in.begin() + static_cast<std::ptrdiff_t>(cap))));
+    }
+  }
+}
+
 TEMPLATE_TEST_CASE("KdTree boundary cases: r = 0, duplicates, far queries, k > n", "[cloud][kdtree]", float, double) {
   using S = TestType;
   Positions<S> p(3, 6);

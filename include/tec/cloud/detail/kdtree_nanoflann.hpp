@@ -92,9 +92,13 @@ struct Candidate {
 ///
 /// nanoflann rejects a point before calling addPoint() unless its distance is *strictly*
 /// below worstDist(), and prunes a subtree unless its (rounded) lower bound is <=
-/// worstDist(). worstDist() therefore returns the current limit inflated by a few ulps, so
-/// that tied points and points exactly on the radius reach addPoint(), which applies the
-/// exact inclusive rule.
+/// worstDist(). worstDist() therefore returns the current limit inflated by 128 ulps
+/// (relative) plus the smallest normal number, so that tied points and points exactly on the
+/// radius reach addPoint(), which applies the exact inclusive rule. nanoflann updates a
+/// subtree's lower bound incrementally (two roundings per tree level, so about 2·depth ulps
+/// of error, depth ~ log2(n / leaf) < 40); 128 ulps covers that with room, and costs nothing
+/// measurable (only subtrees within 1e-14 (double) / 8e-6 (float) of the bound are visited
+/// in addition).
 template <class Scalar>
 class BoundedCollector {
  public:
@@ -163,7 +167,7 @@ class BoundedCollector {
 
   static Scalar inflate(Scalar w) noexcept {
     if (!(w < std::numeric_limits<Scalar>::max())) return w;  // +inf stays +inf
-    return w + w * (Scalar(16) * std::numeric_limits<Scalar>::epsilon()) +
+    return w + w * (Scalar(128) * std::numeric_limits<Scalar>::epsilon()) +
            std::numeric_limits<Scalar>::min();
   }
 
