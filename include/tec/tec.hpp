@@ -6,3 +6,4 @@
 #include <tec/cloud/cloud.hpp>
 #include <tec/spectral/spectral.hpp>
 #include <tec/cga/cga.hpp>
+#include <tec/robot/robot.hpp>
