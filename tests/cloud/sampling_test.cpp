@@ -59,7 +59,7 @@ bool in_triangle_2d(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Ei
 
 }  // namespace
 
-TEST_CASE("Random is deterministic, uniform in [0, 1), normal with unit variance") {
+TEST_CASE("Random is deterministic, uniform on 0..1, normal with unit variance") {
   tec::Random a(42), b(42), c(43);
   for (int i = 0; i < 100; ++i) {
     const auto x = a.next();
