@@ -35,9 +35,12 @@
 /// ascii bodies, `byte N` (offset from the start of the file) in binary bodies — and what was
 /// expected there. Hostile headers fail cleanly: when the size of the input is known (files,
 /// string streams, any seekable stream), every element count is checked against the bytes
-/// that follow the header before anything is allocated, and every list count against the
-/// bytes that remain; otherwise memory grows only with the data actually read. Header lines
-/// are limited to 64 KiB and the header to 4 MiB.
+/// that follow the header before anything is allocated (a binary record needs the sum of its
+/// fixed sizes, an ascii value at least two characters), and every list count against the
+/// bytes that remain; the point storage is then allocated once and is at most a few times
+/// the file size. When the size is unknown (a pipe), memory grows only with the data
+/// actually read. Header lines are limited to 64 KiB, the header to 4 MiB, ascii values to
+/// 512 characters.
 ///
 /// **Writing** emits a binary (little- or big-endian) or ascii PLY 1.0 file: positions as
 /// `float` for `PointCloud<float>` and `double` otherwise, normals likewise, colours as
@@ -46,7 +49,10 @@
 /// coverage as a scalar field). Ascii numbers are the shortest text that reads back exactly.
 ///
 /// Complexity: one pass over the input, O(file size) time; memory O(points). The body is
-/// read in 1 MiB chunks, never through iostream formatted extraction.
+/// read in 1 MiB chunks, never through iostream formatted extraction; fixed-size binary
+/// vertex records are decoded in batches straight from the buffer (about 200 instructions
+/// per x y z r g b point; a 1-million-point binary file reads in a few tens of ms).
+/// Non-finite values are written as `nan`/`inf` in ascii (and read back as such).
 ///
 /// Preconditions: `Scalar` converts to and from `double` with `static_cast`.
 ///

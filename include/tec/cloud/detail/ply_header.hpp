@@ -115,6 +115,9 @@ inline T load(const char* p, bool swap) noexcept {
 }
 
 /// The value of type `t` stored at `p`, as a double (exact for every PLY type).
+#if defined(__GNUC__)
+[[gnu::always_inline]]
+#endif
 inline double decode(Type t, const char* p, bool swap) noexcept {
   switch (t) {
     case Type::int8: return load<std::int8_t>(p, false);

@@ -245,11 +245,12 @@ enum class Role : std::uint8_t { skip, x, y, z, nx, ny, nz, red, green, blue, al
 /// A colour value of PLY type `t` in 0..255: 8-bit integers as they are, 16-bit unsigned
 /// scaled by 255/65535, other integers clamped, floating-point values taken as 0..1.
 inline std::uint8_t color_value(Type t, double v) noexcept {
+  if (t == Type::uint8) return static_cast<std::uint8_t>(v);  // exact, 0..255
   if (!is_integer(t)) v = std::isfinite(v) ? v * 255.0 : 0.0;
   else if (t == Type::uint16) v = v * (255.0 / 65535.0);
   if (!(v > 0)) return 0;  // also NaN
   if (v >= 255) return 255;
-  return static_cast<std::uint8_t>(std::round(v));
+  return static_cast<std::uint8_t>(v + 0.5);  // round half up (v > 0)
 }
 
 /// Everything the body yields. The attributes live in `cloud`, whose matrices have
