@@ -248,6 +248,43 @@ TEST_CASE("coefficient state equals the two-pass loop u <- H u; u <- u + s over 
   CHECK(worst > 0);  // the two forms really are computed differently
 }
 
+TEST_CASE("coefficient state with a persistent source tracked per changed point equals the two-pass loop") {
+  Fixture f(30, 26, 100);
+  const Index n = f.g.L.rows();
+  tec::SpectralHeatIntegratord heat(f.basis, tec::diffusion_time_step(10.0, 1.0 / 29));
+  tec::SpectralHeatStated state(heat);
+  const Vec u0 = random_positive(n, 9) / n;
+  Vec u = u0, s = Vec::Zero(n);
+  state.assign(u0);
+  std::mt19937 rng(17);
+  std::uniform_int_distribution<Index> pick(0, n - 1);
+  std::uniform_real_distribution<double> value(0.0, 1.0 / n);
+  Vec field(n);
+  double worst = 0;
+  for (int t = 0; t < 400; ++t) {
+    heat.step(u);
+    state.step();
+    for (int k = 0; k < 30; ++k) {  // the source changes under a "footprint"; sometimes to 0
+      const Index i = pick(rng);
+      s[i] = (k % 4 == 0) ? 0.0 : value(rng);
+      state.set_source(i, s[i]);
+    }
+    u += s;
+    const Index probe = pick(rng);
+    CHECK(state.source(probe) == s[probe]);
+    if (t % 20 == 0 || t == 399) {
+      state.field(field);
+      worst = std::max(worst, (field - u).cwiseAbs().maxCoeff() / u.cwiseAbs().maxCoeff());
+      CHECK(std::abs(state.total_mass() - f.g.M.dot(u)) < 1e-12 * f.g.M.dot(u));
+      const Index i = pick(rng);
+      CHECK(std::abs(state.value(i) - u[i]) < 1e-12 * u.cwiseAbs().maxCoeff());
+    }
+  }
+  INFO("worst " << worst);
+  CHECK(worst < 1e-12);
+  CHECK(worst > 0);
+}
+
 TEST_CASE("coefficient state: assign_coefficients, sources on one point, support bookkeeping") {
   Fixture f(12, 12, 20);
   tec::SpectralHeatIntegratord heat(f.basis, 1e-3);
@@ -289,6 +326,7 @@ TEST_CASE("no allocation per step (EIGEN_RUNTIME_NO_MALLOC and operator new)") {
     implicit.step(v);
     state.step();
     for (Index i = 0; i < 40; ++i) state.add_source((i * 37 + t) % n, 1e-3);
+    for (Index i = 0; i < 30; ++i) state.set_source((i * 53 + 7 * t) % n, 1e-3 * double(t % 3));
     state.evaluate(pts, out);
     (void)state.value(3);
   }

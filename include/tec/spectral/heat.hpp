@@ -27,6 +27,10 @@
 ///   which reads Φ only at the rows where r ≠ 0, and u_i = Φ_i c + r_i is evaluated at the
 ///   points one needs (nK work each). It equals the two-pass loop up to Φᵀ M Φ = I (to
 ///   round-off: the eigenbasis is re-orthonormalised). The full u is built on demand.
+///   A source that is added again after every step and changes at few points per tick (the
+///   exploration's s = max(p̂ − ĉ, 0)², which only changes under the agents' footprints) is
+///   kept as a persistent source S with its coefficients b = Φᵀ M S updated per changed
+///   point (`set_source`, O(nK)): u = Φ c + r + S, and a step is c ← e ⊙ (c + Φᵀ M r + b).
 ///
 /// Per-step code allocates nothing and throws nothing (workspaces are allocated at
 /// construction; checked with EIGEN_RUNTIME_NO_MALLOC in tests). An integrator keeps a
@@ -209,6 +213,12 @@ class ImplicitHeatIntegrator {
 /// comment): u = Φ c + r with c the smooth coefficients and r the sparse source added since
 /// the last step. Per tick it reads Φ only at the source's rows and at the points evaluated.
 ///
+/// State: u = Φ c + r + S, with r the one-shot source added since the last step
+/// (`add_source`, consumed by `step`) and S the persistent source (`set_source`, re-added
+/// after every step; b = Φ^T M S kept up to date). One tick of the loop
+/// `u ← H u; u ← u + s_t` is `step()` followed by `set_source(i, s_t[i])` at the points where
+/// s changed (or `add_source` of the whole s_t if it is not tracked).
+///
 /// Invariants: `r` is zero outside the recorded support; the support has no duplicates.
 /// Not thread-safe for writes; const members may run concurrently.
 template <RealScalar Scalar_>
@@ -223,6 +233,8 @@ class SpectralHeatState {
       : heat_(&integrator),
         c_(Vector::Zero(integrator.n_eigen())),
         r_(Vector::Zero(integrator.size())),
+        source_(Vector::Zero(integrator.size())),
+        b_(Vector::Zero(integrator.n_eigen())),
         in_support_(static_cast<std::size_t>(integrator.size()), 0) {
     support_.reserve(static_cast<std::size_t>(integrator.size()));
   }
@@ -231,24 +243,28 @@ class SpectralHeatState {
   [[nodiscard]] Index n_eigen() const noexcept { return heat_->n_eigen(); }
   [[nodiscard]] Scalar time_step() const noexcept { return heat_->time_step(); }
 
-  /// u ← u0 exactly (c = 0, r = u0; the next step projects it). No allocation.
+  /// u ← u0 exactly (c = 0, r = u0, S = 0; the next step projects it). No allocation.
   void assign(const Eigen::Ref<const Vector>& u0) noexcept {
     eigen_assert(u0.size() == size());
     clear_residual();
+    clear_source();
     c_.setZero();
     for (Index i = 0; i < u0.size(); ++i)
       if (u0[i] != Scalar(0)) add_source(i, u0[i]);
   }
 
-  /// u ← Φ a (a smooth field given by its coefficients). No allocation.
+  /// u ← Φ a (a smooth field given by its coefficients; S = 0). No allocation.
   void assign_coefficients(const Eigen::Ref<const Vector>& a) noexcept {
     eigen_assert(a.size() == n_eigen());
     clear_residual();
+    clear_source();
     c_ = a;
   }
 
-  /// One diffusion step u ← H u: c ← e ⊙ (c + Φᵀ M r), r ← 0. O(nK · |support|). No allocation.
+  /// One diffusion step u ← H u, then the persistent source is added again:
+  /// c ← e ⊙ (c + Φᵀ M r + b), r ← 0. O(nK · (1 + |support|)). No allocation.
   void step() noexcept {
+    c_ += b_;
     const auto& phi = heat_->basis().phi();
     const auto& mass = heat_->basis().mass();
     for (const Index i : support_) {
@@ -271,6 +287,25 @@ class SpectralHeatState {
     r_[i] += value;
   }
 
+  /// Sets the persistent source at point i: u_i changes by value − S_i now, and S is added
+  /// again after every step. O(nK) (b ← b + M_i (value − S_i) Φ_iᵀ). No allocation.
+  void set_source(Index i, Scalar value) noexcept {
+    eigen_assert(i >= 0 && i < size());
+    const Scalar delta = value - source_[i];
+    if (delta == Scalar(0)) return;
+    b_.noalias() += (heat_->basis().mass()[i] * delta) * heat_->basis().phi().row(i).transpose();
+    source_[i] = value;
+  }
+
+  /// The persistent source S_i.
+  [[nodiscard]] Scalar source(Index i) const noexcept { return source_[i]; }
+
+  /// S ← 0 (u loses S now). O(nP). No allocation.
+  void clear_source() noexcept {
+    source_.setZero();
+    b_.setZero();
+  }
+
   /// u ← u + s for a dense source s (only its non-zeros are recorded). No allocation.
   void add_source(const Eigen::Ref<const Vector>& s) noexcept {
     eigen_assert(s.size() == size());
@@ -278,10 +313,10 @@ class SpectralHeatState {
       if (s[i] != Scalar(0)) add_source(i, s[i]);
   }
 
-  /// u_i = Φ_i c + r_i. O(nK).
+  /// u_i = Φ_i c + r_i + S_i. O(nK).
   [[nodiscard]] Scalar value(Index i) const noexcept {
     eigen_assert(i >= 0 && i < size());
-    return heat_->basis().phi().row(i).dot(c_) + r_[i];
+    return heat_->basis().phi().row(i).dot(c_) + (r_[i] + source_[i]);
   }
 
   /// out_j = u at points[j]. O(nK · |points|). No allocation.
@@ -290,29 +325,30 @@ class SpectralHeatState {
     const auto& phi = heat_->basis().phi();
     for (std::size_t j = 0; j < points.size(); ++j) {
       const Index i = points[j];
-      out[static_cast<Index>(j)] = phi.row(i).dot(c_) + r_[i];
+      out[static_cast<Index>(j)] = phi.row(i).dot(c_) + (r_[i] + source_[i]);
     }
   }
 
-  /// The full field u = Φ c + r (one pass over Φ). No allocation.
+  /// The full field u = Φ c + r + S (one pass over Φ). No allocation.
   void field(Eigen::Ref<Vector> u) const noexcept {
     eigen_assert(u.size() == size());
     u.noalias() = heat_->basis().phi() * c_;
+    u += source_;
     for (const Index i : support_) u[i] += r_[i];
   }
 
-  /// The spectral coefficients of u, a = Φᵀ M u = c + Φᵀ M r. O(nK · |support|).
+  /// The spectral coefficients of u, a = Φᵀ M u = c + Φᵀ M r + b. O(nK · |support|).
   void coefficients(Eigen::Ref<Vector> a) const noexcept {
     eigen_assert(a.size() == n_eigen());
-    a = c_;
+    a = c_ + b_;
     const auto& phi = heat_->basis().phi();
     const auto& mass = heat_->basis().mass();
     for (const Index i : support_) a.noalias() += (mass[i] * r_[i]) * phi.row(i).transpose();
   }
 
-  /// Total heat 1ᵀ M u = (Φᵀ M 1)·c + Σ M_i r_i. O(nK + |support|).
+  /// Total heat 1ᵀ M u = (Φᵀ M 1)·c + Σ M_i r_i + Σ M_i S_i. O(nP).
   [[nodiscard]] Scalar total_mass() const noexcept {
-    Scalar m = heat_->mode_mass().dot(c_);
+    Scalar m = heat_->mode_mass().dot(c_) + heat_->basis().mass().dot(source_);
     for (const Index i : support_) m += heat_->basis().mass()[i] * r_[i];
     return m;
   }
@@ -332,7 +368,7 @@ class SpectralHeatState {
   }
 
   const Integrator* heat_;
-  Vector c_, r_;
+  Vector c_, r_, source_, b_;
   std::vector<Index> support_;
   std::vector<std::uint8_t> in_support_;
 };
