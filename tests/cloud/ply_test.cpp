@@ -369,6 +369,11 @@ TEST_CASE("PLY colours: float 0..1, ushort and clamping", "[cloud][ply]") {
   const auto cu = read_string(u);
   CHECK(cu.colors.col(0) == Eigen::Matrix<std::uint8_t, 3, 1>(255, 1, 255));
 
+  // Ascii text for a uchar colour may be out of range (found by the fuzzer): clamped.
+  const auto oor = read_string(xyz_header("ascii", 1, "property uchar red\nproperty uchar green\nproperty uchar blue\n") +
+                               "0 0 0 2500 -7 1.6\n");
+  CHECK(oor.colors.col(0) == Eigen::Matrix<std::uint8_t, 3, 1>(255, 0, 2));
+
   // Incomplete colour or normal triples are not used (and reported as skipped).
   tec::PlyReadReport report;
   const auto part = read_string(xyz_header("ascii", 1, "property uchar red\nproperty float nx\n") + "1 2 3 4 5\n",

@@ -243,9 +243,9 @@ class BodyReader {
 enum class Role : std::uint8_t { skip, x, y, z, nx, ny, nz, red, green, blue, alpha, field };
 
 /// A colour value of PLY type `t` in 0..255: 8-bit integers as they are, 16-bit unsigned
-/// scaled by 255/65535, other integers clamped, floating-point values taken as 0..1.
+/// scaled by 255/65535, other integers clamped, floating-point values taken as 0..1. Ascii
+/// text may hold any number for an integer property: it is rounded and clamped too.
 inline std::uint8_t color_value(Type t, double v) noexcept {
-  if (t == Type::uint8) return static_cast<std::uint8_t>(v);  // exact, 0..255
   if (!is_integer(t)) v = std::isfinite(v) ? v * 255.0 : 0.0;
   else if (t == Type::uint16) v = v * (255.0 / 65535.0);
   if (!(v > 0)) return 0;  // also NaN
