@@ -6,4 +6,5 @@
 #include <tec/cloud/cloud.hpp>
 #include <tec/spectral/spectral.hpp>
 #include <tec/cga/cga.hpp>
+#include <tec/ergodic/ergodic.hpp>
 #include <tec/robot/robot.hpp>

@@ -1,0 +1,15 @@
+#pragma once
+/// \file
+/// Surface exploration (paper §III-A, §IV-A): footprints, coverage, the normalised source and
+/// its incremental spectral coefficients, the agent's tangent space, the potential's
+/// gradient, agents, the metric, and the Explorer composing them.
+
+#include <tec/ergodic/agent.hpp>
+#include <tec/ergodic/concepts.hpp>
+#include <tec/ergodic/coverage.hpp>
+#include <tec/ergodic/explorer.hpp>
+#include <tec/ergodic/footprint.hpp>
+#include <tec/ergodic/gradient.hpp>
+#include <tec/ergodic/metric.hpp>
+#include <tec/ergodic/source.hpp>
+#include <tec/ergodic/tangent.hpp>

@@ -1,0 +1,463 @@
+#pragma once
+/// \file
+/// The surface explorer (paper §III-A, §IV-A; ../shared/notes/method.md §2): N virtual
+/// agents moving continuously over a point cloud, guided by the diffused target, sharing
+/// one coverage field. Per tick and agent it emits the projected point x'_a and the normal
+/// line L_a⊥ (a tec::cga Line) for a robot to track; it never commands a robot.
+///
+/// **One tick** (method §2, for every agent a, then once for the field):
+/// 1. neighbours: the nN nearest points of x_a (kd-tree);
+/// 2. fit: CGA sphere/plane fit, x'_a, L_a⊥, E_a,t (Eqs. 23-29, <tec/ergodic/tangent.hpp>);
+/// 3. coverage: c̃_j += φ(r_j) for the points within r_a of x'_a (Eqs. 2-3, 30-31);
+/// 4. source: s = max(p̂ − ĉ, 0)², s/Σs (Eq. 1, normalised as the authors do);
+/// 5. diffusion: u ← H u + s with H = Φ diag(e^{−λδt}) Φᵀ M (Eq. 19, the authors'
+///    accumulating semantics, u₀ = p̂);
+/// 6. gradient: weighted cubic fit of u at the nN neighbours, ∇u at x'_a (Eqs. 32-33);
+/// 7. dynamics: Eq. 6 (second order, a_max, v_max) or first order, from x'_a.
+///
+/// **Coefficient-state form** (`DiffusionMode::incremental`, the default). With
+/// u_t = Φ c_t + s_t for t ≥ 1, H u_t = Φ e ⊙ (c_t + β_t), β_t = Φᵀ M s_t, so
+///   c_{t+1} = e ⊙ (c_t + β_t)   (u₀ = p̂: c₀ = 0, β₀ = Φᵀ M p̂),
+/// and u at a point is Φ_i c + s_i (nK work). β_t comes from `IncrementalSource`, which
+/// tracks the normalised source exactly through six running sums updated only where the
+/// coverage changed or a point became under-covered (see <tec/ergodic/source.hpp>). The step
+/// thus reads Φ at the footprint's rows plus the nN rows of each agent, never the whole
+/// cloud; it allocates nothing and throws nothing.
+/// (SpectralHeatState, <tec/spectral/heat.hpp>, cannot carry this source: its persistent
+/// source S is updated per point, while s = g/G changes at every covered point each tick
+/// through C = Σc̃ and G; so the explorer keeps c itself with the integrator's decay e.)
+///
+/// Two reference modes run the *same* tick with other diffusion bookkeeping:
+/// - `DiffusionMode::source_support`: SpectralHeatState with the new s added as a one-shot
+///   source on its whole support every tick (reads |support| rows of Φ);
+/// - `DiffusionMode::dense`: the literal loop: dense ĉ, s (O(nP)), u ← H u by the two-pass
+///   SpectralHeatIntegrator (two passes over Φ), u += s.
+/// The tests show all three agree to round-off over hundreds of ticks.
+///
+/// **Frames.** The cloud, Φ and the kd-tree live in the object frame and are never
+/// recomputed. `set_object_pose(world_T_object)` moves the object rigidly: agents stay
+/// where they are on the surface (their state is kept in the object frame), and the
+/// `*_world` outputs are transformed. `set_agent_position_world` re-seeds an agent from a
+/// measured world position (e.g. the robot's contact point).
+///
+/// **Target update** (`set_target`, Fig. 3's outer loop: re-measured remaining dirt):
+/// replaces p̂ without touching L, M or Φ; optionally resets the coverage and/or the
+/// potential (u ← p̂).
+///
+/// Determinism: no randomness inside; `random_start_points(n, count, seed)` gives seeded
+/// start indices. Not thread-safe for writes; independent explorers may run in parallel.
+///
+/// \code
+/// tec::KdTree<double> tree(cloud);
+/// auto basis = tec::compute_eigenbasis(tec::point_cloud_laplacian(cloud.positions), 200);
+/// tec::SpectralHeatIntegrator<double> heat(basis, tec::diffusion_time_step(10.0, h));
+/// tec::ExplorerOptions<double> opt;                       // nN = 20, nJ = 500, Table II
+/// std::vector<Eigen::Vector3d> starts{cloud.positions.col(0)};
+/// tec::Explorer<double> ex(tree, heat, p, tec::GaussianFootprint<double>(7.5e-3), opt, starts);
+/// for (int t = 0; t < 500; ++t) {
+///   ex.step();
+///   robot_target = ex.output(0).normal_line_world;       // L_a⊥, per tick
+/// }
+/// double e = ex.metric();
+/// \endcode
+
+#include <tec/cga/primitives.hpp>
+#include <tec/cloud/kdtree.hpp>
+#include <tec/core/error.hpp>
+#include <tec/core/types.hpp>
+#include <tec/ergodic/agent.hpp>
+#include <tec/ergodic/concepts.hpp>
+#include <tec/ergodic/coverage.hpp>
+#include <tec/ergodic/footprint.hpp>
+#include <tec/ergodic/gradient.hpp>
+#include <tec/ergodic/metric.hpp>
+#include <tec/ergodic/source.hpp>
+#include <tec/ergodic/tangent.hpp>
+#include <tec/spectral/heat.hpp>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <chrono>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace tec {
+
+/// How the explorer keeps the potential u (all three give the same u to round-off).
+enum class DiffusionMode {
+  incremental,     ///< coefficient state + IncrementalSource (default, O(footprint·nK))
+  source_support,  ///< SpectralHeatState, s added on its support each tick (O(|support|·nK))
+  dense            ///< literal two-pass loop (O(nP·nK))
+};
+
+/// Parameters of an Explorer (defaults: the paper's Table II and method §2).
+template <RealScalar Scalar>
+struct ExplorerOptions {
+  Index n_fit = 20;          ///< nN: neighbours of the tangent fit and of the gradient fit
+  Index max_coverage = 500;  ///< nJ: at most this many points under a footprint
+  AgentModel model = AgentModel::second_order;
+  AgentLimits<Scalar> limits{};  ///< v_max = 3 mm, a_max = 3 mm, dt = 1 tick, gain 1
+  DiffusionMode mode = DiffusionMode::incremental;
+
+  void validate() const {
+    if (n_fit < 3 || n_fit > static_cast<Index>(max_gradient_neighbours))
+      throw InvalidArgument("ExplorerOptions: n_fit = " + std::to_string(n_fit) + " must be in [3, " +
+                            std::to_string(max_gradient_neighbours) + "]");
+    if (max_coverage < n_fit)
+      throw InvalidArgument("ExplorerOptions: max_coverage = " + std::to_string(max_coverage) +
+                            " must be at least n_fit = " + std::to_string(n_fit));
+    limits.validate();
+  }
+};
+
+/// Seconds spent in each phase (accumulated by `Explorer::step(&times)`).
+struct ExplorerPhaseTimes {
+  double neighbours = 0, fit = 0, coverage = 0, source = 0, diffusion = 0, gradient = 0, dynamics = 0;
+  [[nodiscard]] double total() const noexcept {
+    return neighbours + fit + coverage + source + diffusion + gradient + dynamics;
+  }
+};
+
+/// What the explorer emits for one agent at one tick.
+template <RealScalar Scalar>
+struct AgentOutput {
+  bool ok = false;                                   ///< the tangent fit succeeded
+  Vector3<Scalar> position = Vector3<Scalar>::Zero();  ///< x'_a, object frame
+  Vector3<Scalar> normal = Vector3<Scalar>::UnitZ();   ///< unit surface normal, object frame
+  cga::Line<Scalar> normal_line;                     ///< L_a⊥, object frame
+  Vector3<Scalar> position_world = Vector3<Scalar>::Zero();
+  Vector3<Scalar> normal_world = Vector3<Scalar>::UnitZ();
+  cga::Line<Scalar> normal_line_world;               ///< L_a⊥ in the world (the robot's target line)
+  Vector3<Scalar> gradient = Vector3<Scalar>::Zero();  ///< ∇u at x'_a (object frame)
+};
+
+/// Seeded start points: `count` distinct point indices in [0, n) (splitmix64, deterministic).
+[[nodiscard]] inline std::vector<Index> random_start_points(Index n, Index count, std::uint64_t seed) {
+  if (n < 1 || count < 0 || count > n)
+    throw InvalidArgument("random_start_points: cannot pick " + std::to_string(count) + " of " + std::to_string(n) +
+                          " points");
+  std::vector<Index> out;
+  std::uint64_t s = seed;
+  while (static_cast<Index>(out.size()) < count) {
+    s += 0x9E3779B97F4A7C15ull;
+    std::uint64_t z = s;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    const Index i = static_cast<Index>(z % static_cast<std::uint64_t>(n));
+    bool dup = false;
+    for (const Index j : out) dup = dup || j == i;
+    if (!dup) out.push_back(i);
+  }
+  return out;
+}
+
+template <RealScalar Scalar_, Footprint<Scalar_> F = GaussianFootprint<Scalar_>>
+class Explorer {
+ public:
+  using Scalar = Scalar_;
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+  using Positions = Eigen::Matrix<Scalar, 3, Eigen::Dynamic>;
+  using Isometry = Eigen::Transform<Scalar, 3, Eigen::Isometry>;
+
+  /// `tree` (over the object's points, object frame) and `heat` (its eigenbasis; copied,
+  /// the basis is referenced) must outlive the explorer; `target` p ≥ 0 per point (any
+  /// scale, normalised here); `starts` the agents' initial positions (object frame, near
+  /// the surface); `normals` (optional, 3×nP) orient the first tangent fits, otherwise the
+  /// direction from the cloud's centroid is used. Throws InvalidArgument for mismatched
+  /// sizes, an empty or negative target, no agents, or bad options.
+  Explorer(const KdTree<Scalar>& tree, const SpectralHeatIntegrator<Scalar>& heat, const Vector& target, F footprint,
+           const ExplorerOptions<Scalar>& options, std::span<const Vector3<Scalar>> starts,
+           const Positions* normals = nullptr)
+      : tree_(&tree),
+        heat_(heat),
+        footprint_(std::move(footprint)),
+        opt_(options),
+        coverage_(tree.size()),
+        source_(heat.basis()),
+        state_(heat_) {
+    opt_.validate();
+    const Index n = tree.size();
+    if (heat.size() != n)
+      throw InvalidArgument("Explorer: the eigenbasis has " + std::to_string(heat.size()) + " points, the tree " +
+                            std::to_string(n));
+    if (starts.empty()) throw InvalidArgument("Explorer: no agents (starts is empty)");
+    if (normals && normals->cols() != n)
+      throw InvalidArgument("Explorer: normals has " + std::to_string(normals->cols()) + " columns for " +
+                            std::to_string(n) + " points");
+    for (const auto& s : starts)
+      if (!s.allFinite()) throw InvalidArgument("Explorer: a start position is not finite");
+    const Index na = static_cast<Index>(starts.size());
+    agents_.resize(static_cast<std::size_t>(na));
+    outputs_.resize(static_cast<std::size_t>(na));
+    frames_.resize(static_cast<std::size_t>(na));
+    hints_.resize(static_cast<std::size_t>(na));
+    fit_nb_.resize(static_cast<std::size_t>(na));
+    const Vector3<Scalar> centroid = tree.positions().rowwise().mean();
+    for (Index a = 0; a < na; ++a) {
+      auto& ag = agents_[static_cast<std::size_t>(a)];
+      ag.position = starts[static_cast<std::size_t>(a)];
+      ag.velocity.setZero();
+      fit_nb_[static_cast<std::size_t>(a)].reserve(opt_.n_fit);
+      Neighbors<Scalar> nb;
+      tree.knn(ag.position, 1, nb);
+      Vector3<Scalar> h = normals ? Vector3<Scalar>(normals->col(nb.indices[0]))
+                                  : Vector3<Scalar>(tree.positions().col(nb.indices[0]) - centroid);
+      hints_[static_cast<std::size_t>(a)] = h;
+    }
+    cover_nb_.reserve(opt_.max_coverage);
+    heights_.resize(opt_.n_fit);
+    beta_.resize(heat.n_eigen());
+    c_.resize(heat.n_eigen());
+    s_dense_.resize(n);
+    u_dense_.resize(n);
+    pose_ = Isometry::Identity();
+    set_target(target, true, true);
+  }
+
+  Explorer(const Explorer&) = delete;  // holds a state that points into itself
+  Explorer& operator=(const Explorer&) = delete;
+
+  [[nodiscard]] Index n_agents() const noexcept { return static_cast<Index>(agents_.size()); }
+  [[nodiscard]] Index size() const noexcept { return tree_->size(); }
+  [[nodiscard]] Index ticks() const noexcept { return ticks_; }
+  [[nodiscard]] const ExplorerOptions<Scalar>& options() const noexcept { return opt_; }
+  [[nodiscard]] const F& footprint() const noexcept { return footprint_; }
+
+  /// Replaces the target (p ≥ 0, any scale; normalised here) without recomputing L, M, Φ.
+  /// `reset_coverage`: c̃ ← 0 (a fresh episode on re-measured dirt); `reset_potential`:
+  /// u ← p̂. O(nP + |support| nK). Throws InvalidArgument for a wrong size, a negative or
+  /// non-finite entry, or Σp = 0.
+  void set_target(const Vector& target, bool reset_coverage = true, bool reset_potential = false) {
+    if (target.size() != size())
+      throw InvalidArgument("Explorer::set_target: " + std::to_string(target.size()) + " values for " +
+                            std::to_string(size()) + " points");
+    Scalar sum = 0;
+    for (Index i = 0; i < target.size(); ++i) {
+      if (!(target[i] >= Scalar(0)) || !std::isfinite(static_cast<double>(target[i])))
+        throw InvalidArgument("Explorer::set_target: p[" + std::to_string(i) + "] is negative or not finite");
+      sum += target[i];
+    }
+    if (!(sum > Scalar(0))) throw InvalidArgument("Explorer::set_target: the target is empty (sum p = 0)");
+    p_hat_ = target / sum;
+    if (reset_coverage) coverage_.reset();
+    coverage_.clear_changes();
+    source_.reset(p_hat_, coverage_.values(), coverage_.total());
+    if (reset_potential) {
+      // u = p̂: c = 0 and the pending source's coefficients are Φᵀ M p̂.
+      c_.setZero();
+      beta_.setZero();
+      const auto& phi = heat_.basis().phi();
+      const auto& mass = heat_.basis().mass();
+      for (const Index i : source_.support()) beta_.noalias() += (mass[i] * p_hat_[i]) * phi.row(i).transpose();
+      u_dense_ = p_hat_;
+      state_.assign(p_hat_);
+      fresh_ = true;
+    }
+  }
+
+  /// Moves the object rigidly: world_T_object. Outputs' `*_world` members follow; nothing
+  /// is recomputed. O(N).
+  void set_object_pose(const Isometry& world_T_object) noexcept {
+    pose_ = world_T_object;
+    for (Index a = 0; a < n_agents(); ++a) update_world(a);
+  }
+  [[nodiscard]] const Isometry& object_pose() const noexcept { return pose_; }
+
+  /// Re-seeds agent a at a world position (e.g. the measured contact point); velocity kept.
+  void set_agent_position_world(Index a, const Vector3<Scalar>& x_world) noexcept {
+    agents_[static_cast<std::size_t>(a)].position = pose_.inverse() * x_world;
+  }
+  /// Agent a's (unprojected) state position and velocity, object frame.
+  [[nodiscard]] const Vector3<Scalar>& agent_position(Index a) const noexcept {
+    return agents_[static_cast<std::size_t>(a)].position;
+  }
+  [[nodiscard]] const Vector3<Scalar>& agent_velocity(Index a) const noexcept {
+    return agents_[static_cast<std::size_t>(a)].velocity;
+  }
+  /// The last tick's output of agent a.
+  [[nodiscard]] const AgentOutput<Scalar>& output(Index a) const noexcept {
+    return outputs_[static_cast<std::size_t>(a)];
+  }
+
+  /// One tick for every agent (see the file comment). Allocation-free, noexcept. With
+  /// `times`, adds each phase's duration (steady_clock) to it.
+  void step(ExplorerPhaseTimes* times = nullptr) noexcept {
+    using Clock = std::chrono::steady_clock;
+    auto t0 = Clock::now();
+    auto lap = [&](double& slot) {
+      if (!times) return;
+      const auto t1 = Clock::now();
+      slot += std::chrono::duration<double>(t1 - t0).count();
+      t0 = t1;
+    };
+    const auto& X = tree_->positions();
+    rows_ = 0;
+    // 1-3: per agent: neighbours, tangent space, footprint.
+    for (Index a = 0; a < n_agents(); ++a) {
+      const std::size_t k = static_cast<std::size_t>(a);
+      auto& ag = agents_[k];
+      tree_->knn(ag.position, opt_.n_fit, fit_nb_[k]);
+      lap(times ? times->neighbours : dummy_);
+      frames_[k] = tangent_frame(X, fit_nb_[k].indices, ag.position, hints_[k]);
+      hints_[k] = frames_[k].normal;
+      lap(times ? times->fit : dummy_);
+      tree_->hybrid(frames_[k].origin, footprint_.support_radius(), opt_.max_coverage, opt_.n_fit, cover_nb_);
+      lap(times ? times->neighbours : dummy_);
+      coverage_.add_footprint(frames_[k], X, cover_nb_.indices, footprint_);
+      lap(times ? times->coverage : dummy_);
+    }
+    // 4-5: source and diffusion.
+    switch (opt_.mode) {
+      case DiffusionMode::incremental: {
+        c_ += beta_;  // c_t = e ⊙ (c_{t-1} + β_{t-1})
+        c_.array() *= heat_.decay().array();
+        lap(times ? times->diffusion : dummy_);
+        source_.update(coverage_.changed(), coverage_.values(), coverage_.total());
+        source_.coefficients(beta_);  // β_t, used at the next tick
+        rows_ += source_.rows_read();
+        lap(times ? times->source : dummy_);
+        break;
+      }
+      case DiffusionMode::source_support: {
+        state_.step();  // u ← H u
+        lap(times ? times->diffusion : dummy_);
+        source_.update(coverage_.changed(), coverage_.values(), coverage_.total());
+        for (const Index i : source_.support()) {
+          const Scalar d = p_hat_[i] - coverage_.normalized(i);
+          if (d > Scalar(0)) s_dense_[i] = d * d;
+          else s_dense_[i] = Scalar(0);
+        }
+        Scalar g = 0;
+        for (const Index i : source_.support()) g += s_dense_[i];
+        if (g > Scalar(0))
+          for (const Index i : source_.support())
+            if (s_dense_[i] > Scalar(0)) state_.add_source(i, s_dense_[i] / g);
+        rows_ += static_cast<Index>(source_.support().size());
+        lap(times ? times->source : dummy_);
+        break;
+      }
+      case DiffusionMode::dense: {
+        dense_source(p_hat_, coverage_.values(), coverage_.values().sum(), s_dense_);
+        lap(times ? times->source : dummy_);
+        heat_.step(u_dense_);
+        u_dense_ += s_dense_;
+        rows_ += 2 * size();
+        lap(times ? times->diffusion : dummy_);
+        break;
+      }
+    }
+    coverage_.clear_changes();
+    // 6-7: gradient and dynamics.
+    for (Index a = 0; a < n_agents(); ++a) {
+      const std::size_t k = static_cast<std::size_t>(a);
+      const auto& idx = fit_nb_[k].indices;
+      for (std::size_t j = 0; j < idx.size(); ++j) heights_[static_cast<Index>(j)] = potential(idx[j]);
+      rows_ += static_cast<Index>(idx.size());
+      const auto g = cubic_gradient(frames_[k], X, idx, heights_, footprint_);
+      lap(times ? times->gradient : dummy_);
+      auto& out = outputs_[k];
+      out.ok = frames_[k].ok;
+      out.position = frames_[k].origin;
+      out.normal = frames_[k].normal;
+      out.normal_line = frames_[k].normal_line;
+      out.gradient = g.gradient;
+      update_world(a);
+      auto& ag = agents_[k];
+      ag.position = frames_[k].origin;  // re-projected onto the surface
+      if (opt_.model == AgentModel::second_order) {
+        SecondOrderAgent<Scalar> m;
+        m.position = ag.position;
+        m.velocity = ag.velocity;
+        m.limits = opt_.limits;
+        m.step(g.gradient);
+        ag.position = m.position;
+        ag.velocity = m.velocity;
+      } else {
+        FirstOrderAgent<Scalar> m;
+        m.position = ag.position;
+        m.limits = opt_.limits;
+        m.step(g.gradient);
+        ag.position = m.position;
+        ag.velocity = m.velocity;
+      }
+      lap(times ? times->dynamics : dummy_);
+    }
+    ++ticks_;
+    fresh_ = false;
+  }
+
+  /// u at point i after the last tick (u₀ = p̂ before the first). O(nK) (incremental,
+  /// source_support) or O(1) (dense). (Incremental mode, between `set_target` without a
+  /// potential reset and the next tick: the smooth part plus the *new* target's source;
+  /// the next tick diffuses the exact previous u.)
+  [[nodiscard]] Scalar potential(Index i) const noexcept {
+    switch (opt_.mode) {
+      case DiffusionMode::incremental:
+        if (fresh_) return p_hat_[i];
+        return heat_.basis().phi().row(i).dot(c_) + source_.value(i);
+      case DiffusionMode::source_support: return state_.value(i);
+      case DiffusionMode::dense: break;
+    }
+    return u_dense_[i];
+  }
+  /// The whole potential u (nP). O(nP·nK) except in dense mode. Allocation-free.
+  void potential_field(Eigen::Ref<Vector> u) const noexcept {
+    for (Index i = 0; i < size(); ++i) u[i] = potential(i);
+  }
+  /// Raw coverage c̃ (Eq. 3 without 1/(Nt)).
+  [[nodiscard]] const CoverageField<Scalar>& coverage() const noexcept { return coverage_; }
+  /// p̂ = p/Σp.
+  [[nodiscard]] const Vector& target() const noexcept { return p_hat_; }
+  /// ε (Eq. 48, method §4): O(1) in incremental mode (from the source's running sums),
+  /// O(nP) otherwise.
+  [[nodiscard]] Scalar metric() const noexcept {
+    if (opt_.mode == DiffusionMode::incremental) return source_.metric();
+    return ergodic_metric(p_hat_, coverage_.values());
+  }
+  /// The authors' "untouched fraction" variant (raw coverage). O(nP).
+  [[nodiscard]] Scalar untouched() const noexcept { return untouched_fraction(p_hat_, coverage_.values()); }
+  /// Rows of Φ the last tick read (the source's changed/entering points, the evaluated
+  /// neighbours; 2·nP for the dense mode's two passes).
+  [[nodiscard]] Index rows_read() const noexcept { return rows_; }
+  /// Minimum bytes of Φ the last tick read: rows_read · nK · sizeof(Scalar).
+  [[nodiscard]] double bytes_read() const noexcept {
+    return double(rows_) * double(heat_.n_eigen()) * double(sizeof(Scalar));
+  }
+  [[nodiscard]] const SpectralHeatIntegrator<Scalar>& integrator() const noexcept { return heat_; }
+
+ private:
+  void update_world(Index a) noexcept {
+    auto& out = outputs_[static_cast<std::size_t>(a)];
+    out.position_world = pose_ * out.position;
+    out.normal_world = pose_.linear() * out.normal;
+    out.normal_line_world = cga::Line<Scalar>(out.position_world, out.normal_world);
+  }
+
+  const KdTree<Scalar>* tree_;
+  SpectralHeatIntegrator<Scalar> heat_;
+  F footprint_;
+  ExplorerOptions<Scalar> opt_;
+  CoverageField<Scalar> coverage_;
+  IncrementalSource<Scalar> source_;
+  SpectralHeatState<Scalar> state_;
+  Vector p_hat_, beta_, c_, s_dense_, u_dense_, heights_;
+  std::vector<SecondOrderAgent<Scalar>> agents_;
+  std::vector<AgentOutput<Scalar>> outputs_;
+  std::vector<TangentFrame<Scalar>> frames_;
+  std::vector<Vector3<Scalar>> hints_;
+  std::vector<Neighbors<Scalar>> fit_nb_;
+  Neighbors<Scalar> cover_nb_;
+  Isometry pose_;
+  Index ticks_ = 0, rows_ = 0;
+  bool fresh_ = true;  // incremental mode: u = p̂ exactly (no tick since the potential reset)
+  double dummy_ = 0;
+};
+
+using Explorerd = Explorer<double>;
+using Explorerf = Explorer<float>;
+
+}  // namespace tec

@@ -1,0 +1,61 @@
+#pragma once
+/// \file
+/// Exploration metrics (paper Eq. 48, as ../shared/notes/method.md §4 defines it).
+///
+/// - `ergodic_metric`: ε(t) = ‖max(p̂ − ĉ(t), 0)‖₂ / ‖p̂‖₂ with p̂ = p/Σp and ĉ = c̃/Σc̃
+///   (per-point sums; ĉ = 0 while Σc̃ = 0). ε = 1 before any coverage, 0 once the normalised
+///   coverage matches or exceeds the target everywhere. (Eq. 48 as printed divides by ∫p;
+///   the paper's plots start at 1, so they are normalised like this.)
+/// - `untouched_fraction`: the authors' code's variant, ‖max(p̂ − c̃, 0)‖₂ / ‖p̂‖₂ with the
+///   *raw* coverage c̃ (footprint sums are O(1) while p̂ is O(1/n)): the share of the target
+///   (in the 2-norm) that was never or barely touched.
+///
+/// Both O(nP), allocation-free, noexcept. Preconditions: same sizes, p ≥ 0 with Σp > 0,
+/// c̃ ≥ 0.
+///
+/// \code
+/// double e = tec::ergodic_metric(p_hat, coverage);
+/// \endcode
+
+#include <tec/core/types.hpp>
+
+#include <Eigen/Core>
+
+#include <cmath>
+
+namespace tec {
+
+template <class P, class C>
+[[nodiscard]] typename P::Scalar ergodic_metric(const Eigen::MatrixBase<P>& p, const Eigen::MatrixBase<C>& c) noexcept {
+  using Scalar = typename P::Scalar;
+  const Scalar sp = p.sum();
+  const Scalar sc = c.sum();
+  if (!(sp > Scalar(0))) return Scalar(0);
+  const Scalar ic = sc > Scalar(0) ? Scalar(1) / sc : Scalar(0);
+  Scalar num = 0, den = 0;
+  for (Index i = 0; i < p.size(); ++i) {
+    const Scalar ph = p[i] / sp;
+    const Scalar d = ph - c[i] * ic;
+    if (d > Scalar(0)) num += d * d;
+    den += ph * ph;
+  }
+  return std::sqrt(num / den);
+}
+
+template <class P, class C>
+[[nodiscard]] typename P::Scalar untouched_fraction(const Eigen::MatrixBase<P>& p,
+                                                    const Eigen::MatrixBase<C>& c) noexcept {
+  using Scalar = typename P::Scalar;
+  const Scalar sp = p.sum();
+  if (!(sp > Scalar(0))) return Scalar(0);
+  Scalar num = 0, den = 0;
+  for (Index i = 0; i < p.size(); ++i) {
+    const Scalar ph = p[i] / sp;
+    const Scalar d = ph - c[i];
+    if (d > Scalar(0)) num += d * d;
+    den += ph * ph;
+  }
+  return std::sqrt(num / den);
+}
+
+}  // namespace tec
