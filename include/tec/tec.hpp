@@ -8,3 +8,4 @@
 #include <tec/cga/cga.hpp>
 #include <tec/ergodic/ergodic.hpp>
 #include <tec/robot/robot.hpp>
+#include <tec/control/control.hpp>

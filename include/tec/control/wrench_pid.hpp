@@ -1,0 +1,82 @@
+#pragma once
+/// \file
+/// The wrench PID of §IV-B2 (Eqs. 39-41) in the end-effector frame, with integral
+/// anti-windup (clamp) and a first-order low-pass on the derivative.
+///
+/// W'_m = M̃ W_m M (Eq. 39) is the measured wrench in the tool frame (the caller transforms it,
+/// see impedance.hpp), W_e = W_d − W'_m (Eq. 41) and (Eq. 40)
+///   W_C = Kp S W_e + I,   I ← clamp(I + Ki S W_e dt, ±I_max),   D ← D + α (Ẇ_e − D),
+///   W_C += Kd S D,        α = dt / (dt + 1/(2π f_c)),
+/// with the selection S = diag(axes) choosing the components the loop acts on. Component order
+/// [τx τy τz fx fy fz] (tool frame). Defaults: the paper's gains Kp = 0.5, Ki = 5 (1/s),
+/// Kd = 0.5 (s) on f_z only, the force along the tool axis (the line tracking owns the other
+/// directions); I_max = 20 N (torques 2 Nm); f_c = 30 Hz. The derivative is of the error (so
+/// it includes W_d steps, damped by the filter); the first tick after reset has no derivative.
+/// Sign: W_m and W_d are the wrench the tool *exerts on* the environment, so pressing harder
+/// than desired gives W_e < 0 and W_C pulls back.
+///
+/// Per tick: O(1), no allocation, no throw.
+///
+/// \code
+/// tec::control::WrenchPid<double> pid;            // paper gains, f_z only
+/// Vector6d wc = pid.update(w_desired, w_measured_tool, 0.001);
+/// \endcode
+
+#include <tec/cga/twist.hpp>
+#include <tec/core/types.hpp>
+
+#include <algorithm>
+
+namespace tec::control {
+
+template <RealScalar Scalar>
+struct WrenchPidGains {
+  using Vector6 = cga::Vector6<Scalar>;
+  Scalar kp{0.5};
+  Scalar ki{5};
+  Scalar kd{0.5};
+  /// Components the loop acts on, [τx τy τz fx fy fz] (1 = on, 0 = off).
+  Vector6 axes = (Vector6() << 0, 0, 0, 0, 0, 1).finished();
+  /// Clamp of the integral term |I_k| ≤ integral_limit_k.
+  Vector6 integral_limit = (Vector6() << 2, 2, 2, 20, 20, 20).finished();
+  /// Derivative low-pass cutoff (Hz).
+  Scalar derivative_cutoff_hz{30};
+};
+
+template <RealScalar Scalar>
+class WrenchPid {
+ public:
+  using Vector6 = cga::Vector6<Scalar>;
+  explicit WrenchPid(const WrenchPidGains<Scalar>& gains = {}) : gains_(gains) { reset(); }
+
+  /// One tick (dt > 0 seconds). Returns W_C in the tool frame.
+  Vector6 update(const Vector6& desired, const Vector6& measured, Scalar dt) noexcept {
+    const Vector6 e = gains_.axes.cwiseProduct(desired - measured);
+    integral_ = (integral_ + gains_.ki * dt * e).cwiseMax(-gains_.integral_limit).cwiseMin(gains_.integral_limit);
+    if (has_previous_) {
+      const Scalar tc = Scalar(1) / (Scalar(2) * Scalar(3.14159265358979323846) * gains_.derivative_cutoff_hz);
+      const Scalar alpha = dt / (dt + tc);
+      derivative_ += alpha * ((e - previous_error_) / dt - derivative_);
+    }
+    previous_error_ = e;
+    has_previous_ = true;
+    return gains_.kp * e + integral_ + gains_.kd * derivative_;
+  }
+  /// Clear the integral, the derivative filter and the previous error.
+  void reset() noexcept {
+    integral_.setZero();
+    derivative_.setZero();
+    previous_error_.setZero();
+    has_previous_ = false;
+  }
+  [[nodiscard]] const Vector6& integral() const noexcept { return integral_; }
+  [[nodiscard]] const Vector6& filtered_derivative() const noexcept { return derivative_; }
+  [[nodiscard]] const WrenchPidGains<Scalar>& gains() const noexcept { return gains_; }
+
+ private:
+  WrenchPidGains<Scalar> gains_;
+  Vector6 integral_, derivative_, previous_error_;
+  bool has_previous_ = false;
+};
+
+}  // namespace tec::control
