@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -43,6 +44,19 @@ std::vector<double> time_runs(F&& f, int repeats, int warmup = 1) {
     t.push_back(seconds_since(t0));
   }
   return t;
+}
+
+/// CPU time of the whole process (all threads) and of the calling thread, in seconds. On a
+/// shared, oversubscribed machine wall time includes waiting for a core; CPU time does not.
+inline double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+inline double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 /// Keeps the optimiser from discarding a computed value.

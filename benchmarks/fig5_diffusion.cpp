@@ -1,0 +1,216 @@
+// Fig. 5 of the paper: time of one diffusion step vs n_points for nK = 25, 50, 100, 200:
+// the spectral step (Eq. 19) in its two-pass form and in the coefficient-state form, against
+// the implicit (exact) step with the sparse Cholesky factor. Bunny clouds at the Table I
+// sizes, robust Laplacian (accurate mode, 30 neighbours), δt = 10 h² (Eq. 21).
+//
+// For each row: the minimum bytes the step must read (two-pass: Φ twice, 2·nP·nK·8; the
+// coefficient state: the Φ rows it touches; implicit: the factor's values and indices twice)
+// and the fraction of a streaming-read bandwidth measured in the same run on a buffer of the
+// same size (bench_util's streaming_read_bandwidth). Baselines beside each row: numpy with
+// OpenBLAS (u ← Φ(e ⊙ (Φᵀ M u)), nK = 100: 60 µs at 2996 … 558 µs at 18001) and scipy's
+// SuperLU solve (136 µs … 1417 µs), from ../shared/notes/eigensolver.md.
+//
+// Coefficient-state workloads (one exploration tick each):
+//   coeff_incremental: step(); set_source at 40 changed points; evaluate u at 20 points
+//   coeff_dense_source: add_source on nP/4 points (an untracked source); step(); evaluate 20
+//
+// usage: fig5_diffusion OUT_DIR [--sizes 2996,...] [--eigen 25,50,100,200] [--quick]
+#include <tec/cloud/kdtree.hpp>
+#include <tec/cloud/sampling.hpp>
+#include <tec/spectral/eigenbasis.hpp>
+#include <tec/spectral/heat.hpp>
+#include <tec/spectral/laplacian.hpp>
+
+#include "bench_util.hpp"
+
+#include <algorithm>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+std::vector<long> parse_list(const std::string& s) {
+  std::vector<long> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) out.push_back(std::stol(item));
+  return out;
+}
+
+double numpy_reference(long n, long k) {
+  if (k != 100) return -1;
+  return n == 2996 ? 60 : n == 18001 ? 558 : -1;
+}
+double superlu_reference(long n) { return n == 2996 ? 136 : n == 18001 ? 1417 : -1; }
+
+std::string fmt(double v, int precision = 1) {
+  if (v < 0) return "-";
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(precision) << v;
+  return os.str();
+}
+
+// Median wall and thread-CPU time of one call of f, in µs: batches of `batch` calls, as many
+// as fit in ~budget s.
+struct PerCall {
+  double wall_us, cpu_us;
+};
+template <class F>
+PerCall per_call_us(F&& f, int batch, double budget = 0.4) {
+  for (int i = 0; i < batch; ++i) f();
+  const auto t0 = tec::bench::Clock::now();
+  for (int i = 0; i < batch; ++i) f();
+  const double once = std::max(tec::bench::seconds_since(t0), 1e-7);
+  const int samples = std::clamp(static_cast<int>(budget / once), 15, 2001);
+  std::vector<double> wall, cpu;
+  for (int s = 0; s < samples; ++s) {
+    const auto w0 = tec::bench::Clock::now();
+    const double c0 = tec::bench::thread_cpu_seconds();
+    for (int i = 0; i < batch; ++i) f();
+    cpu.push_back(tec::bench::thread_cpu_seconds() - c0);
+    wall.push_back(tec::bench::seconds_since(w0));
+  }
+  return {tec::bench::median(wall) / batch * 1e6, tec::bench::median(cpu) / batch * 1e6};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  namespace bench = tec::bench;
+  using Vec = Eigen::VectorXd;
+  const auto dir = bench::output_dir(argc, argv,
+                                     "Fig. 5: per-step diffusion time vs n_points.\n"
+                                     "options: --sizes a,b,... --eigen k1,k2,... --quick");
+  std::vector<long> sizes{2996, 6070, 9097, 11910, 14993, 18001};
+  std::vector<long> eigen{25, 50, 100, 200};
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--sizes" && i + 1 < argc) sizes = parse_list(argv[++i]);
+    else if (a == "--eigen" && i + 1 < argc) eigen = parse_list(argv[++i]);
+    else if (a == "--quick") sizes = {2996, 6070};
+    else { std::cerr << "unknown option " << a << "\n"; return 2; }
+  }
+  const long kmax = *std::max_element(eigen.begin(), eigen.end());
+
+  bench::Csv csv(dir / "fig5_diffusion.csv",
+                 {"n_points", "n_eigen", "method", "median_us", "cpu_us", "min_bytes", "achieved_GBps", "stream_GBps",
+                  "bw_fraction", "bound_us", "ratio_to_bound", "reference_us", "ratio_to_reference"});
+  struct Row {
+    long n, k;
+    std::string method;
+    double us, cpu, fraction, ref;
+  };
+  std::vector<Row> rows;
+  const std::size_t total = sizes.size() * (1 + 3 * eigen.size());
+  std::size_t done = 0;
+  auto record = [&](long n, long k, const std::string& method, PerCall t, double bytes, double stream, double ref) {
+    const double us = t.wall_us;
+    const double achieved = bytes / (us * 1e-6);
+    const double bound_us = bytes / stream * 1e6;
+    csv.row(n, k, method, us, t.cpu_us, static_cast<long long>(bytes), achieved / 1e9, stream / 1e9, achieved / stream,
+            bound_us, us / bound_us, ref, ref > 0 ? us / ref : -1);
+    rows.push_back({n, k, method, us, t.cpu_us, achieved / stream, ref});
+  };
+
+  for (const long n : sizes) {
+    bench::progress(done, total, "bunny " + std::to_string(n) + ": cloud, Laplacian, eigenbasis");
+    const auto cloud = tec::bunny_cloud<double>(TEC_DATA_DIR, n);
+    const auto lm = tec::point_cloud_laplacian(cloud);
+    const double h = tec::point_spacing(tec::KdTree<double>(cloud));
+    const double dt = tec::diffusion_time_step(10.0, h);
+    const auto full = tec::compute_eigenbasis(lm, kmax);
+    Vec u0 = Vec::Zero(n);
+    for (long i = 0; i < n; i += 7) u0[i] = 1.0 / n;
+
+    {  // implicit
+      tec::ImplicitHeatIntegratord implicit(lm, dt);
+      Vec u = u0;
+      const double bytes = 2.0 * static_cast<double>(implicit.factor_nonzeros()) * (8 + 4);
+      const double stream = bench::streaming_read_bandwidth(static_cast<std::size_t>(bytes / 2));
+      const PerCall us = per_call_us([&] { implicit.step(u); }, 4);
+      record(n, 0, "implicit", us, bytes, stream, superlu_reference(n));
+      bench::progress(++done, total, "bunny " + std::to_string(n) + ": implicit");
+    }
+    for (const long k : eigen) {
+      const tec::Eigenbasisd basis(full.phi().leftCols(k), full.eigenvalues().head(k), full.mass(), full.info());
+      tec::SpectralHeatIntegratord heat(basis, dt);
+      const double phi_bytes = static_cast<double>(n) * k * 8;
+      const double stream = bench::streaming_read_bandwidth(static_cast<std::size_t>(phi_bytes));
+      {
+        Vec u = u0;
+        const PerCall us = per_call_us([&] { heat.step(u); }, 10);
+        record(n, k, "two_pass", us, 2 * phi_bytes, stream, numpy_reference(n, k));
+        bench::progress(++done, total, "bunny " + std::to_string(n) + ": nK " + std::to_string(k) + " two-pass");
+      }
+      std::vector<tec::Index> eval(20);
+      for (int j = 0; j < 20; ++j) eval[static_cast<std::size_t>(j)] = (j * 7919L) % n;
+      Vec out(20);
+      {
+        tec::SpectralHeatStated state(heat);
+        state.assign(u0);
+        long tick = 0;
+        const PerCall us = per_call_us([&] {
+          state.step();
+          for (long j = 0; j < 40; ++j) state.set_source((tick * 131 + j * 17) % n, 1e-4 * double((tick + j) % 5));
+          state.evaluate(eval, out);
+          ++tick;
+        }, 50);
+        bench::do_not_optimize(out);
+        record(n, k, "coeff_incremental", us, 60.0 * k * 8, stream, numpy_reference(n, k));
+        bench::progress(++done, total, "bunny " + std::to_string(n) + ": nK " + std::to_string(k) + " coeff incremental");
+      }
+      {
+        tec::SpectralHeatStated state(heat);
+        state.assign(u0);
+        long tick = 0;
+        const long support = n / 4;
+        const PerCall us = per_call_us([&] {
+          for (long j = 0; j < support; ++j) state.add_source(j * 4, 1e-5 * double((tick + j) % 3));
+          state.step();
+          state.evaluate(eval, out);
+          ++tick;
+        }, 5);
+        bench::do_not_optimize(out);
+        record(n, k, "coeff_dense_source", us, (static_cast<double>(support) + 20) * k * 8, stream,
+               numpy_reference(n, k));
+        bench::progress(++done, total, "bunny " + std::to_string(n) + ": nK " + std::to_string(k) + " coeff dense");
+      }
+    }
+  }
+  bench::progress(total, total, "done");
+
+  std::cout << "\nFig. 5 -- one diffusion step, bunny, robust Laplacian, dt = 10 h^2\n"
+            << "baselines: numpy + OpenBLAS two-pass (nK = 100) and SuperLU solve (implicit), from the note;\n"
+            << "bw = achieved / streaming-read bandwidth measured here on a buffer of the same size\n\n"
+            << std::left << std::setw(9) << "n_points" << std::setw(5) << "nK" << std::setw(20) << "method"
+            << std::right << std::setw(11) << "median us" << std::setw(9) << "cpu us" << std::setw(8) << "bw" << std::setw(10) << "ref us"
+            << std::setw(9) << "x ref" << "\n";
+  for (const auto& r : rows)
+    std::cout << std::left << std::setw(9) << r.n << std::setw(5) << r.k << std::setw(20) << r.method << std::right
+              << std::setw(11) << fmt(r.us, 2) << std::setw(9) << fmt(r.cpu, 2) << std::setw(8) << fmt(r.fraction, 2) << std::setw(10)
+              << fmt(r.ref, 0) << std::setw(9) << (r.ref > 0 ? fmt(r.us / r.ref, 3) : "-") << "\n";
+
+  std::ostringstream gp;
+  gp << "set title 'Fig. 5: one diffusion step (bunny, dt = 10 h^2)'\n"
+        "set xlabel 'n_points'\nset ylabel 'median time per step [us]'\nset logscale y\nset grid\n"
+        "set key outside right top\nf = 'fig5_diffusion.csv'\nplot ";
+  const char* colors[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a"};
+  for (std::size_t e = 0; e < eigen.size(); ++e) {
+    const long k = eigen[e];
+    const char* c = colors[e % 4];
+    gp << "f using 1:(($2==" << k << " && strcol(3) eq 'two_pass') ? $4 : 1/0) with linespoints lc rgb '" << c
+       << "' lw 2 pt 7 title 'nK=" << k << " two-pass', "
+       << "f using 1:(($2==" << k << " && strcol(3) eq 'coeff_incremental') ? $4 : 1/0) with linespoints lc rgb '"
+       << c << "' dt 2 pt 6 title 'nK=" << k << " coefficient state', ";
+  }
+  gp << "f using 1:(strcol(3) eq 'implicit' ? $4 : 1/0) with linespoints lc rgb 'black' lw 2 pt 5 "
+        "title 'implicit Euler (Cholesky)', "
+        "f using 1:((strcol(3) eq 'two_pass' && $12 > 0) ? $12 : 1/0) with points lc rgb '#7570b3' pt 2 ps 1.5 "
+        "title 'numpy+OpenBLAS nK=100 (note)'\n";
+  bench::gnuplot(dir, "fig5_diffusion", gp.str());
+  std::cout << "\nwrote " << (dir / "fig5_diffusion.csv").string() << " and fig5_diffusion.{png,svg}\n";
+  return 0;
+}
