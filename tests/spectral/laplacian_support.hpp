@@ -126,3 +126,39 @@ inline std::vector<double> sphere_reference(Index count, double radius = 1.0) {
 }
 
 }  // namespace tec::test
+
+namespace tec::test {
+
+/// n points in the unit square: uniform inside, plus ≈ 4√n uniform on the boundary (the
+/// domain, not only the hull of random points, is then sampled).
+inline Points random_square_with_boundary(Index n, unsigned seed) {
+  const Index nb = static_cast<Index>(4 * std::sqrt(static_cast<double>(n)));
+  Points P = random_square(n, seed);
+  std::mt19937_64 rng(seed + 1000);
+  std::uniform_real_distribution<double> u(0.0, 4.0);
+  for (Index i = n - nb; i < n; ++i) {
+    const double t = u(rng);
+    const int side = static_cast<int>(t);
+    const double s = t - side;
+    if (side == 0) P.col(i) << s, 0, 0;
+    else if (side == 1) P.col(i) << 1, s, 0;
+    else if (side == 2) P.col(i) << 1 - s, 1, 0;
+    else P.col(i) << 0, 1 - s, 0;
+  }
+  return P;
+}
+
+/// n points in the unit disk: uniform inside, plus ≈ 2√(πn) uniform on the circle.
+inline Points random_disk_with_boundary(Index n, unsigned seed) {
+  const Index nb = static_cast<Index>(2 * std::sqrt(std::numbers::pi * static_cast<double>(n)));
+  Points P = random_disk(n, seed);
+  std::mt19937_64 rng(seed + 1000);
+  std::uniform_real_distribution<double> u(0.0, 2 * std::numbers::pi);
+  for (Index i = n - nb; i < n; ++i) {
+    const double a = u(rng);
+    P.col(i) << std::cos(a), std::sin(a), 0;
+  }
+  return P;
+}
+
+}  // namespace tec::test

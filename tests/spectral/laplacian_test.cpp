@@ -135,3 +135,81 @@ TEST_CASE("point_cloud_laplacian: bad input is rejected with the point named", "
     CHECK_THROWS_WITH(point_cloud_laplacian(line), Catch::Contains("collinear"));
   }
 }
+
+namespace {
+
+double rel_diff(const Eigen::SparseMatrix<double>& A, const Eigen::SparseMatrix<double>& B) {
+  return (A - B).norm() / A.norm();
+}
+
+}  // namespace
+
+TEST_CASE("point_cloud_laplacian: invariant under rigid motion, scaling and permutation", "[laplacian][invariance]") {
+  const Points P = test::random_torus(2000, 17);
+  const auto base = point_cloud_laplacian(P);
+  REQUIRE(base.degenerate_points == 0);
+  SECTION("rigid motion: L and M unchanged to round-off") {
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+    const Points Q = (R * P).colwise() + Eigen::Vector3d(12.5, -3, 40);
+    const auto moved = point_cloud_laplacian(Q);
+    CHECK(rel_diff(base.L, moved.L) < 1e-9);
+    CHECK(test::max_abs_diff(base.M, moved.M) < 1e-9 * base.M.maxCoeff());
+  }
+  SECTION("uniform scaling by s: L unchanged (cotangents), M scaled by s²") {
+    const double s = 0.037;
+    const auto scaled = point_cloud_laplacian(Points(s * P));
+    CHECK(rel_diff(base.L, scaled.L) < 1e-9);
+    CHECK(test::max_abs_diff(Eigen::VectorXd(s * s * base.M), scaled.M) < 1e-9 * s * s * base.M.maxCoeff());
+  }
+  SECTION("permutation of the input: L and M permuted accordingly") {
+    std::vector<int> perm(2000);
+    std::iota(perm.begin(), perm.end(), 0);
+    std::mt19937 rng(3);
+    std::shuffle(perm.begin(), perm.end(), rng);
+    Points Q(3, 2000);  // Q.col(j) = P.col(perm[j])
+    for (Index j = 0; j < 2000; ++j) Q.col(j) = P.col(perm[static_cast<std::size_t>(j)]);
+    const auto permuted = point_cloud_laplacian(Q);
+    CHECK(permuted.L.nonZeros() == base.L.nonZeros());
+    double worst_l = 0;  // permuted.L(r, c) must equal base.L(perm[r], perm[c])
+    for (Index c = 0; c < permuted.L.outerSize(); ++c)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(permuted.L, c); it; ++it)
+        worst_l = std::max(worst_l, std::abs(it.value() - base.L.coeff(perm[static_cast<std::size_t>(it.row())],
+                                                                        perm[static_cast<std::size_t>(c)])));
+    CHECK(worst_l < 1e-9 * base.L.diagonal().maxCoeff());
+    double worst = 0;
+    for (Index j = 0; j < 2000; ++j)
+      worst = std::max(worst, std::abs(permuted.M[j] - base.M[perm[static_cast<std::size_t>(j)]]));
+    CHECK(worst < 1e-12 * base.M.maxCoeff());
+  }
+}
+
+TEST_CASE("point_cloud_laplacian: duplicate points and degenerate neighbourhoods", "[laplacian][errors]") {
+  SECTION("duplicated points: finite, symmetric, PSD, spectrum still right") {
+    Points P = test::random_sphere(1500, 4);
+    for (Index i = 0; i < 50; ++i) P.col(1400 + i) = P.col(i * 7);  // 50 exact duplicates
+    const auto lm = point_cloud_laplacian(P);
+    check_structure(lm, 1e-9);
+    CHECK(min_eigenvalue(lm.L) > -1e-9 * lm.L.diagonal().maxCoeff());
+    const auto lambda = test::smallest_eigenvalues(lm, 4);
+    CHECK(std::abs(lambda[1] / 2.0 - 1) < 0.03);
+  }
+  SECTION("planar-only cloud (a flat square): fine, no degenerate points") {
+    const auto lm = point_cloud_laplacian(test::random_square(800, 5));
+    check_structure(lm);
+    CHECK(lm.degenerate_points == 0);
+  }
+  SECTION("a collinear strand attached to a surface: its points are degenerate, treated as documented") {
+    Points P(3, 1040);
+    P.leftCols(1000) = test::random_square(1000, 6);
+    for (Index i = 0; i < 40; ++i) P.col(1000 + i) << 5 + 0.01 * static_cast<double>(i), 5, 5;  // far away, on a line
+    const auto lm = point_cloud_laplacian(P);
+    check_structure(lm);
+    CHECK(lm.degenerate_points == 40);
+    const double min_mass = lm.M.head(1000).minCoeff();
+    for (Index i = 1000; i < 1040; ++i) {
+      CHECK(lm.L.coeff(i, i) == 1.0);
+      CHECK(lm.L.col(i).nonZeros() == 1);
+      CHECK(lm.M[i] == Approx(1e-3 * min_mass).epsilon(1e-12));
+    }
+  }
+}

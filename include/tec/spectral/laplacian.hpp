@@ -32,16 +32,25 @@
 ///
 /// Two modes (`LaplacianMode`):
 /// - `accurate` (default): the normal is computed about the true centroid of the k+1 points,
-///   relative to p_i (translation-invariant); each triangle is kept once in the soup
-///   (de-duplicated across the three fans that usually find it); the wrap-around boundary
-///   gap is detected; fans only turn counter-clockwise. Eigenvalue errors below 1% on random
-///   samples (see tests/spectral/laplacian_test.cpp for the per-case figures).
+///   relative to p_i (translation-invariant); each triangle is kept once in the soup, with its
+///   agreement count c (how many of its three vertices' fans found it); triangles with c = 3
+///   are all kept, the others are accepted greedily (c = 2 before c = 1, then shorter longest
+///   edge first: a geometric order, so the result does not depend on the input order) while
+///   each of their edges has fewer than two accepted triangles — two fans that split a
+///   near-cocircular quad differently then do not stack both diagonals, and boundary
+///   triangles (found by fewer fans) still fill in. The wrap-around boundary gap is detected,
+///   and fans only turn counter-clockwise. Relative eigenvalue errors over the first 16
+///   nonzero eigenvalues, 3000 samples: Fibonacci sphere 0.6%, random torus 0.6%, random
+///   square / disk (boundary sampled too) 0.6% / 1.1%, random sphere 2.1% (1.25% for l <= 3;
+///   below 1% from about 10000 points); ΣM within 0.3% of the area (closed surfaces).
 /// - `compat`: the upstream package's behaviour, both defects included — the centre of the
 ///   normal fit is Σ_neighbours p_j / (k+1) in absolute coordinates (L depends on where the
 ///   cloud sits: translating it changes the spectrum), all fan triangles are kept (each true
-///   triangle about three times, result divided by 3), which lowers eigenvalues by ~4-5% on
-///   random samples; upstream's tie order for coincident faces. For reproducing the paper's
-///   numbers; not bit-for-bit verified against upstream here (it is not installed).
+///   triangle about three times, result divided by 3), which lowers eigenvalues by 4-7% on
+///   random samples (random sphere, 3000 points: −5.6% to −7%); upstream's tie order for
+///   coincident faces. For reproducing the paper's numbers; not verified bit for bit against
+///   upstream here (the package is not installed on this machine), only against the defects'
+///   documented symptoms.
 ///
 /// ## Mesh pipeline (`mesh_laplacian`)
 /// The mesh's faces are the soup (as given, no de-duplication, no ÷3); faces with a repeated
@@ -61,9 +70,11 @@
 /// ## Complexity and threads
 /// O(n·k²) for the fans, O(n·k log n) for the neighbours, O(n) for the rest (counting
 /// sorts of 64-bit edge keys, CSR built directly). The per-point stages (neighbours,
-/// normals, fans, de-duplication) run on `options.threads` std::threads (0 = hardware
-/// concurrency); every thread count gives bit-identical results (per-point result slots,
-/// sequential everything else). A `LaplacianWorkspace` passed in keeps all buffers across
+/// normals, fans, agreement counts) and the independent parts of the matrix stage (edge
+/// buckets, cotangents, CSR rows) run on `options.threads` std::threads (0 = hardware
+/// concurrency, at most 8; clouds under 2048 points stay on one thread); every thread count
+/// gives bit-identical results (fixed per-item result slots, no reductions across threads;
+/// the flips and the gluing are sequential). A `LaplacianWorkspace` passed in keeps all buffers across
 /// calls (no page faults on rebuilds).
 ///
 /// \code
@@ -122,39 +133,20 @@ struct LaplacianWorkspace {
   std::vector<std::int32_t> fan;        // n × k triangles, 2 indices each
   std::vector<std::int32_t> fan_count;
   std::vector<std::int32_t> soup;
-  std::vector<std::uint8_t> keep;
+  std::vector<std::uint8_t> keep;           // per fan triangle: 0 = dropped, else agreement count
+  std::vector<std::uint8_t> soup_agreement;
+  std::vector<std::uint8_t> edge_use;
+  struct Candidate {
+    int level;
+    Scalar longest, sum;
+    std::int32_t face;
+  };
+  std::vector<Candidate> candidates;
   detail::TuftedWorkspace<Scalar> tufted;
   detail::TuftedStats stats;  ///< of the last build: unique edges, flips, mollification ε
 };
 
 namespace detail {
-
-/// Runs body(begin, end, thread) over [0, n) split into `threads` contiguous chunks.
-template <class F>
-void parallel_chunks(Index n, Index threads, F&& body) {
-  if (threads <= 1 || n < 2048) {
-    body(Index(0), n, Index(0));
-    return;
-  }
-  std::vector<std::thread> pool;
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(threads));
-  for (Index t = 1; t < threads; ++t)
-    pool.emplace_back([&, t] {
-      try {
-        body(n * t / threads, n * (t + 1) / threads, t);
-      } catch (...) {
-        errors[static_cast<std::size_t>(t)] = std::current_exception();
-      }
-    });
-  try {
-    body(Index(0), n / threads, Index(0));
-  } catch (...) {
-    errors[0] = std::current_exception();
-  }
-  for (auto& th : pool) th.join();
-  for (auto& e : errors)
-    if (e) std::rethrow_exception(e);
-}
 
 inline Index resolve_threads(Index requested) {
   if (requested > 0) return requested;
@@ -211,39 +203,92 @@ template <RealScalar Scalar>
           detail::local_fan(points, i, row, kk, compat, scratch, ws.fan.data() + 2 * i * k);
     }
   });
-  // Soup: point order, then sweep order. accurate keeps a triangle only in the fan of its
-  // lowest-index vertex among those whose fan has it.
-  ws.keep.assign(static_cast<std::size_t>(n * k), 1);
+  // Soup: point order, then sweep order. compat: every fan triangle. accurate: each triangle
+  // once (the copy in the fan of its lowest-index vertex that has it), with its agreement
+  // count c = how many of its three vertices' fans found it; then accepted greedily, c = 3
+  // first, then c = 2, then c = 1, a c < 3 triangle only while each of its edges has fewer
+  // than two accepted triangles (so two fans that split a near-cocircular quad differently
+  // do not stack both diagonals; boundary triangles, found by fewer fans, still fill in).
+  ws.keep.assign(static_cast<std::size_t>(n * k), compat ? 1 : 0);
   if (!compat) {
     detail::parallel_chunks(n, threads, [&](Index begin, Index end, Index) {
+      auto has = [&](std::int32_t v, std::int32_t x, std::int32_t y) {
+        const std::int32_t* vt = ws.fan.data() + 2 * Index(v) * k;
+        for (std::int32_t u = 0; u < ws.fan_count[static_cast<std::size_t>(v)]; ++u)
+          if ((vt[2 * u] == x && vt[2 * u + 1] == y) || (vt[2 * u] == y && vt[2 * u + 1] == x)) return true;
+        return false;
+      };
       for (Index i = begin; i < end; ++i) {
         const std::int32_t* tri = ws.fan.data() + 2 * i * k;
+        const auto ii = static_cast<std::int32_t>(i);
         for (std::int32_t t = 0; t < ws.fan_count[static_cast<std::size_t>(i)]; ++t) {
           const std::int32_t a = tri[2 * t], b = tri[2 * t + 1];
-          bool duplicate = false;
-          for (const auto& [v, other] : {std::pair{a, b}, std::pair{b, a}}) {
-            if (v >= i || duplicate) continue;
-            const std::int32_t* vt = ws.fan.data() + 2 * Index(v) * k;
-            for (std::int32_t u = 0; u < ws.fan_count[static_cast<std::size_t>(v)]; ++u)
-              if ((vt[2 * u] == i && vt[2 * u + 1] == other) || (vt[2 * u] == other && vt[2 * u + 1] == i)) {
-                duplicate = true;
-                break;
-              }
-          }
-          if (duplicate) ws.keep[static_cast<std::size_t>(i * k + t)] = 0;
+          const bool in_a = has(a, ii, b), in_b = has(b, ii, a);
+          if ((in_a && a < ii) || (in_b && b < ii)) continue;  // kept at a lower vertex
+          ws.keep[static_cast<std::size_t>(i * k + t)] = static_cast<std::uint8_t>(1 + in_a + in_b);
         }
       }
     });
   }
   ws.soup.clear();
+  ws.soup_agreement.clear();
   for (Index i = 0; i < n; ++i) {
     const std::int32_t* tri = ws.fan.data() + 2 * i * k;
     for (std::int32_t t = 0; t < ws.fan_count[static_cast<std::size_t>(i)]; ++t)
-      if (ws.keep[static_cast<std::size_t>(i * k + t)]) {
+      if (const auto c = ws.keep[static_cast<std::size_t>(i * k + t)]) {
         ws.soup.push_back(static_cast<std::int32_t>(i));
         ws.soup.push_back(tri[2 * t]);
         ws.soup.push_back(tri[2 * t + 1]);
+        ws.soup_agreement.push_back(c);
       }
+  }
+  if (!compat && !ws.soup.empty()) {
+    const std::size_t ne = detail::unique_edges(ws.soup, n, ws.tufted, threads);
+    ws.edge_use.assign(ne, 0);
+    const std::size_t nf = ws.soup_agreement.size();
+    // c = 3 first (point order: no conflicts among them to resolve), then the others by
+    // (c descending, longest edge ascending, edge-length sum ascending): geometric keys, so
+    // the choice does not depend on the input order (a near-cocircular quad keeps its
+    // shorter diagonal).
+    ws.candidates.clear();
+    for (std::size_t f = 0; f < nf; ++f) {
+      if (ws.soup_agreement[f] != 3) {
+        const auto* t = ws.soup.data() + 3 * f;
+        const Scalar l0 = (points.col(t[1]) - points.col(t[0])).squaredNorm();
+        const Scalar l1 = (points.col(t[2]) - points.col(t[1])).squaredNorm();
+        const Scalar l2 = (points.col(t[0]) - points.col(t[2])).squaredNorm();
+        ws.candidates.push_back({static_cast<int>(ws.soup_agreement[f]), std::max({l0, l1, l2}), l0 + l1 + l2,
+                                 static_cast<std::int32_t>(f)});
+        continue;
+      }
+      ++ws.edge_use[ws.tufted.edge_of[3 * f]];
+      ++ws.edge_use[ws.tufted.edge_of[3 * f + 1]];
+      ++ws.edge_use[ws.tufted.edge_of[3 * f + 2]];
+    }
+    std::sort(ws.candidates.begin(), ws.candidates.end(), [](const auto& x, const auto& y) {
+      if (x.level != y.level) return x.level > y.level;
+      if (x.longest != y.longest) return x.longest < y.longest;
+      if (x.sum != y.sum) return x.sum < y.sum;
+      return x.face < y.face;
+    });
+    for (const auto& c : ws.candidates) {
+      const auto f = static_cast<std::size_t>(c.face);
+      const auto e0 = ws.tufted.edge_of[3 * f], e1 = ws.tufted.edge_of[3 * f + 1], e2 = ws.tufted.edge_of[3 * f + 2];
+      if (ws.edge_use[e0] >= 2 || ws.edge_use[e1] >= 2 || ws.edge_use[e2] >= 2) {
+        ws.soup_agreement[f] = 0;
+        continue;
+      }
+      ++ws.edge_use[e0];
+      ++ws.edge_use[e1];
+      ++ws.edge_use[e2];
+    }
+    std::size_t out = 0;
+    for (std::size_t f = 0; f < nf; ++f)
+      if (ws.soup_agreement[f]) {
+        for (int c = 0; c < 3; ++c) ws.soup[3 * out + c] = ws.soup[3 * f + c];
+        ++out;
+      }
+    ws.soup.resize(3 * out);
   }
   if (ws.soup.empty())
     throw Error("point_cloud_laplacian: no triangle could be built from " + std::to_string(n) +
@@ -251,7 +296,7 @@ template <RealScalar Scalar>
   LaplacianMatrices<Scalar> out;
   detail::tufted_laplacian(points, ws.soup, static_cast<Scalar>(options.mollify_factor),
                            compat ? Scalar(1) / Scalar(3) : Scalar(1), compat, ws.tufted, out.L, out.M,
-                           out.degenerate_points, &ws.stats);
+                           out.degenerate_points, &ws.stats, threads);
   return out;
 }
 
@@ -292,7 +337,7 @@ template <RealScalar Scalar>
   }
   LaplacianMatrices<Scalar> out;
   detail::tufted_laplacian(mesh.vertices, ws.soup, static_cast<Scalar>(mollify_factor), Scalar(1), false, ws.tufted,
-                           out.L, out.M, out.degenerate_points, &ws.stats);
+                           out.L, out.M, out.degenerate_points, &ws.stats, detail::resolve_threads(0));
   return out;
 }
 

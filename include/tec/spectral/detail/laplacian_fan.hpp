@@ -19,16 +19,31 @@ namespace tec::detail {
 /// Scratch for one fan (one per thread).
 template <class Scalar>
 struct FanScratch {
-  std::vector<Scalar> qx, qy, angle;
-  std::vector<std::int32_t> sorted, seq;
+  struct Keyed {
+    Scalar key;
+    std::int32_t j;
+  };
+  std::vector<Scalar> qx, qy;
+  std::vector<Keyed> sorted;
+  std::vector<std::int32_t> seq;
   void resize(std::size_t k) {
     qx.resize(k);
     qy.resize(k);
-    angle.resize(k);
     sorted.resize(k);
     seq.resize(k + 1);
   }
 };
+
+/// A monotone stand-in for atan2(y, x) on (−π, π], in (−2, 2] (no trigonometry):
+/// the position along the unit "diamond" |x| + |y| = 1, with the same branch cut.
+template <class Scalar>
+inline Scalar pseudo_angle(Scalar x, Scalar y) {
+  using std::abs;
+  const Scalar s = abs(x) + abs(y);
+  if (!(s > Scalar(0))) return Scalar(0);
+  const Scalar t = x / s;  // in [−1, 1]
+  return y >= Scalar(0) ? Scalar(1) - t : t - Scalar(1);
+}
 
 /// Unit normal of point i from its k neighbours `nb` (global indices, ascending distance).
 /// accurate: principal direction of the k+1 points about their true centroid, computed
@@ -38,25 +53,39 @@ template <class Scalar>
 Vector3<Scalar> fan_normal(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, Index i, const std::int32_t* nb,
                            std::int32_t k, bool compat) {
   using Mat3 = Eigen::Matrix<Scalar, 3, 3>;
-  Mat3 S = Mat3::Zero();
-  Vector3<Scalar> c = Vector3<Scalar>::Zero();
+  Scalar sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
+  Scalar cx = 0, cy = 0, cz = 0;
+  const Scalar* p = P.data();
   if (compat) {
-    for (std::int32_t j = 0; j < k; ++j) c += P.col(nb[j]);
-    c /= Scalar(k + 1);
     for (std::int32_t j = 0; j < k; ++j) {
-      const Vector3<Scalar> d = P.col(nb[j]) - c;
-      S.noalias() += d * d.transpose();
+      const Scalar* q = p + 3 * static_cast<Index>(nb[j]);
+      cx += q[0];
+      cy += q[1];
+      cz += q[2];
+    }
+    cx /= Scalar(k + 1);
+    cy /= Scalar(k + 1);
+    cz /= Scalar(k + 1);
+    for (std::int32_t j = 0; j < k; ++j) {
+      const Scalar* q = p + 3 * static_cast<Index>(nb[j]);
+      const Scalar dx = q[0] - cx, dy = q[1] - cy, dz = q[2] - cz;
+      sxx += dx * dx; sxy += dx * dy; sxz += dx * dz; syy += dy * dy; syz += dy * dz; szz += dz * dz;
     }
   } else {
-    const Vector3<Scalar> pi = P.col(i);
-    for (std::int32_t j = 0; j < k; ++j) c += P.col(nb[j]) - pi;
-    c /= Scalar(k + 1);
-    S.noalias() += c * c.transpose();  // p_i itself, at -c from the centroid
-    for (std::int32_t j = 0; j < k; ++j) {
-      const Vector3<Scalar> d = (P.col(nb[j]) - pi) - c;
-      S.noalias() += d * d.transpose();
+    const Scalar* o = p + 3 * i;
+    for (std::int32_t j = 0; j < k; ++j) {  // relative to p_i: no cancellation, translation-invariant
+      const Scalar* q = p + 3 * static_cast<Index>(nb[j]);
+      const Scalar dx = q[0] - o[0], dy = q[1] - o[1], dz = q[2] - o[2];
+      cx += dx; cy += dy; cz += dz;
+      sxx += dx * dx; sxy += dx * dy; sxz += dx * dz; syy += dy * dy; syz += dy * dz; szz += dz * dz;
     }
+    const Scalar m = Scalar(k + 1);  // the k+1 points p_i, p_j about their centroid
+    cx /= m; cy /= m; cz /= m;
+    sxx -= m * cx * cx; sxy -= m * cx * cy; sxz -= m * cx * cz;
+    syy -= m * cy * cy; syz -= m * cy * cz; szz -= m * cz * cz;
   }
+  Mat3 S;
+  S << sxx, sxy, sxz, sxy, syy, syz, sxz, syz, szz;
   Eigen::SelfAdjointEigenSolver<Mat3> es;
   es.computeDirect(S);
   return es.eigenvectors().col(0);  // smallest eigenvalue first
@@ -102,40 +131,38 @@ std::int32_t local_fan(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, Index 
         s.qy[j] = target * sin(a);
       }
     }
-    s.angle[j] = atan2(s.qy[j], s.qx[j]);
-    s.sorted[j] = j;
+    s.sorted[j] = {pseudo_angle(s.qx[j], s.qy[j]), j};
   }
   for (std::int32_t p = 1; p < k; ++p) {  // insertion sort by (angle, j)
     const auto x = s.sorted[p];
     std::int32_t q = p;
-    for (; q > 0 && s.angle[s.sorted[q - 1]] > s.angle[x]; --q) s.sorted[q] = s.sorted[q - 1];
+    for (; q > 0 && s.sorted[q - 1].key > x.key; --q) s.sorted[q] = s.sorted[q - 1];
     s.sorted[q] = x;
   }
-  // largest angular gap (compat: the wrap-around gap is never considered, as upstream)
+  // Largest angular gap (compat: the wrap-around gap is never considered, as upstream). Only
+  // a gap of more than π/2 (cross <= 0 or dot <= 0) can be a boundary gap: atan2 only there.
   Scalar gap = -1;
   std::int32_t gap_after = 0;  // sorted position that follows the largest gap
-  for (std::int32_t p = 0; p + 1 < k; ++p) {
-    const Scalar g = s.angle[s.sorted[p + 1]] - s.angle[s.sorted[p]];
+  for (std::int32_t p = compat ? 1 : 0; p < k; ++p) {
+    const auto a = s.sorted[p == 0 ? k - 1 : p - 1].j, b = s.sorted[p].j;
+    const Scalar cr = s.qx[a] * s.qy[b] - s.qy[a] * s.qx[b];
+    const Scalar dt = s.qx[a] * s.qx[b] + s.qy[a] * s.qy[b];
+    if (cr > Scalar(0) && dt > Scalar(0)) continue;
+    Scalar g = atan2(cr, dt);
+    if (g < Scalar(0) || (g == Scalar(0) && dt < Scalar(0))) g += Scalar(2) * kPi;
     if (g > gap) {
       gap = g;
-      gap_after = p + 1;
-    }
-  }
-  if (!compat) {
-    const Scalar g = s.angle[s.sorted[0]] + Scalar(2) * kPi - s.angle[s.sorted[k - 1]];
-    if (g > gap) {
-      gap = g;
-      gap_after = 0;
+      gap_after = p;
     }
   }
   std::int32_t len;
   if (gap > kPi - kCollinear) {  // boundary point: from just after the gap, no wrap
-    for (std::int32_t p = 0; p < k; ++p) s.seq[p] = s.sorted[(gap_after + p) % k];
+    for (std::int32_t p = 0; p < k; ++p) s.seq[p] = s.sorted[(gap_after + p) % k].j;
     len = k;
   } else {  // interior: start at the nearest neighbour, wrap once
     std::int32_t start = 0;
-    while (s.sorted[start] != 0) ++start;
-    for (std::int32_t p = 0; p <= k; ++p) s.seq[p] = s.sorted[(start + p) % k];
+    while (s.sorted[start].j != 0) ++start;
+    for (std::int32_t p = 0; p <= k; ++p) s.seq[p] = s.sorted[(start + p) % k].j;
     len = k + 1;
   }
   std::int32_t count = 0;
@@ -164,8 +191,7 @@ std::int32_t local_fan(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, Index 
       bool empty = true;
       if (limit > Scalar(0)) {
         const Scalar limit2 = limit * limit;
-        for (std::int32_t j = 0; j < k; ++j) {
-          if (j == a || j == b) continue;
+        for (std::int32_t j = 0; j < k; ++j) {  // a and b lie on the circle, outside the limit
           const Scalar dx = s.qx[j] - ux, dy = s.qy[j] - uy;
           if (dx * dx + dy * dy < limit2) {
             empty = false;

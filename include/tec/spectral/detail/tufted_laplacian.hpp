@@ -14,8 +14,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <limits>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace tec::detail {
@@ -34,6 +36,8 @@ struct TuftedWorkspace {
   std::vector<std::int32_t> vertex;      // cover face corners (3 per cover face)
   std::vector<std::int32_t> twin;        // cover halfedge twins
   std::vector<Scalar> length;            // cover halfedge lengths
+  std::vector<Scalar> cot;               // per cover halfedge: cot of the opposite corner
+  std::vector<Scalar> face_area;
   std::vector<std::uint8_t> queued;
   std::vector<std::int32_t> queue;
   std::vector<std::int32_t> row_count;   // assembly
@@ -52,6 +56,33 @@ struct TuftedStats {
   double epsilon = 0;  // mollification added to every edge length
 };
 
+/// Runs body(begin, end, thread) over [0, n) split into `threads` contiguous chunks.
+template <class F>
+void parallel_chunks(Index n, Index threads, F&& body) {
+  if (threads <= 1 || n < 2048) {
+    body(Index(0), n, Index(0));
+    return;
+  }
+  std::vector<std::thread> pool;
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(threads));
+  for (Index t = 1; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      try {
+        body(n * t / threads, n * (t + 1) / threads, t);
+      } catch (...) {
+        errors[static_cast<std::size_t>(t)] = std::current_exception();
+      }
+    });
+  try {
+    body(Index(0), n / threads, Index(0));
+  } catch (...) {
+    errors[0] = std::current_exception();
+  }
+  for (auto& th : pool) th.join();
+  for (auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
 template <class Scalar>
 inline Scalar heron_area(Scalar a, Scalar b, Scalar c) {
   using std::sqrt;
@@ -67,27 +98,13 @@ inline Scalar cot_opposite(Scalar opp, Scalar b, Scalar c, Scalar area) {
 
 inline std::int32_t next_in_face(std::int32_t h) { return (h % 3 == 2) ? h - 2 : h + 1; }
 
-/// Builds L (weak, PSD, zero row sums) and the lumped mass M from a triangle soup over the
-/// points `P` (3 x n). `faces` holds 3 vertex indices per face, none repeated within a face.
-/// `scale` multiplies every contribution (the cover's 1/2 is applied here on top of it).
-/// `compat_ties` selects upstream's order for exactly coincident incident faces.
+/// Unique undirected edges of a soup: fills ws.bucket (per lower vertex), ws.records
+/// (upper << 32 | soup halfedge, sorted within each bucket) and ws.edge_of (soup halfedge ->
+/// edge id, ids in (lower, upper) order). Returns the number of unique edges.
 template <class Scalar>
-void tufted_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const std::vector<std::int32_t>& faces,
-                      Scalar mollify_factor, Scalar scale, bool compat_ties, TuftedWorkspace<Scalar>& ws,
-                      Eigen::SparseMatrix<Scalar>& L, Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& M,
-                      Index& degenerate_points, TuftedStats* stats = nullptr) {
-  using std::abs;
-  using std::atan2;
-  using std::isfinite;
-  using std::sqrt;
-  const Index n = P.cols();
-  const std::size_t nf = faces.size() / 3;
-  const std::size_t nh = 3 * nf;
-  if (n >= std::numeric_limits<std::int32_t>::max() || 6 * nf >= static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
-    throw InvalidArgument("laplacian: " + std::to_string(n) + " points / " + std::to_string(nf) +
-                          " triangles exceed the 32-bit index range");
-
-  // ---- 1. unique edges: counting sort of soup halfedges by lower vertex, then by upper ----
+std::size_t unique_edges(const std::vector<std::int32_t>& faces, Index n, TuftedWorkspace<Scalar>& ws,
+                         Index threads = 1) {
+  const std::size_t nh = faces.size();
   ws.bucket.assign(static_cast<std::size_t>(n) + 1, 0);
   for (std::size_t h = 0; h < nh; ++h) {
     const auto a = faces[h], b = faces[next_in_face(static_cast<std::int32_t>(h))];
@@ -102,28 +119,59 @@ void tufted_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const s
     const auto slot = ws.bucket[lo] + ws.row_count[lo]++;
     ws.records[slot] = (static_cast<std::uint64_t>(hi) << 32) | static_cast<std::uint64_t>(h);
   }
+  parallel_chunks(n, threads, [&](Index begin, Index end, Index) {
+    for (Index v = begin; v < end; ++v) {
+      auto* b = ws.records.data() + ws.bucket[v];
+      auto* e = ws.records.data() + ws.bucket[v + 1];
+      for (auto* p = b + 1; p < e; ++p) {  // insertion sort: buckets are small
+        const auto key = *p;
+        auto* q = p;
+        for (; q > b && *(q - 1) > key; --q) *q = *(q - 1);
+        *q = key;
+      }
+    }
+  });
+  ws.edge_of.resize(nh);
+  std::int32_t e = 0;
   for (Index v = 0; v < n; ++v) {
-    auto* b = ws.records.data() + ws.bucket[v];
-    auto* e = ws.records.data() + ws.bucket[v + 1];
-    for (auto* p = b + 1; p < e; ++p) {  // insertion sort: buckets are small
-      const auto key = *p;
-      auto* q = p;
-      for (; q > b && *(q - 1) > key; --q) *q = *(q - 1);
-      *q = key;
+    for (auto r = ws.bucket[v]; r < ws.bucket[v + 1]; ++e) {
+      const auto hi = static_cast<std::int32_t>(ws.records[r] >> 32);
+      for (; r < ws.bucket[v + 1] && static_cast<std::int32_t>(ws.records[r] >> 32) == hi; ++r)
+        ws.edge_of[ws.records[r] & 0xffffffffu] = e;
     }
   }
-  ws.edge_of.resize(nh);
+  return static_cast<std::size_t>(e);
+}
+
+/// Builds L (weak, PSD, zero row sums) and the lumped mass M from a triangle soup over the
+/// points `P` (3 x n). `faces` holds 3 vertex indices per face, none repeated within a face.
+/// `scale` multiplies every contribution (the cover's 1/2 is applied here on top of it).
+/// `compat_ties` selects upstream's order for exactly coincident incident faces.
+template <class Scalar>
+void tufted_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const std::vector<std::int32_t>& faces,
+                      Scalar mollify_factor, Scalar scale, bool compat_ties, TuftedWorkspace<Scalar>& ws,
+                      Eigen::SparseMatrix<Scalar>& L, Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& M,
+                      Index& degenerate_points, TuftedStats* stats = nullptr, Index threads = 1) {
+  using std::abs;
+  using std::isfinite;
+  using std::sqrt;
+  const Index n = P.cols();
+  const std::size_t nf = faces.size() / 3;
+  if (n >= std::numeric_limits<std::int32_t>::max() || 6 * nf >= static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
+    throw InvalidArgument("laplacian: " + std::to_string(n) + " points / " + std::to_string(nf) +
+                          " triangles exceed the 32-bit index range");
+
+  // ---- 1. unique edges: counting sort of soup halfedges by lower vertex, then by upper ----
+  unique_edges(faces, n, ws, threads);
   ws.edge_length.clear();
   Scalar length_sum = 0;
   for (Index v = 0; v < n; ++v) {
     for (auto r = ws.bucket[v]; r < ws.bucket[v + 1];) {
       const auto hi = static_cast<std::int32_t>(ws.records[r] >> 32);
-      const auto e = static_cast<std::int32_t>(ws.edge_length.size());
       const Scalar l = (P.col(hi) - P.col(v)).norm();
       ws.edge_length.push_back(l);
       length_sum += l;
-      for (; r < ws.bucket[v + 1] && static_cast<std::int32_t>(ws.records[r] >> 32) == hi; ++r)
-        ws.edge_of[ws.records[r] & 0xffffffffu] = e;
+      for (; r < ws.bucket[v + 1] && static_cast<std::int32_t>(ws.records[r] >> 32) == hi; ++r) {}
     }
   }
   const std::size_t ne = ws.edge_length.size();
@@ -182,13 +230,22 @@ void tufted_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const s
         for (std::size_t k = 0; k < m; ++k) {
           const auto h = ws.run[k];
           const Vector3<Scalar> x = P.col(faces[3 * (h / 3) + (h % 3 + 2) % 3]) - a;
-          ws.run_angle[k] = un > Scalar(0) ? atan2(x.dot(w), x.dot(u)) : Scalar(0);
+          // a monotone pseudo-angle (same order as atan2, no trigonometry; exactly
+          // coincident faces get exactly equal keys)
+          Scalar key = Scalar(0);
+          if (un > Scalar(0)) {
+            const Scalar py = x.dot(w), px = x.dot(u), s1 = abs(px) + abs(py);
+            key = s1 > Scalar(0) ? (py >= Scalar(0) ? Scalar(1) - px / s1 : px / s1 - Scalar(1)) : Scalar(0);
+          }
+          ws.run_angle[k] = key;
         }
         ws.order.resize(m);
-        for (std::size_t k = 0; k < m; ++k) ws.order[k] = static_cast<std::int32_t>(k);
-        // descending angle; equal angles by ascending appearance (run is in face order)
-        std::stable_sort(ws.order.begin(), ws.order.end(),
-                         [&](std::int32_t x, std::int32_t y) { return ws.run_angle[x] > ws.run_angle[y]; });
+        for (std::size_t k = 0; k < m; ++k) {  // stable insertion sort, descending angle
+          const auto x = static_cast<std::int32_t>(k);
+          std::size_t q = k;
+          for (; q > 0 && ws.run_angle[ws.order[q - 1]] < ws.run_angle[x]; --q) ws.order[q] = ws.order[q - 1];
+          ws.order[q] = x;
+        }
         if (compat_ties) {
           // upstream: among exactly tied faces, the first occurrence, then the rest in reverse.
           for (std::size_t s = 0; s < m;) {
@@ -281,29 +338,46 @@ void tufted_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const s
   const Scalar half_scale = Scalar(0.5) * scale;
   M.setZero(n);
   ws.has_face.assign(static_cast<std::size_t>(n), 0);
-  ws.contrib_u.resize(3 * nc);
-  ws.contrib_v.resize(3 * nc);
-  ws.contrib_w.resize(3 * nc);
-  std::size_t ncontrib = 0;
-  ws.row_count.assign(static_cast<std::size_t>(n), 0);
+  ws.cot.resize(3 * nc);
+  ws.face_area.resize(nc);
+  parallel_chunks(static_cast<Index>(nc), threads, [&](Index begin, Index end, Index) {
+    for (auto cf = static_cast<std::size_t>(begin); cf < static_cast<std::size_t>(end); ++cf) {
+      const auto* Ln = ws.length.data() + 3 * cf;
+      Scalar* ct = ws.cot.data() + 3 * cf;
+      const Scalar area = heron_area(Ln[0], Ln[1], Ln[2]);
+      if (!(area > Scalar(0)) || !isfinite(area)) {
+        ct[0] = ct[1] = ct[2] = Scalar(0);
+        ws.face_area[cf] = Scalar(0);
+        continue;
+      }
+      ws.face_area[cf] = area;
+      for (int c = 0; c < 3; ++c)  // halfedge c (V[c] -> V[c+1]) is opposite corner c+2
+        ct[c] = cot_opposite(Ln[c], Ln[(c + 1) % 3], Ln[(c + 2) % 3], area);
+    }
+  });
   for (std::size_t cf = 0; cf < nc; ++cf) {
     const auto* V = ws.vertex.data() + 3 * cf;
-    const auto* Ln = ws.length.data() + 3 * cf;
     for (int c = 0; c < 3; ++c) ws.has_face[V[c]] = 1;
-    const Scalar area = heron_area(Ln[0], Ln[1], Ln[2]);
-    if (!(area > Scalar(0)) || !isfinite(area)) continue;
-    for (int c = 0; c < 3; ++c) M[V[c]] += half_scale * area / Scalar(3);
-    for (int c = 0; c < 3; ++c) {  // halfedge c (V[c] -> V[c+1]) is opposite corner c+2
-      const auto u = V[c], v = V[(c + 1) % 3];
-      if (u == v) continue;  // self-loops cancel
-      const Scalar w = half_scale * Scalar(0.5) * cot_opposite(Ln[c], Ln[(c + 1) % 3], Ln[(c + 2) % 3], area);
-      ws.contrib_u[ncontrib] = u;
-      ws.contrib_v[ncontrib] = v;
-      ws.contrib_w[ncontrib] = w;
-      ++ncontrib;
-      ++ws.row_count[u];
-      ++ws.row_count[v];
-    }
+    const Scalar third = half_scale * ws.face_area[cf] / Scalar(3);
+    for (int c = 0; c < 3; ++c) M[V[c]] += third;
+  }
+  // one contribution per cover edge (twin pair): w = ½(cot α + cot β)
+  ws.contrib_u.resize(3 * nc / 2 + 1);
+  ws.contrib_v.resize(3 * nc / 2 + 1);
+  ws.contrib_w.resize(3 * nc / 2 + 1);
+  std::size_t ncontrib = 0;
+  ws.row_count.assign(static_cast<std::size_t>(n), 0);
+  for (std::int32_t h = 0; h < nch; ++h) {
+    const auto t = ws.twin[h];
+    if (t < h) continue;
+    const auto u = ws.vertex[h], v = ws.vertex[t];
+    if (u == v) continue;  // self-loops cancel
+    ws.contrib_u[ncontrib] = u;
+    ws.contrib_v[ncontrib] = v;
+    ws.contrib_w[ncontrib] = half_scale * Scalar(0.5) * (ws.cot[h] + ws.cot[t]);
+    ++ncontrib;
+    ++ws.row_count[u];
+    ++ws.row_count[v];
   }
   ws.row_start.resize(static_cast<std::size_t>(n) + 1);
   ws.row_start[0] = 0;
@@ -319,35 +393,37 @@ void tufted_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const s
     ws.entry_col[pv] = u;
     ws.entry_val[pv] = ws.contrib_w[c];
   }
-  // per row: stable sort by column, merge duplicates in place
-  std::size_t nnz = 0;
-  for (Index v = 0; v < n; ++v) {
-    auto* col = ws.entry_col.data() + ws.row_start[v];
-    auto* val = ws.entry_val.data() + ws.row_start[v];
-    const std::int32_t cnt = ws.row_start[v + 1] - ws.row_start[v];
-    for (std::int32_t p = 1; p < cnt; ++p) {
-      const auto c = col[p];
-      const Scalar x = val[p];
-      std::int32_t q = p;
-      for (; q > 0 && col[q - 1] > c; --q) {
-        col[q] = col[q - 1];
-        val[q] = val[q - 1];
+  // per row: stable sort by column, merge duplicates in place (rows are independent)
+  parallel_chunks(n, threads, [&](Index begin, Index end, Index) {
+    for (Index v = begin; v < end; ++v) {
+      auto* col = ws.entry_col.data() + ws.row_start[v];
+      auto* val = ws.entry_val.data() + ws.row_start[v];
+      const std::int32_t cnt = ws.row_start[v + 1] - ws.row_start[v];
+      for (std::int32_t p = 1; p < cnt; ++p) {
+        const auto c = col[p];
+        const Scalar x = val[p];
+        std::int32_t q = p;
+        for (; q > 0 && col[q - 1] > c; --q) {
+          col[q] = col[q - 1];
+          val[q] = val[q - 1];
+        }
+        col[q] = c;
+        val[q] = x;
       }
-      col[q] = c;
-      val[q] = x;
+      std::int32_t out = 0;
+      for (std::int32_t p = 0; p < cnt;) {
+        const auto c = col[p];
+        Scalar s = 0;
+        for (; p < cnt && col[p] == c; ++p) s += val[p];
+        col[out] = c;
+        val[out] = s;
+        ++out;
+      }
+      ws.row_count[v] = out;
     }
-    std::int32_t out = 0;
-    for (std::int32_t p = 0; p < cnt;) {
-      const auto c = col[p];
-      Scalar s = 0;
-      for (; p < cnt && col[p] == c; ++p) s += val[p];
-      col[out] = c;
-      val[out] = s;
-      ++out;
-    }
-    ws.row_count[v] = out;
-    nnz += static_cast<std::size_t>(out) + 1;  // + diagonal
-  }
+  });
+  std::size_t nnz = static_cast<std::size_t>(n);
+  for (Index v = 0; v < n; ++v) nnz += static_cast<std::size_t>(ws.row_count[v]);
   Scalar min_mass = std::numeric_limits<Scalar>::infinity();
   for (Index v = 0; v < n; ++v)
     if (M[v] > Scalar(0)) min_mass = std::min(min_mass, M[v]);
