@@ -9,3 +9,4 @@
 #include <tec/ergodic/ergodic.hpp>
 #include <tec/robot/robot.hpp>
 #include <tec/control/control.hpp>
+#include <tec/hw/hw.hpp>

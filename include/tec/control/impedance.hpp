@@ -240,6 +240,12 @@ class LineImpedanceController {
     tau_prev_ = detail::all_finite(tau_current) ? tau_current : Vector(Vector::Zero(tau_prev_.size()));
   }
   void reset() noexcept { reset(zero_); }
+  /// Change W_d (tool frame [τ; f]) between ticks, e.g. to ramp the pressing force up or down.
+  void set_desired_wrench(const Vector6& w) noexcept { gains_.desired_wrench = w; }
+  /// Change the posture the null-space term pulls towards.
+  void set_rest_posture(const Vector& q_rest) noexcept {
+    if (q_rest.size() == q_rest_.size() && detail::all_finite(q_rest)) q_rest_ = q_rest;
+  }
 
   [[nodiscard]] const Chain& chain() const noexcept { return chain_; }
   [[nodiscard]] const Data& data() const noexcept { return data_; }

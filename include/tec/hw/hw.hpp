@@ -1,0 +1,10 @@
+#pragma once
+/// \file
+/// Umbrella header of tec/hw: the adapter concepts (robot in read/write and callback shape,
+/// wrench sensor, point-cloud camera), their reference models (ideal robot, fake sensors) and
+/// `run()`. Guide: docs/adapters.md.
+
+#include <tec/hw/concepts.hpp>
+#include <tec/hw/ideal_robot.hpp>
+#include <tec/hw/fake_sensors.hpp>
+#include <tec/hw/run.hpp>
