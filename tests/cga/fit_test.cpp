@@ -6,6 +6,9 @@
 
 #include <catch2/catch.hpp>
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+
 #include <vector>
 
 using namespace tec::cga;
@@ -209,4 +212,28 @@ TEMPLATE_TEST_CASE("projection, normal line and tangent plane (Eqs. 27-29)", "[c
   // the agent at the sphere centre has no unique projection
   const Sphere<S> unit(Vector3<S>::Zero(), S(1));
   CHECK_FALSE(project(Point<S>(Vector3<S>::Zero()), unit).has_value());
+}
+
+TEST_CASE("smallest eigenpair of 5x5 PSD matrices agrees with Eigen's SelfAdjointEigenSolver", "[cga][fit]") {
+  Rng rng(601);
+  for (int trial = 0; trial < 50; ++trial) {
+    Eigen::Matrix<double, 5, 5> q = Eigen::Matrix<double, 5, 5>::Zero();
+    for (int r = 0; r < 5; ++r)
+      for (int c = 0; c < 5; ++c) q(r, c) = rng.uniform();
+    const Eigen::Matrix<double, 5, 5> basis = Eigen::HouseholderQR<Eigen::Matrix<double, 5, 5>>(q).householderQ();
+    Eigen::Matrix<double, 5, 1> lam;
+    // λ₁ from 0 (exact fit) to 1e-2, the rest in [0.1, 10]; scaled by a random weight
+    const double scale = std::pow(10.0, rng.uniform(-8, 8));
+    lam << (trial % 5 == 0 ? 0.0 : std::pow(10.0, rng.uniform(-12, -2))), rng.uniform(0.1, 1), rng.uniform(1, 3), rng.uniform(3, 6), rng.uniform(6, 10);
+    const Eigen::Matrix<double, 5, 5> a = scale * basis * lam.asDiagonal() * basis.transpose();
+    const auto e = tec::cga::detail::smallest_eigen(a);
+    REQUIRE(e.ok);
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>> ref(a);
+    const Eigen::Matrix<double, 5, 1> v = ref.eigenvectors().col(0);
+    CHECK(1 - std::abs(v.dot(e.vector)) < 1e-12);
+    CHECK(std::abs(e.value - scale * lam(0)) < 1e-13 * scale * lam.sum());
+    CHECK(e.second <= scale * lam(1) * (1 + 1e-12));  // documented bracket λ₂/5 ≤ second ≤ λ₂
+    CHECK(e.second >= scale * lam(1) / 5 * (1 - 1e-12));
+    CHECK(std::abs(e.trace - scale * lam.sum()) < 1e-12 * scale * lam.sum());
+  }
 }

@@ -16,20 +16,23 @@
 /// weighted mean and scaled by their RMS spread (y = (x − c)/s), B is built from y, and the
 /// fitted σ is mapped back exactly. Without this, the unit-norm constraint of the eigen-
 /// problem depends on where the origin is, and in float B loses all digits for a 5 mm patch
-/// half a metre from the robot base. The eigen-solve is a 5×5 cyclic Jacobi (fixed size):
-/// small eigenvalues come out with high relative accuracy, which the status needs.
+/// half a metre from the robot base. The eigenvector is found by shifted inverse iteration
+/// on one fixed-size 5×5 Cholesky factorisation (λ₁ ≪ λ₂ for every non-degenerate input, so
+/// it converges in a few steps; a full 5×5 eigen-solve costs ~1 µs and is not needed), and
+/// a bound of λ₂ from the deflated matrix (for the status).
 ///
 /// **Status** (`SurfaceKind`): `sphere`; `plane` (a = 0, or radius > `max_radius_ratio` ×
 /// spread: the "huge sphere" of a planar patch); `too_few_points` (fewer than 4 points with
 /// positive weight); `degenerate` (coincident or collinear points, points on one circle,
-/// an imaginary sphere, non-finite input: the second-smallest eigenvalue is below
-/// `degenerate_tolerance` × the largest, so the fit is not unique).
+/// an imaginary sphere, non-finite input: the lower bound of the second-smallest eigenvalue
+/// is below `degenerate_tolerance` × trace(B), so the fit is not unique).
 ///
 /// **Allocation-free.** Every overload works on fixed-size 5×5 storage on the stack; no
 /// workspace object is needed. Inputs: an Eigen 3×k expression (block, Map, matrix), a span
 /// of Vector3, or a 3×n matrix plus a range of column indices (e.g. kNN results).
 ///
-/// Complexity: O(k) to accumulate B (15 multiply-adds per point) + a fixed ~5 Jacobi sweeps.
+/// Complexity: O(k) to accumulate B (15 multiply-adds per point) + one 5×5 Cholesky and a few
+/// triangular solves.
 ///
 /// \code
 /// using namespace tec::cga;
@@ -37,7 +40,7 @@
 /// if (fit.is_sphere()) use(fit.center(), fit.radius());
 /// \endcode
 
-#include <tec/cga/detail/jacobi.hpp>
+#include <tec/cga/detail/smallest_eigen.hpp>
 #include <tec/cga/primitives.hpp>
 #include <tec/core/types.hpp>
 
@@ -67,7 +70,7 @@ struct FitOptions {
   /// A sphere whose radius exceeds this multiple of the points' RMS spread is reported as
   /// the plane it approximates (deviation over the patch below spread / (2·ratio)).
   Scalar max_radius_ratio = Scalar(1e3);
-  /// λ₂ / λ_max below this ⇒ `degenerate` (default 100 ε).
+  /// λ₂ / trace(B) below this ⇒ `degenerate` (default 100 ε).
   Scalar degenerate_tolerance = Scalar(100) * Scalar(Eigen::NumTraits<Scalar>::epsilon());
 };
 
@@ -79,8 +82,11 @@ struct SurfaceFit {
   DualSphere<Scalar> dual;
   /// Weighted RMS of the geometric distances of the points to the fitted surface.
   Scalar rms_distance = Scalar(0);
-  /// Eigenvalues of the (normalised) 5×5 matrix B, ascending.
-  Eigen::Matrix<Scalar, 5, 1> eigenvalues = Eigen::Matrix<Scalar, 5, 1>::Zero();
+  /// Smallest eigenvalue λ₁ of the (normalised) 5×5 matrix B, a lower bound of the
+  /// second-smallest λ₂ (λ₂/5 ≤ bound ≤ λ₂), and trace(B) = Σλ, the scale of both.
+  Scalar smallest_eigenvalue = Scalar(0);
+  Scalar second_eigenvalue = Scalar(0);
+  Scalar trace = Scalar(0);
   /// The normalisation used: weighted centroid and RMS spread of the points.
   Vector3<Scalar> centroid = Vector3<Scalar>::Zero();
   Scalar spread = Scalar(0);
@@ -155,19 +161,19 @@ SurfaceFit<Scalar> fit_impl(std::size_t count, PointAt point_at, WeightAt weight
   }
   for (int r = 0; r < 5; ++r)
     for (int q = 0; q < r; ++q) b(r, q) = b(q, r);
-  Eigen::Matrix<Scalar, 5, 1> lambda;
-  Eigen::Matrix<Scalar, 5, 5> vec;
-  symmetric_jacobi(b, lambda, vec);
-  fit.eigenvalues = lambda;
-  const Scalar lmax = abs(lambda(4));
-  if (!(lmax > Scalar(0)) || !(abs(lambda(1)) > opt.degenerate_tolerance * lmax)) {
+  const SmallestEigen<Scalar, 5> eig = smallest_eigen(b);
+  fit.smallest_eigenvalue = eig.value;
+  fit.second_eigenvalue = eig.second;
+  fit.trace = eig.trace;
+  if (!eig.ok || !(eig.second > opt.degenerate_tolerance * eig.trace)) {
     fit.kind = SurfaceKind::degenerate;
     return fit;
   }
+  const auto& vec = eig.vector;
   // v = [u, b, a] in normalised coordinates; map σ back to x = c + s y:
   // A = a/s², U = A c + u/s, Bc = ½ A |c|² + u·c/s + b.
-  const Vector3<Scalar> u(vec(0, 0), vec(1, 0), vec(2, 0));
-  const Scalar bb = vec(3, 0), a = vec(4, 0);
+  const Vector3<Scalar> u(vec(0), vec(1), vec(2));
+  const Scalar bb = vec(3), a = vec(4);
   // Radius in normalised units: r'² = |u/a|² − 2 b/a.
   bool plane = (a == Scalar(0));
   if (!plane) {
@@ -196,9 +202,20 @@ SurfaceFit<Scalar> fit_impl(std::size_t count, PointAt point_at, WeightAt weight
     fit.dual = DualSphere<Scalar>(Vector3<Scalar>(c + s * cy), Scalar(s * ry));
   }
   Scalar acc(0);
-  for (std::size_t i = 0; i < count; ++i) {
-    const Scalar d = fit.signed_distance(point_at(i));
-    acc += weight_at(i) * d * d;
+  if (fit.is_plane()) {
+    const Vector3<Scalar> n = fit.normal();
+    const Scalar d0 = fit.offset();
+    for (std::size_t i = 0; i < count; ++i) {
+      const Scalar d = n.dot(point_at(i)) - d0;
+      acc += weight_at(i) * d * d;
+    }
+  } else {
+    const Vector3<Scalar> cs = fit.center();
+    const Scalar rs = fit.radius();
+    for (std::size_t i = 0; i < count; ++i) {
+      const Scalar d = Scalar((point_at(i) - cs).norm()) - rs;
+      acc += weight_at(i) * d * d;
+    }
   }
   fit.rms_distance = sqrt(acc / wsum);
   return fit;

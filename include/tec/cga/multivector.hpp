@@ -51,6 +51,17 @@ namespace tec::cga {
 /// A set of basis blades: bit b set ⇔ blade number b present.
 using BladeSet = std::uint32_t;
 
+namespace detail {
+/// The blade stored at position k of blade set M (32 if none).
+template <std::uint32_t M>
+constexpr unsigned blade_of(std::size_t k) {
+  std::size_t n = 0;
+  for (unsigned b = 0; b < 32; ++b)
+    if (((M >> b) & 1u) && n++ == k) return b;
+  return 32;
+}
+}  // namespace detail
+
 /// Basis blade numbers (5-bit vector sets) and common blade sets.
 namespace blade {
 inline constexpr unsigned scalar = 0;
@@ -80,6 +91,41 @@ inline constexpr BladeSet all = 0xFFFFFFFFu;
 inline constexpr BladeSet even = grade_set(0) | grade_set(2) | grade_set(4);
 }  // namespace blade
 
+namespace detail {
+/// For each storage position k of blade set To: the storage position in From of the same
+/// blade, or −1. A compile-time constant, so copies between blade sets unroll to moves.
+template <BladeSet From, BladeSet To>
+inline constexpr auto index_map_v = [] {
+  std::array<int, count_of(To)> m{};
+  std::size_t k = 0;
+  for (unsigned b = 0; b < 32; ++b)
+    if ((To >> b) & 1u) m[k++] = ((From >> b) & 1u) ? static_cast<int>(index_in(From, b)) : -1;
+  return m;
+}();
+
+/// Copies the coefficients of `from` (blade set From) into `to` (blade set To); blades of To
+/// missing in From are set to zero.
+template <BladeSet From, BladeSet To, class Scalar, std::size_t NF, std::size_t NT>
+constexpr void copy_blades(const std::array<Scalar, NF>& from, std::array<Scalar, NT>& to) {
+  [&]<std::size_t... K>(std::index_sequence<K...>) {
+    ((to[K] = index_map_v<From, To>[K] >= 0 ? from[static_cast<std::size_t>(index_map_v<From, To>[K] >= 0 ? index_map_v<From, To>[K] : 0)]
+                                            : Scalar(0)),
+     ...);
+  }(std::make_index_sequence<NT>{});
+}
+
+/// Adds (Sign = +1) or subtracts (−1) `from` into `to`, From ⊆ To.
+template <BladeSet From, BladeSet To, int Sign, class Scalar, std::size_t NF, std::size_t NT>
+constexpr void accumulate_blades(const std::array<Scalar, NF>& from, std::array<Scalar, NT>& to) {
+  [&]<std::size_t... K>(std::index_sequence<K...>) {
+    // index_map_v<To, From>[K]: position in To of the K-th blade of From (From ⊆ To).
+    ((Sign > 0 ? (to[static_cast<std::size_t>(index_map_v<To, From>[K])] += from[K])
+               : (to[static_cast<std::size_t>(index_map_v<To, From>[K])] -= from[K])),
+     ...);
+  }(std::make_index_sequence<NF>{});
+}
+}  // namespace detail
+
 /// Readable name of a basis blade ("1", "e0", "e13", "e12i", …).
 inline const char* blade_name(unsigned b) {
   static constexpr const char* names[32] = {
@@ -106,7 +152,7 @@ class Multivector {
   template <BladeSet Other>
     requires((Other & ~Blades) == 0 && Other != Blades)
   constexpr Multivector(const Multivector<Scalar, Other>& o) : c_{} {  // NOLINT implicit: lossless
-    for (std::size_t k = 0; k < o.size; ++k) c_[detail::index_in(Blades, o.blade_at(k))] = o[k];
+    detail::copy_blades<Other, Blades>(o.coefficients(), c_);
   }
 
   /// Does the type store blade b?
@@ -145,10 +191,7 @@ class Multivector {
   template <BladeSet Other>
   constexpr Multivector<Scalar, Other> project() const {
     Multivector<Scalar, Other> r;
-    for (std::size_t k = 0; k < r.size; ++k) {
-      const unsigned b = r.blade_at(k);
-      if (has(b)) r[k] = c_[index_of(b)];
-    }
+    detail::copy_blades<Blades, Other>(c_, r.coefficients());
     return r;
   }
   /// As a multivector of all 32 blades.
@@ -233,11 +276,25 @@ constexpr int reverse_sign(unsigned b) {
 }
 constexpr int involute_sign(unsigned b) { return (grade_of(b) & 1) ? -1 : 1; }
 
-template <class Scalar, BladeSet M, class SignOf>
-constexpr Multivector<Scalar, M> signed_copy(const Multivector<Scalar, M>& x, SignOf sign_of) {
-  Multivector<Scalar, M> r = x;
-  for (std::size_t k = 0; k < r.size; ++k)
-    if (sign_of(r.blade_at(k)) < 0) r[k] = -r[k];
+enum class SignKind { reverse, involute, conjugate };
+template <BladeSet M, SignKind K>
+inline constexpr auto signs_v = [] {
+  std::array<int, count_of(M)> sg{};
+  for (std::size_t k = 0; k < sg.size(); ++k) {
+    const unsigned b = blade_of<M>(k);
+    sg[k] = K == SignKind::reverse    ? reverse_sign(b)
+            : K == SignKind::involute ? involute_sign(b)
+                                      : reverse_sign(b) * involute_sign(b);
+  }
+  return sg;
+}();
+
+template <SignKind K, class Scalar, BladeSet M>
+constexpr Multivector<Scalar, M> signed_copy(const Multivector<Scalar, M>& x) {
+  Multivector<Scalar, M> r;
+  [&]<std::size_t... I>(std::index_sequence<I...>) {
+    ((r[I] = signs_v<M, K>[I] < 0 ? -x[I] : x[I]), ...);
+  }(std::make_index_sequence<Multivector<Scalar, M>::size>{});
   return r;
 }
 
@@ -295,13 +352,13 @@ constexpr Scalar scalar_product(const Multivector<Scalar, A>& a, const Multivect
 template <class Scalar, BladeSet A, BladeSet B>
 constexpr auto operator+(const Multivector<Scalar, A>& a, const Multivector<Scalar, B>& b) {
   Multivector<Scalar, A | B> r = a.template project<A | B>();
-  for (std::size_t k = 0; k < b.size; ++k) r[r.index_of(b.blade_at(k))] += b[k];
+  detail::accumulate_blades<B, A | B, 1>(b.coefficients(), r.coefficients());
   return r;
 }
 template <class Scalar, BladeSet A, BladeSet B>
 constexpr auto operator-(const Multivector<Scalar, A>& a, const Multivector<Scalar, B>& b) {
   Multivector<Scalar, A | B> r = a.template project<A | B>();
-  for (std::size_t k = 0; k < b.size; ++k) r[r.index_of(b.blade_at(k))] -= b[k];
+  detail::accumulate_blades<B, A | B, -1>(b.coefficients(), r.coefficients());
   return r;
 }
 template <class Scalar, BladeSet A>
@@ -339,17 +396,17 @@ constexpr bool operator==(const Multivector<Scalar, A>& a, const Multivector<Sca
 /// Reverse X̃ (reverses the order of the vectors of each blade: grades 2, 3 change sign).
 template <class Scalar, BladeSet A>
 constexpr Multivector<Scalar, A> reverse(const Multivector<Scalar, A>& x) {
-  return detail::signed_copy(x, detail::reverse_sign);
+  return detail::signed_copy<detail::SignKind::reverse>(x);
 }
 /// Grade involution X̂ (odd grades change sign).
 template <class Scalar, BladeSet A>
 constexpr Multivector<Scalar, A> involute(const Multivector<Scalar, A>& x) {
-  return detail::signed_copy(x, detail::involute_sign);
+  return detail::signed_copy<detail::SignKind::involute>(x);
 }
 /// Clifford conjugate (reverse of the grade involution: grades 1, 2 change sign).
 template <class Scalar, BladeSet A>
 constexpr Multivector<Scalar, A> conjugate(const Multivector<Scalar, A>& x) {
-  return detail::signed_copy(x, [](unsigned b) { return detail::reverse_sign(b) * detail::involute_sign(b); });
+  return detail::signed_copy<detail::SignKind::conjugate>(x);
 }
 /// Grade-k part (a type with only the grade-k blades of X).
 template <int K, class Scalar, BladeSet A>
