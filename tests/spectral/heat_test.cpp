@@ -33,6 +33,15 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 #pragma GCC diagnostic pop
 
+// Every member compiles for both scalars.
+template class tec::SpectralHeatIntegrator<double>;
+template class tec::SpectralHeatIntegrator<float>;
+template class tec::ImplicitHeatIntegrator<double>;
+template class tec::ImplicitHeatIntegrator<float>;
+template class tec::SpectralHeatState<double>;
+template class tec::SpectralHeatState<float>;
+template class tec::Eigenbasis<float>;
+
 namespace {
 
 using tec::Index;
