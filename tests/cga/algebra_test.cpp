@@ -186,6 +186,10 @@ TEST_CASE("typed products have exactly the predicted blades and match dense ones
     const auto sandwich_dense = (m1.dense() * l.dense()) * reverse(m1.dense());
     CHECK(max_abs_diff(m1.apply(l), sandwich_dense) < 1e-13);  // and nothing outside line blades
     CHECK(max_abs_diff(m1.apply(p), (m1.dense() * p.dense()) * reverse(m1.dense())) < 1e-13);
+    const auto v = rng.multivector<double, sets::vector>();  // any grade-1 element
+    CHECK(max_abs_diff(m1.apply_vector(v), (m1.dense() * v.dense()) * reverse(m1.dense())) < 1e-13);
+    CHECK(max_abs_diff(m1.apply_vector(v), sandwich(m1.mv(), v)) < 1e-13);
+    CHECK(max_abs_diff(m1 * m2, Motord(m1.mv() * m2.mv())) < 1e-14);  // dual-quaternion path
     CHECK(max_abs_diff(p ^ l, p.dense() ^ l.dense()) < 1e-14);
     CHECK(max_abs_diff(p | l, p.dense() | l.dense()) < 1e-14);
   }

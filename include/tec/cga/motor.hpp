@@ -191,6 +191,24 @@ class Motor : public Multivector<Scalar, sets::motor> {
   [[nodiscard]] X apply(const X& x) const {
     return X(product_restricted<X::blades>(*this * x, reverse(this->mv())));
   }
+  /// A conformal point (or any grade-1 element X = a e0 + x + b e∞: dual spheres, dual
+  /// planes): equal to the sandwich M X M̃, computed as
+  /// X' = a e0 + (R x + a t) + (b + t·R x + ½ a |t|²) e∞ (the rotor and translation once).
+  [[nodiscard]] Point<Scalar> apply(const Point<Scalar>& x) const { return Point<Scalar>(apply_vector(x)); }
+  [[nodiscard]] DualSphere<Scalar> apply(const DualSphere<Scalar>& x) const { return DualSphere<Scalar>(apply_vector(x)); }
+  [[nodiscard]] Multivector<Scalar, sets::vector> apply_vector(const Multivector<Scalar, sets::vector>& x) const {
+    const Scalar a = x.template at<blade::e0>();
+    const Vector3<Scalar> e(x.template at<blade::e1>(), x.template at<blade::e2>(), x.template at<blade::e3>());
+    const Vector3<Scalar> rx = rotor().apply(e);
+    const Vector3<Scalar> t = translation();
+    Multivector<Scalar, sets::vector> r;
+    r.template at<blade::e0>() = a;
+    r.template at<blade::e1>() = rx.x() + a * t.x();
+    r.template at<blade::e2>() = rx.y() + a * t.y();
+    r.template at<blade::e3>() = rx.z() + a * t.z();
+    r.template at<blade::ei>() = x.template at<blade::ei>() + t.dot(rx) + a * t.squaredNorm() / Scalar(2);
+    return r;
+  }
   /// A Euclidean point: R x + t.
   [[nodiscard]] Vector3<Scalar> apply(const Vector3<Scalar>& x) const { return rotor().apply(x) + translation(); }
   /// A direction (free vector): R d.
@@ -218,7 +236,36 @@ class Motor : public Multivector<Scalar, sets::motor> {
   /// The motor with non-negative scalar part representing the same motion.
   [[nodiscard]] Motor canonical() const { return (*this)[0] < Scalar(0) ? Motor(-this->mv()) : *this; }
 
-  friend Motor operator*(const Motor& a, const Motor& b) { return Motor(a.mv() * b.mv()); }
+  /// Composition (a after b). Computed as a dual-quaternion product: M = R + e123 Q e∞ with
+  /// R ↔ (s, −e23, e13, −e12) and Q ↔ (e123∞, e1∞, e2∞, e3∞) as quaternions, so
+  /// M1 M2 = R1 R2 + e123 (R1 Q2 + Q1 R2) e∞: three quaternion products (Eigen vectorises
+  /// them), the same 48 multiplications as the blade table (tests check they agree).
+  friend Motor operator*(const Motor& a, const Motor& b) {
+    const auto ra = a.real_quaternion(), rb = b.real_quaternion();
+    const auto qa = a.dual_quaternion(), qb = b.dual_quaternion();
+    const Eigen::Quaternion<Scalar> r = ra * rb;
+    const Eigen::Quaternion<Scalar> q1 = ra * qb, q2 = qa * rb;
+    Motor m;
+    m[0] = r.w();
+    m.template at<blade::e23>() = -r.x();
+    m.template at<blade::e13>() = r.y();
+    m.template at<blade::e12>() = -r.z();
+    m.template at<blade::e123i>() = q1.w() + q2.w();
+    m.template at<blade::e1i>() = q1.x() + q2.x();
+    m.template at<blade::e2i>() = q1.y() + q2.y();
+    m.template at<blade::e3i>() = q1.z() + q2.z();
+    return m;
+  }
+
+ private:
+  Eigen::Quaternion<Scalar> real_quaternion() const {
+    return Eigen::Quaternion<Scalar>((*this)[0], -this->template at<blade::e23>(), this->template at<blade::e13>(),
+                                     -this->template at<blade::e12>());
+  }
+  Eigen::Quaternion<Scalar> dual_quaternion() const {
+    return Eigen::Quaternion<Scalar>(this->template at<blade::e123i>(), this->template at<blade::e1i>(),
+                                     this->template at<blade::e2i>(), this->template at<blade::e3i>());
+  }
 };
 
 template <RealScalar Scalar>
