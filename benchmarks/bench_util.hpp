@@ -65,17 +65,24 @@ inline void do_not_optimize(const T& value) {
   asm volatile("" : : "r,m"(value) : "memory");
 }
 
+/// One streaming read of `a` (the kernel of streaming_read_bandwidth); returns the sum.
+inline double streaming_read_once(const std::vector<double>& a) {
+  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  std::size_t i = 0;
+  for (; i + 4 <= a.size(); i += 4) { s0 += a[i]; s1 += a[i + 1]; s2 += a[i + 2]; s3 += a[i + 3]; }
+  for (; i < a.size(); ++i) s0 += a[i];
+  const double sum = s0 + s1 + s2 + s3;
+  do_not_optimize(sum);
+  return sum;
+}
+
 /// Streaming-read bandwidth (bytes/s): median of summing a `bytes`-sized array of doubles.
 /// Size it like the data the kernel under test reads, so caches play the same role.
 inline double streaming_read_bandwidth(std::size_t bytes, int repeats = 31) {
   std::vector<double> a(std::max<std::size_t>(bytes / sizeof(double), 1), 1.0);
   double sink = 0;
   const auto times = time_runs([&] {
-    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-    std::size_t i = 0;
-    for (; i + 4 <= a.size(); i += 4) { s0 += a[i]; s1 += a[i + 1]; s2 += a[i + 2]; s3 += a[i + 3]; }
-    for (; i < a.size(); ++i) s0 += a[i];
-    sink += s0 + s1 + s2 + s3;
+    sink += streaming_read_once(a);
     do_not_optimize(sink);
   }, repeats, 3);
   return static_cast<double>(a.size() * sizeof(double)) / median(times);

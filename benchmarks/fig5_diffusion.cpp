@@ -5,8 +5,9 @@
 //
 // For each row: the minimum bytes the step must read (two-pass: Φ twice, 2·nP·nK·8; the
 // coefficient state: the Φ rows it touches; implicit: the factor's values and indices twice)
-// and the fraction of a streaming-read bandwidth measured in the same run on a buffer of the
-// same size (bench_util's streaming_read_bandwidth). Baselines beside each row: numpy with
+// and the fraction of a streaming-read bandwidth measured in the same run, interleaved with
+// the step's own samples (one read after each timed batch, so both see the same machine
+// load), on a buffer the size of Φ (bench_util's streaming-read kernel). Baselines beside each row: numpy with
 // OpenBLAS (u ← Φ(e ⊙ (Φᵀ M u)), nK = 100: 60 µs at 2996 … 558 µs at 18001) and scipy's
 // SuperLU solve (136 µs … 1417 µs), from ../shared/notes/eigensolver.md.
 //
@@ -54,26 +55,30 @@ std::string fmt(double v, int precision = 1) {
 }
 
 // Median wall and thread-CPU time of one call of f, in µs: batches of `batch` calls, as many
-// as fit in ~budget s.
+// as fit in ~budget s. After each batch one streaming read of `probe` (bench_util's kernel) is
+// timed too, so the bandwidth the step is compared with is measured under the same load.
 struct PerCall {
-  double wall_us, cpu_us;
+  double wall_us, cpu_us, stream_Bps;
 };
 template <class F>
-PerCall per_call_us(F&& f, int batch, double budget = 0.4) {
+PerCall per_call_us(F&& f, int batch, const std::vector<double>& probe, double budget = 0.4) {
   for (int i = 0; i < batch; ++i) f();
   const auto t0 = tec::bench::Clock::now();
   for (int i = 0; i < batch; ++i) f();
   const double once = std::max(tec::bench::seconds_since(t0), 1e-7);
   const int samples = std::clamp(static_cast<int>(budget / once), 15, 2001);
-  std::vector<double> wall, cpu;
+  std::vector<double> wall, cpu, stream;
   for (int s = 0; s < samples; ++s) {
     const auto w0 = tec::bench::Clock::now();
     const double c0 = tec::bench::thread_cpu_seconds();
     for (int i = 0; i < batch; ++i) f();
     cpu.push_back(tec::bench::thread_cpu_seconds() - c0);
     wall.push_back(tec::bench::seconds_since(w0));
+    const auto p0 = tec::bench::Clock::now();
+    tec::bench::streaming_read_once(probe);
+    stream.push_back(static_cast<double>(probe.size() * sizeof(double)) / tec::bench::seconds_since(p0));
   }
-  return {tec::bench::median(wall) / batch * 1e6, tec::bench::median(cpu) / batch * 1e6};
+  return {tec::bench::median(wall) / batch * 1e6, tec::bench::median(cpu) / batch * 1e6, tec::bench::median(stream)};
 }
 
 }  // namespace
@@ -106,8 +111,8 @@ int main(int argc, char** argv) {
   std::vector<Row> rows;
   const std::size_t total = sizes.size() * (1 + 3 * eigen.size());
   std::size_t done = 0;
-  auto record = [&](long n, long k, const std::string& method, PerCall t, double bytes, double stream, double ref) {
-    const double us = t.wall_us;
+  auto record = [&](long n, long k, const std::string& method, PerCall t, double bytes, double ref) {
+    const double us = t.wall_us, stream = t.stream_Bps;
     const double achieved = bytes / (us * 1e-6);
     const double bound_us = bytes / stream * 1e6;
     csv.row(n, k, method, us, t.cpu_us, static_cast<long long>(bytes), achieved / 1e9, stream / 1e9, achieved / stream,
@@ -129,20 +134,20 @@ int main(int argc, char** argv) {
       tec::ImplicitHeatIntegratord implicit(lm, dt);
       Vec u = u0;
       const double bytes = 2.0 * static_cast<double>(implicit.factor_nonzeros()) * (8 + 4);
-      const double stream = bench::streaming_read_bandwidth(static_cast<std::size_t>(bytes / 2));
-      const PerCall us = per_call_us([&] { implicit.step(u); }, 4);
-      record(n, 0, "implicit", us, bytes, stream, superlu_reference(n));
+      const std::vector<double> probe(static_cast<std::size_t>(bytes / 2 / 8), 1.0);
+      const PerCall us = per_call_us([&] { implicit.step(u); }, 4, probe);
+      record(n, 0, "implicit", us, bytes, superlu_reference(n));
       bench::progress(++done, total, "bunny " + std::to_string(n) + ": implicit");
     }
     for (const long k : eigen) {
       const tec::Eigenbasisd basis(full.phi().leftCols(k), full.eigenvalues().head(k), full.mass(), full.info());
       tec::SpectralHeatIntegratord heat(basis, dt);
       const double phi_bytes = static_cast<double>(n) * k * 8;
-      const double stream = bench::streaming_read_bandwidth(static_cast<std::size_t>(phi_bytes));
+      const std::vector<double> probe(static_cast<std::size_t>(phi_bytes / 8), 1.0);
       {
         Vec u = u0;
-        const PerCall us = per_call_us([&] { heat.step(u); }, 10);
-        record(n, k, "two_pass", us, 2 * phi_bytes, stream, numpy_reference(n, k));
+        const PerCall us = per_call_us([&] { heat.step(u); }, 10, probe);
+        record(n, k, "two_pass", us, 2 * phi_bytes, numpy_reference(n, k));
         bench::progress(++done, total, "bunny " + std::to_string(n) + ": nK " + std::to_string(k) + " two-pass");
       }
       std::vector<tec::Index> eval(20);
@@ -157,9 +162,9 @@ int main(int argc, char** argv) {
           for (long j = 0; j < 40; ++j) state.set_source((tick * 131 + j * 17) % n, 1e-4 * double((tick + j) % 5));
           state.evaluate(eval, out);
           ++tick;
-        }, 50);
+        }, 50, probe);
         bench::do_not_optimize(out);
-        record(n, k, "coeff_incremental", us, 60.0 * k * 8, stream, numpy_reference(n, k));
+        record(n, k, "coeff_incremental", us, 60.0 * k * 8, numpy_reference(n, k));
         bench::progress(++done, total, "bunny " + std::to_string(n) + ": nK " + std::to_string(k) + " coeff incremental");
       }
       {
@@ -172,10 +177,9 @@ int main(int argc, char** argv) {
           state.step();
           state.evaluate(eval, out);
           ++tick;
-        }, 5);
+        }, 5, probe);
         bench::do_not_optimize(out);
-        record(n, k, "coeff_dense_source", us, (static_cast<double>(support) + 20) * k * 8, stream,
-               numpy_reference(n, k));
+        record(n, k, "coeff_dense_source", us, (static_cast<double>(support) + 20) * k * 8, numpy_reference(n, k));
         bench::progress(++done, total, "bunny " + std::to_string(n) + ": nK " + std::to_string(k) + " coeff dense");
       }
     }
