@@ -8,6 +8,9 @@
 //                    comparable figure to upstream's "allocator kept warm" column),
 //   fresh_median_ms  median of builds through the plain API (new buffers every call),
 //   st_median_ms     median_ms on one thread (options.threads = 1),
+//   st_cpu_ms        median CPU time of those one-thread builds (CLOCK_THREAD_CPUTIME_ID):
+//                    excludes the time the OS gave to other processes, so it estimates the
+//                    unloaded single-core time when the shared machine is busy,
 // beside the paper's Table I value and upstream's C++ measured on this machine kind (warm
 // allocator, ../shared/notes/data-and-references.md). speedup = upstream_warm / median.
 //
@@ -18,6 +21,7 @@
 #include <tec/spectral/laplacian.hpp>
 
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -36,7 +40,7 @@ int main(int argc, char** argv) {
   const std::vector<Row> rows = {{2996, 59, 53},    {6070, 103, 117},  {9097, 178, 179},
                                  {11910, 228, 239}, {14993, 293, 314}, {18001, 342, 380}};
   bench::Csv csv(dir / "table1_laplacian.csv",
-                 {"mode", "n_points", "first_ms", "median_ms", "fresh_median_ms", "st_median_ms", "paper_ms",
+                 {"mode", "n_points", "first_ms", "median_ms", "fresh_median_ms", "st_median_ms", "st_cpu_ms", "paper_ms",
                   "upstream_warm_ms", "speedup_vs_upstream", "us_per_point", "threads", "flips", "degenerate",
                   "load_average"});
   // The machine is shared: the 1-minute load average at each row says how noisy it was.
@@ -49,8 +53,8 @@ int main(int argc, char** argv) {
   std::map<std::string, std::vector<std::string>> plot_rows;
   const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   std::printf("Table I: robust Laplacian of the bunny (k = 30 neighbours, %u threads, %d repeats)\n", threads, repeats);
-  std::printf("%-8s %7s %9s %9s %9s %9s | %8s %9s %8s\n", "mode", "n", "first", "median", "fresh", "1-thread",
-              "paper", "upstream", "speedup");
+  std::printf("%-8s %7s %9s %9s %9s %9s %9s | %8s %9s %8s %8s\n", "mode", "n", "first", "median", "fresh",
+              "1-thread", "1-th cpu", "paper", "upstream", "speedup", "cpu-spd");
   std::size_t step = 0;
   const std::size_t total = rows.size() * 2;
   for (const auto& row : rows) {
@@ -70,19 +74,28 @@ int main(int argc, char** argv) {
       tec::PointCloudLaplacianOptions single = opt;
       single.threads = 1;
       const auto st = bench::time_runs([&] { bench::do_not_optimize(tec::point_cloud_laplacian(cloud.positions, single, ws).L.nonZeros()); }, repeats, 1);
+      std::vector<double> st_cpu;
+      for (int r = 0; r < repeats; ++r) {
+        timespec a{}, b{};
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &a);
+        bench::do_not_optimize(tec::point_cloud_laplacian(cloud.positions, single, ws).L.nonZeros());
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &b);
+        st_cpu.push_back(static_cast<double>(b.tv_sec - a.tv_sec) + 1e-9 * static_cast<double>(b.tv_nsec - a.tv_nsec));
+      }
+      const double st_cpu_med = 1e3 * bench::median(st_cpu);
       const double med = 1e3 * bench::median(warm), fresh_med = 1e3 * bench::median(fresh), st_med = 1e3 * bench::median(st);
       const double speedup = row.upstream_ms / med;
-      csv.row(name, cloud.size(), first_ms, med, fresh_med, st_med, row.paper_ms, row.upstream_ms, speedup,
+      csv.row(name, cloud.size(), first_ms, med, fresh_med, st_med, st_cpu_med, row.paper_ms, row.upstream_ms, speedup,
               1e3 * med / static_cast<double>(cloud.size()), threads, ws.stats.flips, first.degenerate_points,
               load_average());
       plot_rows[name].push_back(std::to_string(cloud.size()) + "," + std::to_string(first_ms) + "," +
-                                std::to_string(med) + "," + std::to_string(st_med) + "," +
+                                std::to_string(med) + "," + std::to_string(st_med) + "," + std::to_string(st_cpu_med) + "," +
                                 std::to_string(row.paper_ms) + "," + std::to_string(row.upstream_ms));
       ++step;
       std::cerr << "\r\033[K";
-      std::printf("%-8s %7lld %9.1f %9.1f %9.1f %9.1f | %8.0f %9.0f %7.2fx\n", name,
-                  static_cast<long long>(cloud.size()), first_ms, med, fresh_med, st_med, row.paper_ms,
-                  row.upstream_ms, speedup);
+      std::printf("%-8s %7lld %9.1f %9.1f %9.1f %9.1f %9.1f | %8.0f %9.0f %7.2fx %7.2fx\n", name,
+                  static_cast<long long>(cloud.size()), first_ms, med, fresh_med, st_med, st_cpu_med, row.paper_ms,
+                  row.upstream_ms, speedup, row.upstream_ms / st_cpu_med);
       std::fflush(stdout);
     }
   }
@@ -99,8 +112,10 @@ int main(int argc, char** argv) {
                  "     'table1_laplacian_compat.dat' using 1:3 with linespoints lw 2 title 'tec compat (median, warm buffers)', \\\n"
                  "     'table1_laplacian_compat.dat' using 1:4 with linespoints dt 2 title 'tec compat, 1 thread', \\\n"
                  "     'table1_laplacian_compat.dat' using 1:2 with points pt 6 title 'tec compat, first run', \\\n"
-                 "     'table1_laplacian_compat.dat' using 1:6 with linespoints lw 2 title 'upstream C++ measured here (warm)', \\\n"
-                 "     'table1_laplacian_compat.dat' using 1:5 with linespoints lw 2 title 'paper Table I'\n");
+                 "     'table1_laplacian_compat.dat' using 1:5 with linespoints dt 3 title 'tec compat, 1 thread, CPU time', \\\n"
+                 "     'table1_laplacian_accurate.dat' using 1:5 with linespoints dt 3 title 'tec accurate, 1 thread, CPU time', \\\n"
+                 "     'table1_laplacian_compat.dat' using 1:7 with linespoints lw 2 title 'upstream C++ measured here (warm)', \\\n"
+                 "     'table1_laplacian_compat.dat' using 1:6 with linespoints lw 2 title 'paper Table I'\n");
   std::printf("wrote %s\n", (dir / "table1_laplacian.csv").string().c_str());
   return 0;
 }
