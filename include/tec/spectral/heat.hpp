@@ -44,9 +44,9 @@
 /// tec::SpectralHeatState<double> state(heat);
 /// state.assign(p_hat);                                           // u_0
 /// for (int tick = 0; tick < 500; ++tick) {
-///   state.step();                                                // u ← H u
-///   state.add_source(index, value);                              // u ← u + s (sparse)
-///   double u_i = state.value(i);                                 // u at one point
+///   state.step();                                                // u ← H u (+ S again)
+///   for (Index i : footprint) state.set_source(i, s_new[i]);     // S changed under the agent
+///   state.evaluate(neighbours, u_nb);                            // u at the nN neighbours
 /// }
 /// \endcode
 
