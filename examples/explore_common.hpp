@@ -1,0 +1,158 @@
+// Shared by the exploration example (explore_bunny) and the command-line tool (tec-explore):
+// run an Explorer for a number of ticks, record the trajectory and ε(t), write coloured
+// PLYs, a CSV and gnuplot pictures. Not a public header (examples only).
+#pragma once
+
+#include <tec/cloud/cloud.hpp>
+#include <tec/ergodic/ergodic.hpp>
+#include <tec/spectral/spectral.hpp>
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+namespace tec::examples {
+
+namespace fs = std::filesystem;
+
+/// A blue → cyan → yellow → red ramp for t ∈ [0, 1].
+inline Rgb ramp(double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  const double stops[4][3] = {{40, 60, 200}, {40, 200, 220}, {240, 220, 40}, {220, 30, 30}};
+  const double x = t * 3.0;
+  const int k = std::min(2, static_cast<int>(x));
+  const double f = x - k;
+  Rgb c{};
+  c.r = static_cast<std::uint8_t>(stops[k][0] + f * (stops[k + 1][0] - stops[k][0]));
+  c.g = static_cast<std::uint8_t>(stops[k][1] + f * (stops[k + 1][1] - stops[k][1]));
+  c.b = static_cast<std::uint8_t>(stops[k][2] + f * (stops[k + 1][2] - stops[k][2]));
+  return c;
+}
+
+/// A copy of the cloud's positions coloured by `values` (min..max → ramp), with the values as a field.
+inline PointCloud<double> colored(const Eigen::Matrix3Xd& X, const Eigen::VectorXd& values, const std::string& name) {
+  PointCloud<double> out;
+  out.positions = X;
+  out.colors.resize(3, X.cols());
+  const double lo = values.minCoeff(), hi = values.maxCoeff();
+  for (Index i = 0; i < X.cols(); ++i) {
+    const Rgb c = ramp(hi > lo ? (values[i] - lo) / (hi - lo) : 0.0);
+    out.colors(0, i) = c.r;
+    out.colors(1, i) = c.g;
+    out.colors(2, i) = c.b;
+  }
+  out.set_field(name, values);
+  return out;
+}
+
+/// What a run recorded.
+struct RunRecord {
+  std::vector<std::vector<Eigen::Vector3d>> trajectory;  // per agent, projected points
+  std::vector<double> epsilon, untouched;                // per tick (index 0 = before the first)
+  double seconds = 0;
+};
+
+/// Runs `steps` ticks, printing a progress line on stderr every `every` ticks.
+template <class Ex>
+RunRecord run(Ex& ex, int steps, int every = 50) {
+  RunRecord r;
+  r.trajectory.resize(static_cast<std::size_t>(ex.n_agents()));
+  r.epsilon.push_back(ex.metric());
+  r.untouched.push_back(ex.untouched());
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int t = 1; t <= steps; ++t) {
+    ex.step();
+    for (Index a = 0; a < ex.n_agents(); ++a) r.trajectory[static_cast<std::size_t>(a)].push_back(ex.output(a).position_world);
+    r.epsilon.push_back(ex.metric());
+    r.untouched.push_back(ex.untouched());
+    if (every > 0 && (t % every == 0 || t == steps))
+      std::fprintf(stderr, "\r  tick %4d/%d  epsilon %.4f  untouched %.4f", t, steps, r.epsilon.back(), r.untouched.back());
+  }
+  if (every > 0) std::fprintf(stderr, "\n");
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+/// Writes trajectory.ply, heat.ply, coverage.ply, target.ply, epsilon.csv and, with gnuplot,
+/// exploration.png (trajectory over the surface) and epsilon.png. Returns the files written.
+template <class Ex>
+std::vector<std::string> write_outputs(const fs::path& out, const Eigen::Matrix3Xd& X, const Ex& ex, const RunRecord& r) {
+  fs::create_directories(out);
+  std::vector<std::string> files;
+  Eigen::VectorXd u(X.cols());
+  ex.potential_field(u);
+  write_ply(out / "heat.ply", colored(X, u, "potential"));
+  files.push_back((out / "heat.ply").string());
+  Eigen::VectorXd c = ex.coverage().values();
+  if (ex.coverage().total() > 0) c /= ex.coverage().total();
+  write_ply(out / "coverage.ply", colored(X, c, "coverage"));
+  files.push_back((out / "coverage.ply").string());
+  write_ply(out / "target.ply", colored(X, ex.target(), "target"));
+  files.push_back((out / "target.ply").string());
+  // trajectory: one point per agent per tick, coloured by time, field "tick" and "agent"
+  std::size_t total = 0;
+  for (const auto& tr : r.trajectory) total += tr.size();
+  PointCloud<double> traj;
+  traj.positions.resize(3, static_cast<Index>(total));
+  traj.colors.resize(3, static_cast<Index>(total));
+  Eigen::VectorXd tick(static_cast<Index>(total)), agent(static_cast<Index>(total));
+  Index k = 0;
+  for (std::size_t a = 0; a < r.trajectory.size(); ++a)
+    for (std::size_t t = 0; t < r.trajectory[a].size(); ++t, ++k) {
+      traj.positions.col(k) = r.trajectory[a][t];
+      const Rgb col = ramp(double(t) / double(std::max<std::size_t>(1, r.trajectory[a].size() - 1)));
+      traj.colors.col(k) << col.r, col.g, col.b;
+      tick[k] = double(t + 1);
+      agent[k] = double(a);
+    }
+  traj.set_field("tick", tick);
+  traj.set_field("agent", agent);
+  write_ply(out / "trajectory.ply", traj);
+  files.push_back((out / "trajectory.ply").string());
+  {
+    std::ofstream csv(out / "epsilon.csv");
+    csv << "tick,epsilon,untouched_fraction\n";
+    for (std::size_t t = 0; t < r.epsilon.size(); ++t) csv << t << ',' << r.epsilon[t] << ',' << r.untouched[t] << '\n';
+  }
+  files.push_back((out / "epsilon.csv").string());
+  {
+    std::ofstream d(out / "surface.dat");
+    for (Index i = 0; i < X.cols(); ++i)
+      d << X(0, i) << ' ' << X(1, i) << ' ' << X(2, i) << ' ' << (ex.target()[i] > 0 ? 1 : 0) << '\n';
+    std::ofstream t(out / "trajectory.dat");
+    for (const auto& tr : r.trajectory) {
+      for (const auto& p : tr) t << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+      t << "\n\n";
+    }
+  }
+  const std::string script =
+      "set terminal pngcairo size 1400,650 noenhanced\n"
+      "set output 'exploration.png'\n"
+      "set multiplot layout 1,2\n"
+      "set title 'trajectory over the surface (grey), target (red)'\n"
+      "set view equal xyz\nset view 70,30\nunset key\nunset tics\nunset border\n"
+      "splot 'surface.dat' u 1:2:3:($4>0?0xdd2222:0xbbbbbb) w p pt 7 ps 0.25 lc rgb variable, "
+      "'trajectory.dat' u 1:2:3 w l lw 1.5 lc rgb '#1f4fd0'\n"
+      "set title 'ergodic metric'\nset key top right\nset tics\nset border\nset xlabel 'tick'\n"
+      "set datafile separator ','\nset yrange [0:1.05]\n"
+      "plot 'epsilon.csv' u 1:2 w l lw 2 t 'epsilon (Eq. 48, normalised)', '' u 1:3 w l lw 1 dt 2 t 'untouched fraction'\n"
+      "unset multiplot\n";
+  {
+    std::ofstream gp(out / "exploration.gp");
+    gp << script;
+  }
+  const std::string cmd = "cd '" + out.string() + "' && gnuplot exploration.gp 2>&1";
+  if (std::system(cmd.c_str()) == 0) files.push_back((out / "exploration.png").string());
+  else std::cerr << "  (gnuplot failed or is missing: no PNG; the PLYs and the CSV are written)\n";
+  return files;
+}
+
+}  // namespace tec::examples
