@@ -250,3 +250,29 @@ TEST_CASE("Wrench PID: clamp anti-windup, first-order derivative filter, axis se
   CHECK(o2(5) == Approx(o1(5) * (1 - alpha)));
   CHECK(std::abs(o1(5)) < 0.5 * 1.0 / 0.001);  // filtered below the raw derivative
 }
+
+TEST_CASE("float instantiation gives the double torque to float precision") {
+  const auto cd = tool_chain();
+  const auto cf = robot::panda<float>(cga::Motorf(cga::Rotorf(), Eigen::Vector3f(0, 0, 0.15f)));
+  control::LineImpedanceController<double, 7> kd(cd);
+  control::LineImpedanceController<float, 7> kf(cf);
+  robot::ChainData<double, 7> d(cd);
+  const Vec7 q = robot::panda_ready_pose<double>() + Vec7::Constant(0.05), dq = Vec7::Constant(0.02);
+  robot::update_kinematics(cd, d, q);
+  const Vec6 xi = (Vec6() << 0.03, -0.02, 0, 0.01, 0.005, 0).finished();
+  const cga::Lined td = moved_line(d.world_M_tool, xi);
+  const cga::Linef tf(Eigen::Vector3f(td.closest_point_to_origin().cast<float>()), Eigen::Vector3f(td.direction().cast<float>()));
+  control::MeasuredWrench<double> wd;
+  wd.valid = true;
+  wd.wrench(5) = 2;
+  control::MeasuredWrench<float> wf;
+  wf.valid = true;
+  wf.wrench(5) = 2;
+  Vec7 taud;
+  Eigen::Matrix<float, 7, 1> tauf;
+  for (int t = 0; t < 5; ++t) {
+    kd.step(q, dq, td, wd, 0.001, taud);
+    kf.step(q.cast<float>(), dq.cast<float>(), tf, wf, 0.001f, tauf);
+  }
+  CHECK_THAT(tauf.cast<double>(), IsClose(taud, 1e-3));
+}
