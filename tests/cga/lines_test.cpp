@@ -57,7 +57,8 @@ TEMPLATE_TEST_CASE("motor between lines maps the first onto the second", "[cga][
     }
   }
   SECTION("anti-parallel and nearly anti-parallel lines") {
-    for (double gap : {0.0, 1e-9, 1e-6, 1e-4, 1e-2}) {
+    // gaps on both sides of the switch to the half-turn branch (k0 ≈ gap² vs √ε)
+    for (double gap : {0.0, 1e-9, 1e-6, 1e-4, 1e-2, 2e-2, 3e-2, 0.1, 0.3}) {
       for (int trial = 0; trial < 10; ++trial) {
         const Vector3<S> d = rng.unit3<S>();
         const Vector3<S> p = rng.vec3<S>();

@@ -91,8 +91,8 @@ TEMPLATE_TEST_CASE("motor exp/log near θ = π", "[cga][motor]", float, double) 
       const Twist<S> b(Vector3<S>(axis * S(pi - gap)), rng.vec3<S>());
       const Motor<S> m = Motor<S>::exp(b);
       const Twist<S> back = log(m);
-      // the twist is recovered; for tiny gaps float loses digits in the axis (cos(θ/2) ≈ gap/2)
-      const double t = std::is_same_v<S, float> ? 2e-5 / std::max(gap, 1e-2) * 10 : 1e-9;
+      // the twist is recovered (measured worst: float 5e-7, double 1e-15 at gap 1e-4)
+      const double t = std::is_same_v<S, float> ? 2e-4 : 1e-11;
       CHECK(max_abs_diff(back, b) < t);
       CHECK(motor_diff(Motor<S>::exp(back), m) < 4 * tol<S>());
     }
