@@ -114,7 +114,7 @@ int main(int argc, char** argv) {
             << " % of the 1 ms tick; " << (full <= 20 ? "goal met" : "GOAL MISSED") << "\n";
   bench::gnuplot(dir, "control",
                  "set title 'Control tick (Panda): median us per tick'\n"
-                 "set style fill solid 0.6\nset boxwidth 0.6\nset yrange [0:*]\nset ylabel 'us per tick'\n"
+                 "set style fill solid 0.6\nset boxwidth 0.6\nset yrange [0:25]\nset ylabel 'us per tick'\n"
                  "set xtics rotate by -20\n"
                  "plot 'control.csv' every ::1 using 0:2:xtic(1) with boxes title 'median', 20 with lines lw 2 title 'goal 20 us'\n");
   return 0;
