@@ -256,3 +256,33 @@ TEMPLATE_TEST_CASE("primitives: constructors and accessors", "[cga][primitives]"
     CHECK_THAT((b.position()), tec::test::IsClose(q, 10 * t));
   }
 }
+
+TEMPLATE_TEST_CASE("meet: intersections of planes, lines and spheres", "[cga][algebra]", float, double) {
+  using S = TestType;
+  Rng rng(9);
+  const double t = 100 * tol<S>();
+  for (int trial = 0; trial < 20; ++trial) {
+    const Vector3<S> n1 = rng.unit3<S>(), n2 = rng.unit3<S>();
+    const S d1 = S(rng.uniform()), d2 = S(rng.uniform());
+    const Plane<S> e1(n1, d1), e2(n2, d2);
+    const auto m = meet(e1, e2);
+    STATIC_REQUIRE((decltype(m)::blades & ~sets::line) == 0);  // two planes meet in a line
+    const Line<S> l(m);
+    const Vector3<S> dir = l.normalized().direction();
+    CHECK(std::abs(std::abs(double(dir.dot(n1.cross(n2).normalized()))) - 1) < t);
+    const Vector3<S> p = l.closest_point_to_origin();
+    CHECK(std::abs(double(n1.dot(p) - d1)) < t);
+    CHECK(std::abs(double(n2.dot(p) - d2)) < t);
+    // a line meets a plane in a flat point P ∧ e∞ whose point is the intersection
+    const Line<S> a(rng.vec3<S>(), rng.unit3<S>());
+    const auto fp = meet(a, e1);
+    STATIC_REQUIRE((decltype(fp)::blades & ~blade::grade_set(2)) == 0);
+    const Vector3<S> pa = a.closest_point_to_origin(), da = a.direction();
+    const Vector3<S> x = pa + da * ((d1 - n1.dot(pa)) / n1.dot(da));
+    // flat point: coefficients of e_k∞ over e0∞ give the point (up to sign conventions)
+    const PointPair<S> f(fp);
+    const auto [q0, q1] = f.split_unnormalized();
+    const bool first = std::abs(double(q0.weight())) > std::abs(double(q1.weight()));
+    CHECK_THAT((first ? q0 : q1).normalized().position(), tec::test::IsClose(x, 1e2 * t * (1 + double(x.norm()))));
+  }
+}

@@ -90,3 +90,21 @@ TEST_CASE("motor between lines reproduces a known relative pose (Eq. 35-37 use)"
   CHECK(std::abs(v.angular().dot(l_ee.direction())) < 1e-12);
   CHECK(std::abs(v.angular().dot(target.direction())) < 1e-12);
 }
+
+TEST_CASE("a non-double scalar (long double) runs the whole module", "[cga][scalar]") {
+  // Nothing in tec/cga assumes double: exp/log, lines, fit and tangent space in long double.
+  using S = long double;
+  Rng rng(77);
+  const Twist<S> xi(Vector3<S>(S(0.3), S(-1.2), S(0.5)), Vector3<S>(S(0.1), S(0.2), S(-0.4)));
+  const Motor<S> m = Motor<S>::exp(xi);
+  CHECK(double(max_abs_diff(log(m), xi)) < 1e-15);
+  const Line<S> a(Vector3<S>(S(0.1), S(0), S(0.2)), Vector3<S>(S(0), S(0), S(1)));
+  const Line<S> b = m.apply(a);
+  CHECK(double(max_abs_diff(motor_between_lines(a, b).apply(a), b.normalized())) < 1e-15);
+  Eigen::Matrix<S, 3, Eigen::Dynamic> pts(3, 20);
+  for (int i = 0; i < 20; ++i) pts.col(i) = Vector3<S>(S(0.2), S(0.1), S(0.3)) + rng.unit3<S>() * S(0.05);
+  const TangentSpace<S> ts = tangent_space(pts, Vector3<S>(S(0.2), S(0.1), S(0.4)));
+  REQUIRE(ts.ok);
+  CHECK(std::abs(double(ts.fit.radius() - S(0.05))) < 1e-15);
+  CHECK(double((ts.position - Vector3<S>(S(0.2), S(0.1), S(0.35))).norm()) < 1e-15);
+}

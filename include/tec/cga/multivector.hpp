@@ -22,6 +22,8 @@
 /// `scalar_product`. Beware C++ precedence: `^` and `|` bind more loosely than `+`, `-` and
 /// `==`, so parenthesise: `(P ^ Q) ^ e_inf`.
 ///
+/// `meet(A, B)` is the regressive product (intersection of OPNS objects).
+///
 /// **Unary operations.** `reverse` (X̃), `involute` (grade involution), `conjugate`
 /// (Clifford conjugate), `dual(X) = X I⁻¹`, `undual(X) = X I` with I = e0∧e1∧e2∧e3∧e∞
 /// (I² = −1, so undual(dual(X)) = X), `grade<k>`, `norm_squared(X) = ⟨X X̃⟩₀`, `inverse`.
@@ -423,6 +425,14 @@ template <class Scalar, BladeSet A>
 constexpr auto undual(const Multivector<Scalar, A>& x) {
   return x * pseudoscalar<Scalar>();
 }
+/// Regressive product (meet) A ∨ B = undual(dual(A) ∧ dual(B)): the intersection of OPNS
+/// objects, e.g. plane ∨ plane is their common line, line ∨ plane a flat point, sphere ∨
+/// plane a circle (up to a scale and sign that depend on the orientations).
+template <class Scalar, BladeSet A, BladeSet B>
+constexpr auto meet(const Multivector<Scalar, A>& a, const Multivector<Scalar, B>& b) {
+  return undual(dual(a) ^ dual(b));
+}
+
 /// ⟨X X̃⟩₀ (for a point pair, line, sphere … its squared "size"; may be negative).
 template <class Scalar, BladeSet A>
 constexpr Scalar norm_squared(const Multivector<Scalar, A>& x) {
