@@ -7,7 +7,8 @@
 // machine kind (../shared/notes/eigensolver.md), and the single-shift solve of the same run.
 //
 // usage: fig4_eigenbasis OUT_DIR [--sizes 2996,6070,...] [--eigen 25,50,100,200]
-//                                [--repeats N] [--quick]
+//                                [--repeats N] [--quick] [--plot-only]
+// --plot-only redraws the plot from OUT_DIR/fig4_eigenbasis.csv without measuring.
 #include <tec/cloud/kdtree.hpp>
 #include <tec/cloud/sampling.hpp>
 #include <tec/spectral/eigenbasis.hpp>
@@ -64,15 +65,18 @@ int main(int argc, char** argv) {
   std::vector<long> sizes{2996, 6070, 9097, 11910, 14993, 18001};
   std::vector<long> eigen{25, 50, 100, 200};
   int max_repeats = 11;
+  bool plot_only = false;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--sizes" && i + 1 < argc) sizes = parse_list(argv[++i]);
     else if (a == "--eigen" && i + 1 < argc) eigen = parse_list(argv[++i]);
     else if (a == "--repeats" && i + 1 < argc) max_repeats = std::stoi(argv[++i]);
     else if (a == "--quick") { sizes = {2996, 6070}; max_repeats = 3; }
+    else if (a == "--plot-only") plot_only = true;
     else { std::cerr << "unknown option " << a << "\n"; return 2; }
   }
 
+  if (!plot_only) {
   bench::Csv csv(dir / "fig4_eigenbasis.csv",
                  {"n_points", "n_eigen", "method", "first_ms", "median_ms", "cpu_ms", "runs", "scipy_ms", "ratio_to_scipy",
                   "ratio_to_single", "max_residual", "orthonormality", "slices", "fallback"});
@@ -164,25 +168,30 @@ int main(int argc, char** argv) {
               << std::setw(10) << fmt(r.first) << std::setw(11) << fmt(r.median) << std::setw(9) << fmt(r.cpu) << std::setw(10) << fmt(r.scipy, 0)
               << std::setw(10) << (r.scipy > 0 ? fmt(r.median / r.scipy, 2) : "-") << std::setw(11)
               << (r.single > 0 ? fmt(r.median / r.single, 2) : "-") << "\n";
+  }
 
   std::ostringstream gp;
-  gp << "set title 'Fig. 4: eigenbasis vs implicit pre-processing (bunny, robust Laplacian)'\n"
-        "set xlabel 'n_points'\nset ylabel 'median time [ms]'\nset logscale y\nset grid\n"
-        "set key outside right top\n"
-        "f = 'fig4_eigenbasis.csv'\nplot ";
+  // Series are filtered with awk so that gnuplot draws connected lines. Plotted: CPU time
+  // (column 6), which on a shared machine is what the code costs; the CSV has wall medians.
+  auto series = [](const std::string& cond) {
+    return "'< awk -F, ''NR>1 && " + cond + "'' fig4_eigenbasis.csv'";
+  };
+  gp << "set title 'Fig. 4: eigenbasis vs implicit pre-processing (bunny, robust Laplacian), CPU time'\n"
+        "set xlabel 'n_points'\nset ylabel 'median CPU time [ms]'\nset logscale y\nset grid\n"
+        "set xtics 3000\nset key outside right top\nplot ";
   const char* colors[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a"};
   for (std::size_t e = 0; e < eigen.size(); ++e) {
     const long k = eigen[e];
     const char* c = colors[e % 4];
-    gp << "f using 1:(($2==" << k << " && strcol(3) eq 'single_shift') ? $5 : 1/0) with linespoints lc rgb '" << c
+    const std::string kk = "$2==" + std::to_string(k);
+    gp << series(kk + " && $3==\"single_shift\"") << " using 1:6 with linespoints lc rgb '" << c
        << "' dt 2 pt 6 title 'nK=" << k << " single shift', "
-       << "f using 1:(($2==" << k << " && strcol(3) eq 'sliced') ? $5 : 1/0) with linespoints lc rgb '" << c
-       << "' lw 2 pt 7 title 'nK=" << k << " sliced (2 threads)', ";
+       << series(kk + " && $3==\"sliced_1thread\"") << " using 1:6 with linespoints lc rgb '" << c
+       << "' lw 2 pt 7 title 'nK=" << k << " sliced', ";
   }
-  gp << "f using 1:(strcol(3) eq 'implicit_factor' ? $5 : 1/0) with linespoints lc rgb 'black' lw 2 pt 5 "
+  gp << series("$3==\"implicit_factor\"") << " using 1:6 with linespoints lc rgb 'black' lw 2 pt 5 "
         "title 'implicit: factorisation', "
-        "f using 1:(($2==100 && $8 > 0) ? $8 : 1/0) with points lc rgb '#7570b3' pt 2 ps 1.5 "
-        "title 'scipy eigsh nK=100 (note)'\n";
+     << series("$8>0") << " using 1:8 with points lc rgb 'black' pt 2 ps 1.5 title 'scipy eigsh (note)'\n";
   bench::gnuplot(dir, "fig4_eigenbasis", gp.str());
   std::cout << "\nwrote " << (dir / "fig4_eigenbasis.csv").string() << " and fig4_eigenbasis.{png,svg}\n";
   return 0;

@@ -15,7 +15,8 @@
 //   coeff_incremental: step(); set_source at 40 changed points; evaluate u at 20 points
 //   coeff_dense_source: add_source on nP/4 points (an untracked source); step(); evaluate 20
 //
-// usage: fig5_diffusion OUT_DIR [--sizes 2996,...] [--eigen 25,50,100,200] [--quick]
+// usage: fig5_diffusion OUT_DIR [--sizes 2996,...] [--eigen 25,50,100,200] [--quick] [--plot-only]
+// --plot-only redraws the plot from OUT_DIR/fig5_diffusion.csv without measuring.
 #include <tec/cloud/kdtree.hpp>
 #include <tec/cloud/sampling.hpp>
 #include <tec/spectral/eigenbasis.hpp>
@@ -91,15 +92,18 @@ int main(int argc, char** argv) {
                                      "options: --sizes a,b,... --eigen k1,k2,... --quick");
   std::vector<long> sizes{2996, 6070, 9097, 11910, 14993, 18001};
   std::vector<long> eigen{25, 50, 100, 200};
+  bool plot_only = false;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--sizes" && i + 1 < argc) sizes = parse_list(argv[++i]);
     else if (a == "--eigen" && i + 1 < argc) eigen = parse_list(argv[++i]);
     else if (a == "--quick") sizes = {2996, 6070};
+    else if (a == "--plot-only") plot_only = true;
     else { std::cerr << "unknown option " << a << "\n"; return 2; }
   }
   const long kmax = *std::max_element(eigen.begin(), eigen.end());
 
+  if (!plot_only) {
   bench::Csv csv(dir / "fig5_diffusion.csv",
                  {"n_points", "n_eigen", "method", "median_us", "cpu_us", "min_bytes", "achieved_GBps", "stream_GBps",
                   "bw_fraction", "bound_us", "ratio_to_bound", "reference_us", "ratio_to_reference"});
@@ -196,23 +200,30 @@ int main(int argc, char** argv) {
     std::cout << std::left << std::setw(9) << r.n << std::setw(5) << r.k << std::setw(20) << r.method << std::right
               << std::setw(11) << fmt(r.us, 2) << std::setw(9) << fmt(r.cpu, 2) << std::setw(8) << fmt(r.fraction, 2) << std::setw(10)
               << fmt(r.ref, 0) << std::setw(9) << (r.ref > 0 ? fmt(r.us / r.ref, 3) : "-") << "\n";
+  }
 
   std::ostringstream gp;
-  gp << "set title 'Fig. 5: one diffusion step (bunny, dt = 10 h^2)'\n"
-        "set xlabel 'n_points'\nset ylabel 'median time per step [us]'\nset logscale y\nset grid\n"
-        "set key outside right top\nf = 'fig5_diffusion.csv'\nplot ";
+  // Series filtered with awk (connected lines). Plotted: thread CPU time (column 5); the CSV
+  // also has the wall medians.
+  auto series = [](const std::string& cond) {
+    return "'< awk -F, ''NR>1 && " + cond + "'' fig5_diffusion.csv'";
+  };
+  gp << "set title 'Fig. 5: one diffusion step (bunny, dt = 10 h^2), CPU time'\n"
+        "set xlabel 'n_points'\nset ylabel 'median CPU time per step [us]'\nset logscale y\nset grid\n"
+        "set xtics 3000\nset key outside right top\nplot ";
   const char* colors[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a"};
   for (std::size_t e = 0; e < eigen.size(); ++e) {
     const long k = eigen[e];
     const char* c = colors[e % 4];
-    gp << "f using 1:(($2==" << k << " && strcol(3) eq 'two_pass') ? $4 : 1/0) with linespoints lc rgb '" << c
+    const std::string kk = "$2==" + std::to_string(k);
+    gp << series(kk + " && $3==\"two_pass\"") << " using 1:5 with linespoints lc rgb '" << c
        << "' lw 2 pt 7 title 'nK=" << k << " two-pass', "
-       << "f using 1:(($2==" << k << " && strcol(3) eq 'coeff_incremental') ? $4 : 1/0) with linespoints lc rgb '"
-       << c << "' dt 2 pt 6 title 'nK=" << k << " coefficient state', ";
+       << series(kk + " && $3==\"coeff_incremental\"") << " using 1:5 with linespoints lc rgb '" << c
+       << "' dt 2 pt 6 title 'nK=" << k << " coefficient state', ";
   }
-  gp << "f using 1:(strcol(3) eq 'implicit' ? $4 : 1/0) with linespoints lc rgb 'black' lw 2 pt 5 "
+  gp << series("$3==\"implicit\"") << " using 1:5 with linespoints lc rgb 'black' lw 2 pt 5 "
         "title 'implicit Euler (Cholesky)', "
-        "f using 1:((strcol(3) eq 'two_pass' && $12 > 0) ? $12 : 1/0) with points lc rgb '#7570b3' pt 2 ps 1.5 "
+     << series("$3==\"two_pass\" && $12>0") << " using 1:12 with points lc rgb 'black' pt 2 ps 1.5 "
         "title 'numpy+OpenBLAS nK=100 (note)'\n";
   bench::gnuplot(dir, "fig5_diffusion", gp.str());
   std::cout << "\nwrote " << (dir / "fig5_diffusion.csv").string() << " and fig5_diffusion.{png,svg}\n";
