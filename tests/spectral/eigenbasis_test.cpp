@@ -209,3 +209,28 @@ TEST_CASE("verify_eigenpairs rejects pairs that are not eigenpairs") {
   const auto again = tec::verify_eigenpairs<double>(g.L, g.M, b.eigenvalues(), Dense(b.phi()));
   CHECK_THAT(Dense(again.phi()), tec::test::IsClose(Dense(b.phi()), 1e-12));
 }
+
+#include <tec/cloud/sampling.hpp>
+#include <tec/spectral/laplacian.hpp>
+
+TEST_CASE("bunny 2996, nK = 100: slicing equals the single-shift solve on an irregular spectrum") {
+  const auto cloud = tec::bunny_cloud<double>(TEC_DATA_DIR, 2996);
+  const auto lm = tec::point_cloud_laplacian(cloud);
+  tec::EigenbasisOptions o;
+  o.method = tec::EigenMethod::single_shift;
+  const auto one = tec::compute_eigenbasis(lm, 100, o);
+  o.method = tec::EigenMethod::sliced;
+  const auto sliced = tec::compute_eigenbasis(lm, 100, o);
+  INFO("fallback: " << sliced.info().fallback_reason);
+  REQUIRE(sliced.info().method == tec::EigenMethod::sliced);
+  CHECK(sliced.info().inertia_count >= 100);
+  double worst = 0;
+  for (Index k = 1; k < 100; ++k)
+    worst = std::max(worst, std::abs(sliced.eigenvalues()[k] - one.eigenvalues()[k]) / one.eigenvalues()[k]);
+  CHECK(worst < 1e-9);
+  CHECK(std::abs(one.eigenvalues()[0]) < 1e-9 * one.eigenvalues()[1]);
+  const Check c = check(lm.L, lm.M, sliced);
+  CHECK(c.orth < 1e-13);
+  CHECK(c.residual < 3e-8);
+  CHECK(sliced.info().max_residual < 1e-10);
+}
