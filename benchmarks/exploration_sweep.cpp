@@ -1,0 +1,295 @@
+// exploration_sweep: the paper's exploration study (§VI-A, Figs. 6, 7, 9, 10, 11) as a
+// kinematic simulation: ε (Eq. 48, method.md §4) after the run for every object × nK × α
+// × start, and ε(t) for nK = 200, α = 10.
+//
+//   objects: the bundled bunny (2996 points) with the spherically mapped X, the procedural
+//            cup (inside) and plate with their red dirt targets (<tec/cloud/shapes.hpp>);
+//   10 seeded start points per object; nK ∈ {25, 50, 100, 200}; α ∈ {1, 5, 10, 50, 100};
+//   Table II: v_max = 3 mm/tick, a_max = 3 mm/tick², nN = 20, nJ = 500; Gaussian footprint
+//   with r_a = 7.5 mm (cup, bunny) and 15 mm (plate); 500 ticks (plate: also 1000).
+//   The eigenbasis is computed once per object for nK = 200; smaller nK use its leading
+//   columns (the nK smallest pairs are the same pairs).
+//
+// Both cores run explorations (std::thread); progress on stderr. Writes sweep_final.csv,
+// sweep_summary.csv, sweep_epsilon_t.csv, sweep_epsilon_t_summary.csv and plots
+// sweep_nk.png (ε vs nK per α, Figs. 6/9 style), sweep_alpha.png (ε vs α per nK, Figs. 7/10),
+// sweep_epsilon_t.png (Fig. 11), each also as SVG.
+//
+//   exploration_sweep OUT_DIR [--starts N] [--steps N] [--quick]
+
+#include "bench_util.hpp"
+
+#include <tec/cloud/cloud.hpp>
+#include <tec/ergodic/ergodic.hpp>
+#include <tec/spectral/spectral.hpp>
+
+#include <atomic>
+#include <fstream>
+#include <map>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+namespace {
+
+using tec::Index;
+
+struct Object {
+  std::string name;
+  tec::PointCloud<double> cloud;
+  Eigen::VectorXd p;
+  double radius;
+  std::vector<int> steps;
+  tec::KdTree<double> tree;
+  double h = 0;
+  tec::Eigenbasisd basis;
+  std::vector<Index> starts;
+  Object(std::string n, tec::PointCloud<double> c, Eigen::VectorXd target, double r, std::vector<int> st)
+      : name(std::move(n)), cloud(std::move(c)), p(std::move(target)), radius(r), steps(std::move(st)), tree(cloud) {}
+};
+
+struct Job {
+  int object, steps;
+  Index nK;
+  double alpha;
+  int start;
+};
+
+struct Outcome {
+  double epsilon = 0, untouched = 0, us_per_tick = 0;
+  std::vector<double> eps_t;
+};
+
+Outcome run(const Object& o, const tec::Eigenbasisd& basis, const Job& j, bool record) {
+  tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(j.alpha, o.h));
+  std::vector<Eigen::Vector3d> starts{o.cloud.positions.col(o.starts[static_cast<std::size_t>(j.start)])};
+  tec::ExplorerOptions<double> opt;
+  const Eigen::Matrix3Xd* normals = o.cloud.has_normals() ? &o.cloud.normals : nullptr;
+  tec::Explorerd ex(o.tree, heat, o.p, tec::GaussianFootprintd(o.radius), opt, starts, normals);
+  Outcome out;
+  if (record) out.eps_t.push_back(ex.metric());
+  const auto t0 = tec::bench::Clock::now();
+  for (int t = 0; t < j.steps; ++t) {
+    ex.step();
+    if (record) out.eps_t.push_back(ex.metric());
+  }
+  out.us_per_tick = 1e6 * tec::bench::seconds_since(t0) / j.steps;
+  out.epsilon = ex.metric();
+  out.untouched = ex.untouched();
+  return out;
+}
+
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return s / double(v.size());
+}
+double stdev(const std::vector<double>& v) {
+  const double m = mean(v);
+  double s = 0;
+  for (double x : v) s += (x - m) * (x - m);
+  return v.size() > 1 ? std::sqrt(s / double(v.size() - 1)) : 0.0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const auto dir = tec::bench::output_dir(argc, argv, "exploration_sweep");
+  int n_starts = 10, base_steps = 500;
+  bool quick = false;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--starts" && i + 1 < argc) n_starts = std::stoi(argv[++i]);
+    else if (a == "--steps" && i + 1 < argc) base_steps = std::stoi(argv[++i]);
+    else if (a == "--quick") quick = true;
+  }
+  const std::vector<Index> nks = quick ? std::vector<Index>{50, 200} : std::vector<Index>{25, 50, 100, 200};
+  const std::vector<double> alphas = quick ? std::vector<double>{1, 10, 100} : std::vector<double>{1, 5, 10, 50, 100};
+
+  std::vector<Object> objects;
+  objects.reserve(3);
+  {
+    tec::bench::progress(0, 3, "objects: bunny + X, cup, plate; Laplacians and eigenbases (nK = 200)");
+    auto bunny = tec::bunny_cloud<double>(TEC_DATA_DIR, 2996);
+    Eigen::VectorXd pb = tec::spherical_target(bunny, tec::x_mask(256, 256, 40.0, 0.25));
+    objects.emplace_back("bunny", std::move(bunny), std::move(pb), 7.5e-3, std::vector<int>{base_steps});
+    auto cup = tec::cup_cloud<double>();
+    Eigen::VectorXd pc = tec::target_from_colors(cup, tec::rules::pure_red());
+    objects.emplace_back("cup", std::move(cup), std::move(pc), 7.5e-3, std::vector<int>{base_steps});
+    auto plate = tec::plate_cloud<double>();
+    Eigen::VectorXd pp = tec::target_from_colors(plate, tec::rules::pure_red());
+    objects.emplace_back("plate", std::move(plate), std::move(pp), 15e-3, std::vector<int>{base_steps, 2 * base_steps});
+  }
+  const Index nK_max = nks.back();
+  for (std::size_t k = 0; k < objects.size(); ++k) {
+    auto& o = objects[k];
+    tec::bench::progress(k, objects.size(), "pre-processing " + o.name);
+    o.h = tec::point_spacing(o.tree);
+    o.basis = tec::compute_eigenbasis(tec::point_cloud_laplacian(o.cloud.positions, {.n_neighbors = 40}), nK_max);
+    o.starts = tec::random_start_points(o.cloud.size(), n_starts, 1);
+    std::fprintf(stderr, "  %-6s %5ld points, h = %.2f mm, target %4.1f %%, r_a = %.1f mm\n", o.name.c_str(),
+                 static_cast<long>(o.cloud.size()), 1e3 * o.h,
+                 100.0 * double((o.p.array() > 0).count()) / double(o.cloud.size()), 1e3 * o.radius);
+  }
+  // truncated bases per (object, nK)
+  std::vector<std::vector<tec::Eigenbasisd>> bases(objects.size());
+  for (std::size_t k = 0; k < objects.size(); ++k)
+    for (const Index nK : nks) {
+      const auto& b = objects[k].basis;
+      bases[k].emplace_back(tec::Eigenbasisd::Matrix(b.phi().leftCols(nK)), Eigen::VectorXd(b.eigenvalues().head(nK)),
+                            b.mass());
+    }
+
+  std::vector<Job> jobs;
+  for (int o = 0; o < int(objects.size()); ++o)
+    for (const int steps : objects[static_cast<std::size_t>(o)].steps)
+      for (const Index nK : nks)
+        for (const double alpha : alphas)
+          for (int s = 0; s < n_starts; ++s) jobs.push_back({o, steps, nK, alpha, s});
+  std::vector<Outcome> outcomes(jobs.size());
+  std::atomic<std::size_t> next{0}, done{0};
+  std::mutex io;
+  const auto t0 = tec::bench::Clock::now();
+  auto worker = [&] {
+    for (;;) {
+      const std::size_t i = next.fetch_add(1);
+      if (i >= jobs.size()) return;
+      const Job& j = jobs[i];
+      std::size_t nk_index = 0;
+      while (nks[nk_index] != j.nK) ++nk_index;
+      const bool record = j.nK == nK_max && j.alpha == 10.0;
+      outcomes[i] = run(objects[static_cast<std::size_t>(j.object)], bases[static_cast<std::size_t>(j.object)][nk_index], j, record);
+      const std::size_t d = done.fetch_add(1) + 1;
+      if (d % 20 == 0 || d == jobs.size()) {
+        std::lock_guard<std::mutex> lock(io);
+        std::fprintf(stderr, "\r[%zu/%zu] explorations, %.0f s", d, jobs.size(), tec::bench::seconds_since(t0));
+      }
+    }
+  };
+  const unsigned n_threads = std::max(1u, std::min(2u, std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < n_threads; ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  std::fprintf(stderr, "\n");
+  const double wall = tec::bench::seconds_since(t0);
+
+  tec::bench::Csv fin(dir / "sweep_final.csv", {"object", "steps", "nK", "alpha", "start", "epsilon", "untouched", "us_per_tick"});
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    const Job& j = jobs[i];
+    fin.row(objects[static_cast<std::size_t>(j.object)].name, j.steps, j.nK, j.alpha, j.start, outcomes[i].epsilon,
+            outcomes[i].untouched, outcomes[i].us_per_tick);
+  }
+  // summaries: mean ± std over starts
+  tec::bench::Csv sum(dir / "sweep_summary.csv",
+                      {"object", "steps", "nK", "alpha", "eps_mean", "eps_std", "eps_min", "eps_max", "untouched_mean"});
+  std::printf("exploration sweep: %zu runs on %u threads in %.1f s; epsilon after the run, mean +- std over %d starts\n",
+              jobs.size(), n_threads, wall, n_starts);
+  std::map<std::string, double> table_mean, table_std;
+  auto key = [](int o, Index nK, double alpha) { return std::to_string(o) + "/" + std::to_string(nK) + "/" + std::to_string(alpha); };
+  std::printf("%-6s %5s %5s", "object", "steps", "nK");
+  for (const double a : alphas) std::printf("   alpha=%-9g", a);
+  std::printf("\n");
+  for (int o = 0; o < int(objects.size()); ++o)
+    for (const int steps : objects[static_cast<std::size_t>(o)].steps)
+      for (const Index nK : nks) {
+        std::printf("%-6s %5d %5ld", objects[static_cast<std::size_t>(o)].name.c_str(), steps, static_cast<long>(nK));
+        for (const double alpha : alphas) {
+          std::vector<double> e, u;
+          for (std::size_t i = 0; i < jobs.size(); ++i)
+            if (jobs[i].object == o && jobs[i].steps == steps && jobs[i].nK == nK && jobs[i].alpha == alpha) {
+              e.push_back(outcomes[i].epsilon);
+              u.push_back(outcomes[i].untouched);
+            }
+          std::printf("   %.3f+-%.3f ", mean(e), stdev(e));
+          if (steps == objects[static_cast<std::size_t>(o)].steps.front()) {
+            table_mean[key(o, nK, alpha)] = mean(e);
+            table_std[key(o, nK, alpha)] = stdev(e);
+          }
+          sum.row(objects[static_cast<std::size_t>(o)].name, steps, nK, alpha, mean(e), stdev(e),
+                  *std::min_element(e.begin(), e.end()), *std::max_element(e.begin(), e.end()), mean(u));
+        }
+        std::printf("\n");
+      }
+  // ε(t) for nK = nK_max, α = 10
+  {
+    tec::bench::Csv et(dir / "sweep_epsilon_t.csv", {"object", "steps", "start", "tick", "epsilon"});
+    tec::bench::Csv es(dir / "sweep_epsilon_t_summary.csv", {"object", "steps", "tick", "eps_mean", "eps_std"});
+    for (int o = 0; o < int(objects.size()); ++o)
+      for (const int steps : objects[static_cast<std::size_t>(o)].steps) {
+        std::vector<const Outcome*> runs;
+        for (std::size_t i = 0; i < jobs.size(); ++i)
+          if (jobs[i].object == o && jobs[i].steps == steps && jobs[i].nK == nK_max && jobs[i].alpha == 10.0) {
+            runs.push_back(&outcomes[i]);
+            for (std::size_t t = 0; t < outcomes[i].eps_t.size(); ++t)
+              et.row(objects[static_cast<std::size_t>(o)].name, steps, jobs[i].start, t, outcomes[i].eps_t[t]);
+          }
+        if (runs.empty()) continue;
+        for (std::size_t t = 0; t < runs[0]->eps_t.size(); ++t) {
+          std::vector<double> v;
+          for (const auto* r : runs) v.push_back(r->eps_t[t]);
+          es.row(objects[static_cast<std::size_t>(o)].name, steps, t, mean(v), stdev(v));
+        }
+      }
+  }
+  // plots: one data file per object and plot (rows nK or alpha, columns mean/std pairs)
+  std::string nk_plot = "set multiplot layout 1,3 title 'epsilon after the run vs nK (mean +- std over starts)'\n"
+                        "set datafile separator whitespace\nset logscale x 2\nset xlabel 'nK'\nset ylabel 'epsilon'\n"
+                        "set yrange [0:1]\nset key top right\nset offsets 0.1,0.1,0,0\n";
+  std::string alpha_plot = "set multiplot layout 1,3 title 'epsilon after the run vs alpha (mean +- std over starts)'\n"
+                           "set datafile separator whitespace\nset logscale x\nset xlabel 'alpha'\nset ylabel 'epsilon'\n"
+                           "set yrange [0:1]\nset key top right\nset offsets 0.1,0.1,0,0\n";
+  for (int o = 0; o < int(objects.size()); ++o) {
+    const auto& ob = objects[static_cast<std::size_t>(o)];
+    const std::string fn = "sweep_nk_" + ob.name + ".dat", fa = "sweep_alpha_" + ob.name + ".dat";
+    {
+      std::ofstream f(dir / fn);
+      for (const Index nK : nks) {
+        f << nK;
+        for (const double a : alphas) f << ' ' << table_mean[key(o, nK, a)] << ' ' << table_std[key(o, nK, a)];
+        f << '\n';
+      }
+      std::ofstream g(dir / fa);
+      for (const double a : alphas) {
+        g << a;
+        for (const Index nK : nks) g << ' ' << table_mean[key(o, nK, a)] << ' ' << table_std[key(o, nK, a)];
+        g << '\n';
+      }
+    }
+    const std::string title = "set title '" + ob.name + ", " + std::to_string(ob.steps.front()) + " ticks'\nplot ";
+    nk_plot += title;
+    for (std::size_t a = 0; a < alphas.size(); ++a)
+      nk_plot += std::string(a ? ", " : "") + "'" + fn + "' u 1:" + std::to_string(2 + 2 * a) + ":" +
+                 std::to_string(3 + 2 * a) + " w yerrorlines t 'alpha = " + std::to_string(int(alphas[a])) + "'";
+    nk_plot += "\n";
+    alpha_plot += title;
+    for (std::size_t k = 0; k < nks.size(); ++k)
+      alpha_plot += std::string(k ? ", " : "") + "'" + fa + "' u 1:" + std::to_string(2 + 2 * k) + ":" +
+                    std::to_string(3 + 2 * k) + " w yerrorlines t 'nK = " + std::to_string(nks[k]) + "'";
+    alpha_plot += "\n";
+  }
+  // bench_util's terminals are 900x600: widen the one in use (the output file stays set)
+  const std::string wide = "if (GPVAL_TERM eq 'pngcairo') { set terminal pngcairo size 1500,480 noenhanced } "
+                           "else { set terminal svg size 1500,480 noenhanced }\n";
+  nk_plot += "unset multiplot\n";
+  alpha_plot += "unset multiplot\n";
+  tec::bench::gnuplot(dir, "sweep_nk", wide + nk_plot);
+  tec::bench::gnuplot(dir, "sweep_alpha", wide + alpha_plot);
+  std::string et_plot = "set title 'epsilon(t), nK = " + std::to_string(nK_max) +
+                        ", alpha = 10: mean +- std over starts (Fig. 11)'\nset xlabel 'tick'\nset ylabel 'epsilon'\n"
+                        "set yrange [0:1.05]\nset key top right\nset style fill transparent solid 0.2 noborder\nplot ";
+  bool first = true;
+  for (const auto& o : objects)
+    for (const int steps : o.steps) {
+      const std::string sel = "(strcol(1) eq '" + o.name + "' && $2 == " + std::to_string(steps) + ")";
+      et_plot += std::string(first ? "" : ", ") + "'sweep_epsilon_t_summary.csv' u (" + sel + " ? $3 : 1/0):($4-$5):($4+$5) w filledcurves notitle, '' u (" +
+                 sel + " ? $3 : 1/0):4 w l lw 2 t '" + o.name + " (" + std::to_string(steps) + ")'";
+      first = false;
+    }
+  tec::bench::gnuplot(dir, "sweep_epsilon_t", et_plot);
+  std::printf("wrote the CSVs and sweep_nk, sweep_alpha, sweep_epsilon_t (.png/.svg) in %s\n", dir.string().c_str());
+  return 0;
+}
