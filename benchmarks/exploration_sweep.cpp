@@ -238,10 +238,10 @@ int main(int argc, char** argv) {
   // plots: one data file per object and plot (rows nK or alpha, columns mean/std pairs)
   std::string nk_plot = "set multiplot layout 1,3 title 'epsilon after the run vs nK (mean +- std over starts)'\n"
                         "set datafile separator whitespace\nset logscale x 2\nset xlabel 'nK'\nset ylabel 'epsilon'\n"
-                        "set yrange [0:1]\nset key top right\nset offsets 0.1,0.1,0,0\n";
+                        "set yrange [0:1]\nset key bottom left\n";
   std::string alpha_plot = "set multiplot layout 1,3 title 'epsilon after the run vs alpha (mean +- std over starts)'\n"
                            "set datafile separator whitespace\nset logscale x\nset xlabel 'alpha'\nset ylabel 'epsilon'\n"
-                           "set yrange [0:1]\nset key top right\nset offsets 0.1,0.1,0,0\n";
+                           "set yrange [0:1]\nset key bottom left\n";
   for (int o = 0; o < int(objects.size()); ++o) {
     const auto& ob = objects[static_cast<std::size_t>(o)];
     const std::string fn = "sweep_nk_" + ob.name + ".dat", fa = "sweep_alpha_" + ob.name + ".dat";
