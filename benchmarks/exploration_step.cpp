@@ -127,13 +127,12 @@ int main(int argc, char** argv) {
   }
   tec::bench::progress(2, 2, "plotting");
   tec::bench::gnuplot(dir, "exploration_step",
-                      "set title 'one exploration tick (bunny + X, nK = 200, alpha = 10): median per phase'\n"
-                      "set style data histograms\nset style histogram rowstacked\nset style fill solid 0.8 border -1\n"
-                      "set boxwidth 0.7\nset logscale y\nset ylabel 'time per tick [us]'\nset key outside right\n"
-                      "set xtics rotate by -20\n"
-                      "plot 'exploration_step.csv' every ::1 u 5:xtic(sprintf('%d %s', $1, strcol(3))) t 'neighbours', "
-                      "'' every ::1 u 6 t 'fit', '' every ::1 u 7 t 'coverage', '' every ::1 u 8 t 'source', "
-                      "'' every ::1 u 9 t 'diffusion', '' every ::1 u 10 t 'gradient', '' every ::1 u 11 t 'dynamics'");
+                      "set title 'one exploration tick (bunny + X, nK = 200, alpha = 10): median'\n"
+                      "set style fill solid 0.7 border -1\nset boxwidth 0.6\nset logscale y\n"
+                      "set ylabel 'time per tick [us]'\nset key top right\nset xtics rotate by -25\n"
+                      "plot 'exploration_step.csv' every ::1 u 0:4:xtic(sprintf('%d %s', $1, strcol(3))) w boxes t 'tick', "
+                      "'' every ::1 u 0:17 w points pt 7 ps 1.5 t 'goal', "
+                      "'' every ::1 u 0:($4 - $9) w points pt 2 ps 1.5 t 'tick without the diffusion phase'");
   std::printf("\nwrote %s and exploration_step.png/.svg\n", (dir / "exploration_step.csv").string().c_str());
   return 0;
 }
