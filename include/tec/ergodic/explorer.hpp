@@ -310,7 +310,8 @@ class Explorer {
       coverage_.add_footprint(frames_[k], X, cover_nb_.indices, footprint_);
       lap(times ? times->coverage : dummy_);
     }
-    // 4-5: source and diffusion.
+    // 4-5: source and diffusion (from here on u is u_t, no longer u0 = p̂).
+    fresh_ = false;
     switch (opt_.mode) {
       case DiffusionMode::incremental: {
         c_ += beta_;  // c_t = e ⊙ (c_{t-1} + β_{t-1})
@@ -387,7 +388,6 @@ class Explorer {
       lap(times ? times->dynamics : dummy_);
     }
     ++ticks_;
-    fresh_ = false;
   }
 
   /// u at point i after the last tick (u₀ = p̂ before the first). O(nK) (incremental,

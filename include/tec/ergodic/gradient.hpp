@@ -15,8 +15,8 @@
 ///
 /// Numerics: coordinates are scaled by ℓ = RMS of r_i before forming the 10×10 normal
 /// equations (solved by a fixed-size LDLᵀ, no allocation). If that system is singular or
-/// ill-conditioned (reciprocal condition below 1e3 ε: fewer than 10 effective points,
-/// collinear points) the fit falls back to a quadratic (6 monomials), then to a plane (3);
+/// ill-conditioned (smallest pivot of the pivoted LDLᵀ below 1e3 ε times the largest:
+/// fewer than 10 effective points, collinear points) the fit falls back to a quadratic (6 monomials), then to a plane (3);
 /// `GradientFit::degree` says which was used (0 when even the plane fails: gradient 0).
 ///
 /// Complexity: O(nN · 100) flops. Allocation-free, noexcept.
@@ -78,8 +78,10 @@ bool solve_fit(const Scalar* xs, const Scalar* ys, const Scalar* hs, const Scala
   A = A.template selfadjointView<Eigen::Lower>();
   Eigen::LDLT<Mat> ldlt(A);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
-  const Scalar rc = ldlt.rcond();
-  if (!(rc > Scalar(1000) * std::numeric_limits<Scalar>::epsilon())) return false;
+  // pivoted LDLᵀ: the spread of D reveals (near) rank deficiency
+  const auto D = ldlt.vectorD();
+  const Scalar dmax = D.maxCoeff(), dmin = D.minCoeff();
+  if (!(dmin > Scalar(1000) * std::numeric_limits<Scalar>::epsilon() * dmax)) return false;
   const Vec a = ldlt.solve(b);
   if (!a.allFinite()) return false;
   gx = a[1];

@@ -1,0 +1,248 @@
+// The Explorer: the coefficient-state loop equals the literal two-pass loop (and the
+// SpectralHeatState form) over hundreds of ticks; no allocation per tick; determinism;
+// target update; rigid motion of the object; several agents.
+#define EIGEN_RUNTIME_NO_MALLOC
+#include <tec/ergodic/ergodic.hpp>
+
+#include "ergodic/ergodic_fixture.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <memory>
+#include <new>
+#include <vector>
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
+
+using tec::Index;
+using Vec = Eigen::VectorXd;
+
+namespace {
+
+struct Setup {
+  const tec::test::SphereScene& sc = tec::test::sphere_scene();
+  tec::SpectralHeatIntegratord heat{sc.basis, tec::diffusion_time_step(10.0, sc.h)};
+  std::vector<Eigen::Vector3d> starts;
+  explicit Setup(Index n_agents, std::uint64_t seed = 11) {
+    for (const Index i : tec::random_start_points(sc.X.cols(), n_agents, seed)) starts.push_back(sc.X.col(i));
+  }
+  std::unique_ptr<tec::Explorerd> make(tec::DiffusionMode mode, const Vec* target = nullptr) const {
+    tec::ExplorerOptions<double> opt;
+    opt.mode = mode;
+    return std::make_unique<tec::Explorerd>(sc.tree, heat, target ? *target : sc.target,
+                                            tec::GaussianFootprintd(0.0075), opt, starts, &sc.normals);
+  }
+};
+
+double max_position_diff(const tec::Explorerd& a, const tec::Explorerd& b) {
+  double d = 0;
+  for (Index k = 0; k < a.n_agents(); ++k) d = std::max(d, (a.agent_position(k) - b.agent_position(k)).norm());
+  return d;
+}
+
+// One tick of both explorers from the same agent positions (the follower's agents are put
+// where the leader's are). The exploration is chaotic (a clipped gradient ascent whose
+// neighbour sets switch discretely), so closed-loop trajectories of two round-off-equal
+// loops separate after some ticks; in lock-step every difference left is the diffusion's.
+void lockstep(tec::Explorerd& lead, tec::Explorerd& follow) {
+  for (Index k = 0; k < lead.n_agents(); ++k) follow.set_agent_position_world(k, lead.agent_position(k));
+  lead.step();
+  follow.step();
+}
+
+double gradient_rel_diff(const tec::Explorerd& a, const tec::Explorerd& b) {
+  double d = 0;
+  for (Index k = 0; k < a.n_agents(); ++k)
+    d = std::max(d, (a.output(k).gradient - b.output(k).gradient).norm() / b.output(k).gradient.norm());
+  return d;
+}
+
+double field_rel_diff(const tec::Explorerd& a, const tec::Explorerd& b) {
+  Vec ua(a.size()), ub(b.size());
+  a.potential_field(ua);
+  b.potential_field(ub);
+  return (ua - ub).cwiseAbs().maxCoeff() / ub.cwiseAbs().maxCoeff();
+}
+
+}  // namespace
+
+TEST_CASE("incremental, SpectralHeatState and literal two-pass loops agree over 300 ticks") {
+  Setup s(2);
+  auto fast = s.make(tec::DiffusionMode::incremental);
+  auto state = s.make(tec::DiffusionMode::source_support);
+  auto naive = s.make(tec::DiffusionMode::dense);
+  CHECK(field_rel_diff(*fast, *naive) == 0.0);  // u0 = p̂ exactly
+  double worst_grad = 0, worst_grad_state = 0, worst_field = 0, worst_field_state = 0, worst_metric = 0;
+  Index max_rows = 0;
+  for (int t = 1; t <= 300; ++t) {
+    for (Index k = 0; k < naive->n_agents(); ++k) state->set_agent_position_world(k, naive->agent_position(k));
+    state->step();
+    lockstep(*naive, *fast);
+    max_rows = std::max(max_rows, fast->rows_read());
+    worst_grad = std::max(worst_grad, gradient_rel_diff(*fast, *naive));
+    worst_grad_state = std::max(worst_grad_state, gradient_rel_diff(*state, *naive));
+    worst_metric = std::max(worst_metric, std::abs(fast->metric() - naive->metric()));
+    REQUIRE((fast->coverage().values() - naive->coverage().values()).cwiseAbs().maxCoeff() == 0.0);
+    if (t % 25 == 0) {
+      worst_field = std::max(worst_field, field_rel_diff(*fast, *naive));
+      worst_field_state = std::max(worst_field_state, field_rel_diff(*state, *naive));
+    }
+  }
+  INFO("gradients: incremental " << worst_grad << ", state " << worst_grad_state << "; fields: incremental "
+                                 << worst_field << ", state " << worst_field_state << "; metric " << worst_metric
+                                 << "; rows read per tick at most " << max_rows << " of " << fast->size());
+  CHECK(worst_field < 1e-10);
+  CHECK(worst_field_state < 1e-10);
+  CHECK(worst_grad < 1e-8);
+  CHECK(worst_grad_state < 1e-8);
+  CHECK(worst_metric < 1e-10);
+  CHECK(max_rows < fast->size() / 4);  // never a pass over the cloud
+  CHECK(naive->metric() < 0.95);       // and the exploration does cover the target
+}
+
+TEST_CASE("closed loop: the three loops separate only through the dynamics' sensitivity") {
+  Setup s(1);
+  auto fast = s.make(tec::DiffusionMode::incremental);
+  auto naive = s.make(tec::DiffusionMode::dense);
+  double early = 0;
+  for (int t = 1; t <= 10; ++t) {
+    fast->step();
+    naive->step();
+    early = std::max(early, max_position_diff(*fast, *naive));
+  }
+  INFO("closed-loop position difference over the first 10 ticks: " << early << " m");
+  CHECK(early < 1e-9);
+}
+
+TEST_CASE("a tick allocates nothing (operator new and EIGEN_RUNTIME_NO_MALLOC)") {
+  for (const auto mode : {tec::DiffusionMode::incremental, tec::DiffusionMode::source_support, tec::DiffusionMode::dense}) {
+    Setup s(3);
+    auto ex = s.make(mode);
+    for (int t = 0; t < 5; ++t) ex->step();  // warm up (nothing should be needed)
+    tec::ExplorerPhaseTimes times;
+    const long before = g_allocations.load();
+    Eigen::internal::set_is_malloc_allowed(false);
+    for (int t = 0; t < 100; ++t) ex->step(&times);
+    Eigen::internal::set_is_malloc_allowed(true);
+    CHECK(g_allocations.load() - before == 0);
+    CHECK(times.total() > 0.0);
+  }
+}
+
+TEST_CASE("exploration is deterministic for a given seed") {
+  Setup s1(2, 5), s2(2, 5), s3(2, 6);
+  auto a = s1.make(tec::DiffusionMode::incremental);
+  auto b = s2.make(tec::DiffusionMode::incremental);
+  auto c = s3.make(tec::DiffusionMode::incremental);
+  for (int t = 0; t < 150; ++t) {
+    a->step();
+    b->step();
+    c->step();
+  }
+  CHECK(max_position_diff(*a, *b) == 0.0);
+  CHECK(a->metric() == b->metric());
+  CHECK(max_position_diff(*a, *c) > 1e-3);  // another seed, another run
+}
+
+TEST_CASE("the target can change while exploring, without recomputing L, M, Φ") {
+  Setup s(1);
+  auto fast = s.make(tec::DiffusionMode::incremental);
+  auto naive = s.make(tec::DiffusionMode::dense);
+  for (int t = 0; t < 120; ++t) lockstep(*naive, *fast);
+  // "re-measured dirt": keep the part of the target the coverage has not reached yet
+  Vec remaining = s.sc.target;
+  for (Index i = 0; i < remaining.size(); ++i)
+    if (fast->coverage()[i] > 0.05) remaining[i] = 0;
+  REQUIRE(remaining.sum() > 0);
+  fast->set_target(remaining, true, false);
+  naive->set_target(remaining, true, false);
+  CHECK(fast->metric() == Approx(1.0).epsilon(1e-12));
+  CHECK(naive->metric() == Approx(1.0).epsilon(1e-12));
+  CHECK(fast->target().sum() == Approx(1.0).epsilon(1e-14));
+  double worst = 0;
+  for (int t = 0; t < 150; ++t) {
+    lockstep(*naive, *fast);
+    worst = std::max(worst, gradient_rel_diff(*fast, *naive));
+  }
+  CHECK(worst < 1e-8);
+  CHECK(field_rel_diff(*fast, *naive) < 1e-10);
+  CHECK(fast->metric() < 0.99);
+  // keeping the coverage, and resetting the potential, also agree
+  fast->set_target(s.sc.target, false, true);
+  naive->set_target(s.sc.target, false, true);
+  CHECK(field_rel_diff(*fast, *naive) == 0.0);
+  for (int t = 0; t < 50; ++t) lockstep(*naive, *fast);
+  CHECK(field_rel_diff(*fast, *naive) < 1e-10);
+  CHECK_THROWS_AS(fast->set_target(Vec::Zero(s.sc.X.cols())), tec::InvalidArgument);
+  CHECK_THROWS_AS(fast->set_target(Vec::Ones(3)), tec::InvalidArgument);
+}
+
+TEST_CASE("rigid motion of the object moves the outputs, nothing else") {
+  Setup s(2);
+  auto ref = s.make(tec::DiffusionMode::incremental);
+  auto moved = s.make(tec::DiffusionMode::incremental);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.4, -0.1, 0.25);
+  moved->set_object_pose(T);
+  double worst = 0;
+  for (int t = 0; t < 200; ++t) {
+    if (t == 100) {  // the object moves again mid-run
+      T.linear() = Eigen::AngleAxisd(-1.2, Eigen::Vector3d::UnitZ()).toRotationMatrix() * T.linear();
+      T.translation() += Eigen::Vector3d(0.0, 0.3, -0.05);
+      moved->set_object_pose(T);
+    }
+    ref->step();
+    moved->step();
+    for (Index k = 0; k < ref->n_agents(); ++k) {
+      const auto& a = ref->output(k);
+      const auto& b = moved->output(k);
+      CHECK(a.position == b.position);  // object-frame state untouched
+      worst = std::max(worst, (T * a.position - b.position_world).norm());
+      worst = std::max(worst, (T.linear() * a.normal - b.normal_world).norm());
+      // the world normal line passes through the world point along the world normal
+      const Eigen::Vector3d d = b.normal_line_world.direction();
+      const Eigen::Vector3d m = b.normal_line_world.moment();
+      worst = std::max(worst, (d.normalized() - b.normal_world).norm());
+      worst = std::max(worst, (m - b.position_world.cross(d)).norm());
+    }
+  }
+  CHECK(worst < 1e-12);
+  // re-seeding an agent from a measured world position
+  const Eigen::Vector3d p_obj = s.sc.X.col(3);
+  moved->set_agent_position_world(0, T * p_obj);
+  CHECK((moved->agent_position(0) - p_obj).norm() < 1e-14);
+}
+
+TEST_CASE("several agents share one coverage field") {
+  Setup one(1, 21), three(3, 21);
+  auto a = one.make(tec::DiffusionMode::incremental);
+  auto b = three.make(tec::DiffusionMode::incremental);
+  auto b_naive = three.make(tec::DiffusionMode::dense);
+  for (int t = 0; t < 150; ++t) {
+    a->step();
+    lockstep(*b_naive, *b);
+  }
+  CHECK(b->n_agents() == 3);
+  CHECK(field_rel_diff(*b, *b_naive) < 1e-10);
+  CHECK(gradient_rel_diff(*b, *b_naive) < 1e-8);
+  CHECK(b->coverage().total() > 2.5 * a->coverage().total());
+  CHECK(b->metric() < a->metric());
+  for (Index k = 0; k < 3; ++k) CHECK(b->output(k).ok);
+}
+
