@@ -12,3 +12,7 @@ foreach(dir IN LISTS example_dirs)
     add_subdirectory(${dir})
   endif()
 endforeach()
+# The exploration command-line tool is installed with the package.
+if(TARGET tec-explore)
+  install(TARGETS tec-explore RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
