@@ -16,25 +16,7 @@
 #include <utility>
 #include <vector>
 
-// ---- a counting global operator new (this executable only) --------------------------------
-// The replacements pair malloc with free; g++ cannot see that they replace the global
-// operators and warns about new/free mismatches where it inlines them.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (size == 0) size = 1;
-  if (void* p = std::malloc(size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "support/allocation_counter.hpp"
 
 namespace {
 
@@ -375,7 +357,7 @@ TEMPLATE_TEST_CASE("KdTree queries with a warmed Neighbors do not allocate", "[c
   const auto qs = queries_for(p, 31, 200);
   tec::Neighbors<S> nb;
   nb.reserve(500);
-  const long before = g_allocations.load();
+  const long before = tec::test::allocation_count();
   long results = 0;
   for (const auto& q : qs) {
     tree.knn(q, 30, nb);
@@ -385,13 +367,13 @@ TEMPLATE_TEST_CASE("KdTree queries with a warmed Neighbors do not allocate", "[c
     tree.hybrid(q, S(0.05), 500, 20, nb);  // often falls back to kNN
     results += nb.size();
   }
-  const long after = g_allocations.load();
+  const long after = tec::test::allocation_count();
   CHECK(after - before == 0);
   CHECK(results > 0);
   // And the counter works: a fresh Neighbors must allocate.
   tec::Neighbors<S> fresh;
   tree.knn(qs[0], 30, fresh);
-  CHECK(g_allocations.load() > after);
+  CHECK(tec::test::allocation_count() > after);
 }
 
 TEMPLATE_TEST_CASE("point_spacing is the mean distance to the k nearest other points", "[cloud][kdtree]", float,

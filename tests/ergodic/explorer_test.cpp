@@ -15,19 +15,7 @@
 #include <new>
 #include <vector>
 
-namespace {
-std::atomic<long> g_allocations{0};
-}
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
+#include "support/allocation_counter.hpp"
 
 using tec::Index;
 using Vec = Eigen::VectorXd;
@@ -135,11 +123,11 @@ TEST_CASE("a tick allocates nothing (operator new and EIGEN_RUNTIME_NO_MALLOC)")
     auto ex = s.make(mode);
     for (int t = 0; t < 5; ++t) ex->step();  // warm up (nothing should be needed)
     tec::ExplorerPhaseTimes times;
-    const long before = g_allocations.load();
+    const long before = tec::test::allocation_count();
     Eigen::internal::set_is_malloc_allowed(false);
     for (int t = 0; t < 100; ++t) ex->step(&times);
     Eigen::internal::set_is_malloc_allowed(true);
-    CHECK(g_allocations.load() - before == 0);
+    CHECK(tec::test::allocation_count() - before == 0);
     CHECK(times.total() > 0.0);
   }
 }

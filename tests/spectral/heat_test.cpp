@@ -18,20 +18,7 @@
 #include <random>
 #include <vector>
 
-// Counts every global allocation, so that "no allocation per step" covers std containers too.
-namespace {
-std::atomic<long> g_allocations{0};
-}
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
+#include "support/allocation_counter.hpp"
 
 // Every member compiles for both scalars.
 template class tec::SpectralHeatIntegrator<double>;
@@ -328,7 +315,7 @@ TEST_CASE("no allocation per step (EIGEN_RUNTIME_NO_MALLOC and operator new)") {
   Vec u = random_positive(n, 1), v = u, field(n), a(64), out(8);
   const std::vector<Index> pts{1, 5, 77, 300, 301, 302, 650, 899};
   state.assign(u);
-  const long before = g_allocations.load();
+  const long before = tec::test::allocation_count();
   Eigen::internal::set_is_malloc_allowed(false);
   for (int t = 0; t < 50; ++t) {
     spectral.step(u);
@@ -345,7 +332,7 @@ TEST_CASE("no allocation per step (EIGEN_RUNTIME_NO_MALLOC and operator new)") {
   spectral.reconstruct(a, u);
   state.assign(u);
   Eigen::internal::set_is_malloc_allowed(true);
-  CHECK(g_allocations.load() == before);
+  CHECK(tec::test::allocation_count() == before);
   CHECK(std::isfinite(field.sum() + v.sum() + out.sum()));
 }
 
