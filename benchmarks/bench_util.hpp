@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iomanip>
+#include <sstream>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -142,6 +144,23 @@ inline bool gnuplot(const std::filesystem::path& dir, const std::string& stem, c
     std::filesystem::remove(script);
   }
   return ok;
+}
+
+/// "2996,6070,9097" -> {2996, 6070, 9097} (for --sizes / --eigen style options).
+inline std::vector<long> parse_long_list(const std::string& text) {
+  std::vector<long> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) out.push_back(std::stol(item));
+  return out;
+}
+
+/// Fixed-point text for a table cell; a negative value (no reference known) prints "-".
+inline std::string format_fixed(double v, int precision = 1) {
+  if (v < 0) return "-";
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(precision) << v;
+  return os.str();
 }
 
 /// A progress line on stderr: "[3/12] what".

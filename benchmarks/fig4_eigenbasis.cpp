@@ -27,14 +27,6 @@
 
 namespace {
 
-std::vector<long> parse_list(const std::string& s) {
-  std::vector<long> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) out.push_back(std::stol(item));
-  return out;
-}
-
 // scipy eigsh + OpenBLAS here (ms): bunny 2996 at k = 25/50/100/200, k = 100 at larger sizes.
 double scipy_reference(long n, long k) {
   static const std::map<std::pair<long, long>, double> ref{
@@ -47,13 +39,6 @@ double scipy_reference(long n, long k) {
 
 // scipy SuperLU factorisation of M + dt L (ms), the note gives the range endpoints only.
 double superlu_reference(long n) { return n == 2996 ? 15 : n == 18001 ? 178 : -1; }
-
-std::string fmt(double v, int precision = 1) {
-  if (v < 0) return "-";
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(precision) << v;
-  return os.str();
-}
 
 }  // namespace
 
@@ -68,8 +53,8 @@ int main(int argc, char** argv) {
   bool plot_only = false;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--sizes" && i + 1 < argc) sizes = parse_list(argv[++i]);
-    else if (a == "--eigen" && i + 1 < argc) eigen = parse_list(argv[++i]);
+    if (a == "--sizes" && i + 1 < argc) sizes = bench::parse_long_list(argv[++i]);
+    else if (a == "--eigen" && i + 1 < argc) eigen = bench::parse_long_list(argv[++i]);
     else if (a == "--repeats" && i + 1 < argc) max_repeats = std::stoi(argv[++i]);
     else if (a == "--quick") { sizes = {2996, 6070}; max_repeats = 3; }
     else if (a == "--plot-only") plot_only = true;
@@ -165,9 +150,9 @@ int main(int argc, char** argv) {
             << std::setw(10) << "x scipy" << std::setw(11) << "x single" << "\n";
   for (const auto& r : rows)
     std::cout << std::left << std::setw(9) << r.n << std::setw(5) << r.k << std::setw(17) << r.method << std::right
-              << std::setw(10) << fmt(r.first) << std::setw(11) << fmt(r.median) << std::setw(9) << fmt(r.cpu) << std::setw(10) << fmt(r.scipy, 0)
-              << std::setw(10) << (r.scipy > 0 ? fmt(r.median / r.scipy, 2) : "-") << std::setw(11)
-              << (r.single > 0 ? fmt(r.median / r.single, 2) : "-") << "\n";
+              << std::setw(10) << bench::format_fixed(r.first) << std::setw(11) << bench::format_fixed(r.median) << std::setw(9) << bench::format_fixed(r.cpu) << std::setw(10) << bench::format_fixed(r.scipy, 0)
+              << std::setw(10) << (r.scipy > 0 ? bench::format_fixed(r.median / r.scipy, 2) : "-") << std::setw(11)
+              << (r.single > 0 ? bench::format_fixed(r.median / r.single, 2) : "-") << "\n";
   }
 
   std::ostringstream gp;

@@ -34,26 +34,11 @@
 
 namespace {
 
-std::vector<long> parse_list(const std::string& s) {
-  std::vector<long> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) out.push_back(std::stol(item));
-  return out;
-}
-
 double numpy_reference(long n, long k) {
   if (k != 100) return -1;
   return n == 2996 ? 60 : n == 18001 ? 558 : -1;
 }
 double superlu_reference(long n) { return n == 2996 ? 136 : n == 18001 ? 1417 : -1; }
-
-std::string fmt(double v, int precision = 1) {
-  if (v < 0) return "-";
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(precision) << v;
-  return os.str();
-}
 
 // Median wall and thread-CPU time of one call of f, in µs: batches of `batch` calls, as many
 // as fit in ~budget s. After each batch one streaming read of `probe` (bench_util's kernel) is
@@ -95,8 +80,8 @@ int main(int argc, char** argv) {
   bool plot_only = false;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--sizes" && i + 1 < argc) sizes = parse_list(argv[++i]);
-    else if (a == "--eigen" && i + 1 < argc) eigen = parse_list(argv[++i]);
+    if (a == "--sizes" && i + 1 < argc) sizes = bench::parse_long_list(argv[++i]);
+    else if (a == "--eigen" && i + 1 < argc) eigen = bench::parse_long_list(argv[++i]);
     else if (a == "--quick") sizes = {2996, 6070};
     else if (a == "--plot-only") plot_only = true;
     else { std::cerr << "unknown option " << a << "\n"; return 2; }
@@ -198,8 +183,8 @@ int main(int argc, char** argv) {
             << std::setw(9) << "x ref" << "\n";
   for (const auto& r : rows)
     std::cout << std::left << std::setw(9) << r.n << std::setw(5) << r.k << std::setw(20) << r.method << std::right
-              << std::setw(11) << fmt(r.us, 2) << std::setw(9) << fmt(r.cpu, 2) << std::setw(8) << fmt(r.fraction, 2) << std::setw(10)
-              << fmt(r.ref, 0) << std::setw(9) << (r.ref > 0 ? fmt(r.us / r.ref, 3) : "-") << "\n";
+              << std::setw(11) << bench::format_fixed(r.us, 2) << std::setw(9) << bench::format_fixed(r.cpu, 2) << std::setw(8) << bench::format_fixed(r.fraction, 2) << std::setw(10)
+              << bench::format_fixed(r.ref, 0) << std::setw(9) << (r.ref > 0 ? bench::format_fixed(r.us / r.ref, 3) : "-") << "\n";
   }
 
   std::ostringstream gp;
