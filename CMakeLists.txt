@@ -38,6 +38,35 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/tecConfigVersion.cmake
 install(FILES ${PROJECT_BINARY_DIR}/tecConfig.cmake ${PROJECT_BINARY_DIR}/tecConfigVersion.cmake
         DESTINATION ${TEC_CMAKE_DIR})
 
+# ---- optional: the MuJoCo simulator parts (include/tec/sim/, target tec::sim) ------------
+# tec::tec never depends on MuJoCo; tec::sim = tec::tec + mujoco::mujoco for the users who
+# include <tec/sim/...>. Debian's mujoco config (libmujoco-dev 2.2.2) lists
+# /usr/include/libqhull_r/ as an include directory, so libqhull-dev must be installed too.
+option(TEC_WITH_MUJOCO "Build the MuJoCo simulator parts (tec::sim) when MuJoCo is found" ON)
+set(TEC_HAVE_MUJOCO OFF)
+if(TEC_WITH_MUJOCO)
+  find_package(mujoco QUIET CONFIG)
+  if(mujoco_FOUND AND TARGET mujoco::mujoco)
+    set(TEC_HAVE_MUJOCO ON)
+  else()
+    message(STATUS "tec: MuJoCo not found (Debian: apt-get install libmujoco-dev libqhull-dev); "
+                   "tec::sim, its tests and the simulated demo are skipped")
+  endif()
+endif()
+if(TEC_HAVE_MUJOCO)
+  message(STATUS "tec: MuJoCo ${mujoco_VERSION} found: building tec::sim")
+  add_library(tec_sim INTERFACE)
+  add_library(tec::sim ALIAS tec_sim)
+  set_target_properties(tec_sim PROPERTIES EXPORT_NAME sim)
+  target_link_libraries(tec_sim INTERFACE tec mujoco::mujoco)
+  # Where the shipped MJCF scenes are (tec::sim::default_scenes_dir()).
+  target_compile_definitions(tec_sim INTERFACE
+    "TEC_SIM_SCENES_DIR=\"$<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/data/scenes>$<INSTALL_INTERFACE:$<INSTALL_PREFIX>/${CMAKE_INSTALL_DATADIR}/tec/scenes>\"")
+  install(TARGETS tec_sim EXPORT tecSimTargets)
+  install(EXPORT tecSimTargets NAMESPACE tec:: DESTINATION ${CMAKE_INSTALL_DATADIR}/tec/cmake)
+endif()
+install(DIRECTORY data/scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tec/scenes)
+
 # ---- where the bundled data lives, for tests/examples/benchmarks built in this tree -------
 set(TEC_DATA_DIR ${PROJECT_SOURCE_DIR}/data)
 
@@ -49,6 +78,23 @@ target_compile_definitions(tec_dev_flags INTERFACE TEC_DATA_DIR="${TEC_DATA_DIR}
 if(TEC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+# The sim/ headers compile alone too (needs MuJoCo; the main header check skips sim/).
+if(TEC_BUILD_TESTS AND TEC_HAVE_MUJOCO)
+  file(GLOB tec_sim_headers CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/include
+       ${PROJECT_SOURCE_DIR}/include/tec/sim/*.hpp)
+  set(sim_header_units "")
+  foreach(header IN LISTS tec_sim_headers)
+    string(MAKE_C_IDENTIFIER ${header} unit)
+    set(unit_file ${PROJECT_BINARY_DIR}/sim_header_units/${unit}.cpp)
+    file(CONFIGURE OUTPUT ${unit_file} CONTENT "#include <${header}>\n#include <${header}>\n")
+    list(APPEND sim_header_units ${unit_file})
+  endforeach()
+  if(sim_header_units)
+    add_library(tec_sim_header_check OBJECT ${sim_header_units})
+    target_link_libraries(tec_sim_header_check PRIVATE tec::sim tec_dev_flags)
+    target_compile_options(tec_sim_header_check PRIVATE -Werror)
+  endif()
 endif()
 if(TEC_BUILD_EXAMPLES)
   add_subdirectory(examples)
