@@ -8,3 +8,4 @@
 #include <tec/control/wrench_pid.hpp>
 #include <tec/control/safety.hpp>
 #include <tec/control/impedance.hpp>
+#include <tec/control/joint_impedance.hpp>

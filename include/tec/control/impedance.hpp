@@ -11,7 +11,8 @@
 ///   W_L = K_L ⊙ V                                          (Eq. 38, see line_tracking.hpp)
 ///   W_V = J q̇                                              (Eq. 46, the tool's body twist)
 ///   W_C = PID(W_d − M̃ W_m M)                               (Eqs. 39-41, wrench_pid.hpp)
-///   τ   = Jᵀ (W_L − D_V ⊙ W_V + W_C) + τ_null + τ_limits + τ_offset          (Eq. 47)
+///   τ   = Jᵀ (W_L − D_V ⊙ W_V + W_C + W_ff) + τ_null + τ_limits + τ_offset   (Eq. 47)
+/// (W_ff: an optional feed-forward wrench, zero unless set; see `set_feedforward_wrench`.)
 /// Sign: the paper writes τ = −J_eeᵀ·(…) with the geometric-algebra inner product, whose
 /// bivector pairing is V·W = −(ω·τ + v·f); with the Euclidean pairing of Vector6 the minus
 /// disappears. Checks in tests/control: zero error → zero task wrench; each line-error
@@ -175,12 +176,17 @@ class LineImpedanceController {
                              : Vector6(m.inverse().apply(cga::Wrench<Scalar>::from_vector6(wrench.wrench)).vector6());  // Eq. 39
         if (safety_.limit_contact_force && measured_tool_.template tail<3>().norm() > safety_.max_contact_force)
           latch(Fault::contact_force);
-        control_wrench_ = pid_.update(gains_.desired_wrench, measured_tool_, dt);
+        if (force_loop_enabled_)
+          control_wrench_ = pid_.update(gains_.desired_wrench, measured_tool_, dt);
+        else {
+          pid_.reset();
+          control_wrench_.setZero();
+        }
       } else {
         pid_.reset();
         control_wrench_.setZero();
       }
-      wrench_ += control_wrench_;
+      wrench_ += control_wrench_ + feedforward_;
       tau_.noalias() = j.transpose() * wrench_;  // Eq. 47
       // Null-space posture.
       if (gains_.nullspace_stiffness != Scalar(0) || gains_.nullspace_damping != Scalar(0)) {
@@ -242,6 +248,19 @@ class LineImpedanceController {
   void reset() noexcept { reset(zero_); }
   /// Change W_d (tool frame [τ; f]) between ticks, e.g. to ramp the pressing force up or down.
   void set_desired_wrench(const Vector6& w) noexcept { gains_.desired_wrench = w; }
+  /// Switch the wrench PID on or off between ticks (off: W_C = 0 and the PID is reset; the
+  /// measured wrench is still transformed, checked against the force ceiling and reported).
+  /// A pipeline turns it off while it approaches a surface in free air, where a force loop
+  /// would only wind up.
+  void set_force_loop(bool on) noexcept { force_loop_enabled_ = on; }
+  [[nodiscard]] bool force_loop() const noexcept { return force_loop_enabled_; }
+  /// A constant task wrench W_ff (tool frame [τ; f]) added to Eq. 47's bracket, outside the
+  /// PID: e.g. f_z = D_V,z · v to approach a surface at speed v along the tool axis against
+  /// the damping. Zero by default; non-finite values are ignored.
+  void set_feedforward_wrench(const Vector6& w) noexcept {
+    if (detail::all_finite(w)) feedforward_ = w;
+  }
+  [[nodiscard]] const Vector6& feedforward_wrench() const noexcept { return feedforward_; }
   /// Change the posture the null-space term pulls towards.
   void set_rest_posture(const Vector& q_rest) noexcept {
     if (q_rest.size() == q_rest_.size() && detail::all_finite(q_rest)) q_rest_ = q_rest;
@@ -272,25 +291,7 @@ class LineImpedanceController {
     if (!(w.age >= Scalar(0) && w.age <= safety_.max_wrench_age)) return WrenchIssue::stale;
     return WrenchIssue::none;
   }
-  void finalize(Scalar dt, ControlStatus& st) noexcept {
-    for (Index i = 0; i < tau_.size(); ++i) {
-      Scalar t = tau_(i);
-      using std::isfinite;
-      if (!isfinite(t)) t = tau_prev_(i);
-      if (safety_.saturate_torque) {
-        if (t > safety_.tau_max(i)) { t = safety_.tau_max(i); st.saturated = true; }
-        if (t < -safety_.tau_max(i)) { t = -safety_.tau_max(i); st.saturated = true; }
-      }
-      if (safety_.limit_torque_rate) {
-        const Scalar r = safety_.dtau_max(i) * dt;
-        if (t > tau_prev_(i) + r) { t = tau_prev_(i) + r; st.rate_limited = true; }
-        if (t < tau_prev_(i) - r) { t = tau_prev_(i) - r; st.rate_limited = true; }
-      }
-      if (!isfinite(t)) t = Scalar(0);
-      tau_(i) = t;
-    }
-    tau_prev_ = tau_;
-  }
+  void finalize(Scalar dt, ControlStatus& st) noexcept { detail::limit_torques(tau_, tau_prev_, safety_, dt, st); }
 
   Chain chain_;
   Data data_;
@@ -298,6 +299,8 @@ class LineImpedanceController {
   Safety safety_;
   WrenchPid<Scalar> pid_;
   Fault fault_ = Fault::none;
+  bool force_loop_enabled_ = true;
+  Vector6 feedforward_ = Vector6::Zero();
   Vector q_rest_, tau_prev_, tau_, tau0_, zero_;
   Vector6 line_error_ = Vector6::Zero(), twist_ = Vector6::Zero(), wrench_ = Vector6::Zero();
   Vector6 measured_tool_ = Vector6::Zero(), control_wrench_ = Vector6::Zero(), y_ = Vector6::Zero();

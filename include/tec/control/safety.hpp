@@ -98,6 +98,31 @@ bool all_finite(const Eigen::MatrixBase<Derived>& x) noexcept {
   }
   return true;
 }
+/// The output stage every controller of this module ends with: replace non-finite entries by
+/// the previous command, saturate to ±τ_max, limit the step to ±dτ_max·dt from the previous
+/// command, zero anything still non-finite; then `tau_prev = tau`. One implementation, so two
+/// controllers that hand over to each other (line impedance ↔ joint moves) ramp the same way.
+template <class Scalar, int Dof>
+void limit_torques(Eigen::Matrix<Scalar, Dof, 1>& tau, Eigen::Matrix<Scalar, Dof, 1>& tau_prev, const SafetyParams<Scalar, Dof>& safety,
+                   Scalar dt, ControlStatus& st) noexcept {
+  using std::isfinite;
+  for (Index i = 0; i < tau.size(); ++i) {
+    Scalar t = tau(i);
+    if (!isfinite(t)) t = tau_prev(i);
+    if (safety.saturate_torque) {
+      if (t > safety.tau_max(i)) { t = safety.tau_max(i); st.saturated = true; }
+      if (t < -safety.tau_max(i)) { t = -safety.tau_max(i); st.saturated = true; }
+    }
+    if (safety.limit_torque_rate) {
+      const Scalar r = safety.dtau_max(i) * dt;
+      if (t > tau_prev(i) + r) { t = tau_prev(i) + r; st.rate_limited = true; }
+      if (t < tau_prev(i) - r) { t = tau_prev(i) - r; st.rate_limited = true; }
+    }
+    if (!isfinite(t)) t = Scalar(0);
+    tau(i) = t;
+  }
+  tau_prev = tau;
+}
 }  // namespace detail
 
 }  // namespace tec::control

@@ -9,3 +9,4 @@
 #include <tec/robot/inertia.hpp>
 #include <tec/robot/panda.hpp>
 #include <tec/robot/models.hpp>
+#include <tec/robot/inverse_kinematics.hpp>
