@@ -257,3 +257,64 @@ TEMPLATE_TEST_CASE("rotor conventions and interpolation", "[cga][motor]", float,
     CHECK(motor_diff(rel, Motor<S>(m0.inverse() * h)) < 10 * t);
   }
 }
+
+TEMPLATE_TEST_CASE("direct point formulas equal the sandwich; RigidTransform equals the motor", "[cga][motor]", float, double) {
+  using S = TestType;
+  using Vec = Multivector<S, tec::cga::sets::vector>;
+  Rng rng(41);
+  const double t = 10 * tol<S>();
+  for (Family f : families) {
+    INFO(tec::cga::test::family_name(f));
+    for (int trial = 0; trial < 25; ++trial) {
+      const Motor<S> m = tec::cga::test::motor_of<S>(f, rng);
+      const Eigen::Transform<S, 3, Eigen::Isometry> iso = m.isometry();
+      const RigidTransform<S> g = m.rigid_transform();
+      const Vector3<S> x = rng.vec3<S>(-2, 2);
+      // Euclidean points and directions: the 8-coefficient formula and the cached matrix
+      CHECK_THAT(m.apply(x), tec::test::IsClose(Vector3<S>(iso * x), t));
+      CHECK_THAT(g.apply(x), tec::test::IsClose(Vector3<S>(iso * x), t));
+      CHECK_THAT(m.apply_direction(x), tec::test::IsClose(Vector3<S>(iso.linear() * x), t));
+      CHECK_THAT(g.apply_direction(x), tec::test::IsClose(Vector3<S>(iso.linear() * x), t));
+      CHECK_THAT(g.rotation(), tec::test::IsClose(m.rotation_matrix(), 0.0));
+      CHECK_THAT(g.translation(), tec::test::IsClose(m.translation(), 0.0));
+      CHECK(motor_diff(g.motor(), m) < t);
+      CHECK_THAT(g.isometry().matrix(), tec::test::IsClose(iso.matrix(), 0.0));
+      CHECK(motor_diff(RigidTransform<S>(iso).motor(), m) < t);
+      // a normalised conformal point: fast path = generic sandwich = embedding of M x
+      const Point<S> p(x);
+      const Point<S> mp = m.apply(p);
+      CHECK(max_abs_diff(mp, sandwich(m.mv(), p.mv())) < 4 * t);
+      CHECK(max_abs_diff(mp, Point<S>(m.apply(x))) < t);
+      CHECK(max_abs_diff(g.apply(p), Point<S>(m.apply(x))) < 4 * t);
+      CHECK(std::abs(double(scalar_product(mp, mp))) < 4 * t);
+      // the weight-1 path is exact for non-null vectors of weight 1 too (a dual sphere)
+      const DualSphere<S> sphere(x, S(0.7));
+      CHECK(max_abs_diff(m.apply(sphere), sandwich(m.mv(), sphere.mv())) < 4 * t);
+      CHECK(std::abs(double(m.apply(sphere).radius() - S(0.7))) < 4 * t);
+      // the general path: weight != 1 (a scaled point keeps its weight), weight 0 (a dual
+      // plane, a direction at infinity) and a random grade-1 vector
+      const Point<S> scaled(Vec(p.mv() * S(-2.5)));
+      const Point<S> ms = m.apply(scaled);
+      CHECK(max_abs_diff(ms, sandwich(m.mv(), scaled.mv())) < 10 * t);
+      CHECK(std::abs(double(ms.weight() + S(2.5))) == 0);
+      CHECK_THAT(ms.position(), tec::test::IsClose(Vector3<S>(iso * x), t));
+      const DualPlane<S> plane(rng.unit3<S>(), S(rng.uniform()));
+      CHECK(max_abs_diff(m.apply_vector(plane), sandwich(m.mv(), plane.mv())) < 4 * t);
+      CHECK(max_abs_diff(g.apply_vector(plane), sandwich(m.mv(), plane.mv())) < 4 * t);
+      const Vec v = rng.multivector<S, tec::cga::sets::vector>();
+      CHECK(max_abs_diff(m.apply_vector(v), sandwich(m.mv(), v)) < 4 * t);
+      CHECK(max_abs_diff(g.apply_vector(v), sandwich(m.mv(), v)) < 4 * t);
+      // many points
+      Eigen::Matrix<S, 3, Eigen::Dynamic> many(3, 3), expect(3, 3);
+      many << x, Vector3<S>(-x), Vector3<S>::UnitY();
+      expect = (iso.linear() * many).colwise() + iso.translation();
+      g.transform(many);
+      CHECK_THAT(many, tec::test::IsClose(expect, t));
+    }
+  }
+  // the identity is exact on every path
+  const Vector3<S> x(S(0.25), S(-1.5), S(3));
+  CHECK(Motor<S>().apply(x) == x);
+  CHECK(Motor<S>().apply(Point<S>(x)) == Point<S>(x));
+  CHECK(RigidTransform<S>().apply(Point<S>(x)) == Point<S>(x));
+}

@@ -28,8 +28,11 @@
 /// Twistd xi = log(M);                   // M == Motord::exp(xi) (up to sign)
 /// \endcode
 ///
-/// Complexity: composition 48 multiply-adds; `apply(Point)` is the typed sandwich;
-/// `apply(Vector3)` and `transform(points)` use the rotation matrix / quaternion formula.
+/// Complexity: composition 48 multiply-adds; `apply(Vector3)` 18 multiplications + 21
+/// additions straight on the eight coefficients, `apply(Point)` that plus 7 + 7 (the
+/// e∞ coefficient); `transform(points)` and `RigidTransform` (`rigid_transform()`, for one
+/// motor applied to many points one at a time) use a cached rotation matrix: 9 + 9 per point,
+/// as `Eigen::Isometry3d`. Other objects (lines, planes, spheres, twists) use the typed sandwich.
 
 #include <tec/cga/primitives.hpp>
 #include <tec/cga/twist.hpp>
@@ -133,6 +136,9 @@ ExpCoefficients<Scalar> exp_coefficients(const Scalar& theta2) {
 }
 }  // namespace detail
 
+template <RealScalar Scalar>
+class RigidTransform;
+
 /// A rigid motion (motor), see the file docs.
 template <RealScalar Scalar>
 class Motor : public Multivector<Scalar, sets::motor> {
@@ -191,28 +197,65 @@ class Motor : public Multivector<Scalar, sets::motor> {
   [[nodiscard]] X apply(const X& x) const {
     return X(product_restricted<X::blades>(*this * x, reverse(this->mv())));
   }
-  /// A conformal point (or any grade-1 element X = a e0 + x + b e∞: dual spheres, dual
-  /// planes): equal to the sandwich M X M̃, computed as
-  /// X' = a e0 + (R x + a t) + (b + t·R x + ½ a |t|²) e∞ (the rotor and translation once).
+  /// A conformal point (Eq. 8) or any grade-1 element X = a e0 + x + b e∞ (dual spheres,
+  /// dual planes): equal to the sandwich M X M̃ (Eq. 13), computed on the motor's eight
+  /// coefficients without the generic product, X' = a e0 + x' + b' e∞ with x' = R x + a t:
+  /// - weight a = 1 (every point built by `Point(x)`, i.e. normalised): x' by the direct
+  ///   formula of `apply(Vector3)` and b' = (b − ½|x|²) + ½|x'|². This is exact for any
+  ///   weight-1 vector (|x'|² = |x|² + 2 t·Rx + |t|² for a = 1), and for a null point, where
+  ///   b = ½|x|², it is the embedding C(M x) of the transformed Euclidean point (the
+  ///   bracket is then exactly 0 for a point built by `Point(x)`, so the result carries the
+  ///   same ½|x'|² rounding as `Point(M.apply(x))`; tests check both).
+  /// - otherwise (a ≠ 1, e.g. a scaled point, a dual plane with a = 0): the general form
+  ///   b' = b + t·x' − ½ a|t|² (= b + t·Rx + ½ a|t|²), with t extracted once.
+  /// Precondition: M normalised (as for every sandwich written with M̃ = M⁻¹).
   [[nodiscard]] Point<Scalar> apply(const Point<Scalar>& x) const { return Point<Scalar>(apply_vector(x)); }
   [[nodiscard]] DualSphere<Scalar> apply(const DualSphere<Scalar>& x) const { return DualSphere<Scalar>(apply_vector(x)); }
   [[nodiscard]] Multivector<Scalar, sets::vector> apply_vector(const Multivector<Scalar, sets::vector>& x) const {
     const Scalar a = x.template at<blade::e0>();
+    const Scalar b = x.template at<blade::ei>();
     const Vector3<Scalar> e(x.template at<blade::e1>(), x.template at<blade::e2>(), x.template at<blade::e3>());
-    const Vector3<Scalar> rx = rotor().apply(e);
-    const Vector3<Scalar> t = translation();
     Multivector<Scalar, sets::vector> r;
     r.template at<blade::e0>() = a;
-    r.template at<blade::e1>() = rx.x() + a * t.x();
-    r.template at<blade::e2>() = rx.y() + a * t.y();
-    r.template at<blade::e3>() = rx.z() + a * t.z();
-    r.template at<blade::ei>() = x.template at<blade::ei>() + t.dot(rx) + a * t.squaredNorm() / Scalar(2);
+    if (a == Scalar(1)) {
+      const Vector3<Scalar> y = rotate_translate<true>(e, a);
+      r.template at<blade::e1>() = y.x();
+      r.template at<blade::e2>() = y.y();
+      r.template at<blade::e3>() = y.z();
+      // Scalar sums, not Vector3::squaredNorm: Eigen's 2-wide packet load of a vector just
+      // written as scalars stalls store forwarding (measured 2x slower).
+      const Scalar e2 = e.x() * e.x() + e.y() * e.y() + e.z() * e.z();
+      const Scalar y2 = y.x() * y.x() + y.y() * y.y() + y.z() * y.z();
+      r.template at<blade::ei>() = (b - e2 / Scalar(2)) + y2 / Scalar(2);
+    } else {
+      const Vector3<Scalar> y = rotate_translate<false>(e, a);
+      const Vector3<Scalar> t = translation();
+      r.template at<blade::e1>() = y.x();
+      r.template at<blade::e2>() = y.y();
+      r.template at<blade::e3>() = y.z();
+      const Scalar ty = t.x() * y.x() + t.y() * y.y() + t.z() * y.z();
+      const Scalar t2 = t.x() * t.x() + t.y() * t.y() + t.z() * t.z();
+      r.template at<blade::ei>() = b + ty - a * t2 / Scalar(2);
+    }
     return r;
   }
-  /// A Euclidean point: R x + t.
-  [[nodiscard]] Vector3<Scalar> apply(const Vector3<Scalar>& x) const { return rotor().apply(x) + translation(); }
-  /// A direction (free vector): R d.
-  [[nodiscard]] Vector3<Scalar> apply_direction(const Vector3<Scalar>& d) const { return rotor().apply(d); }
+  /// A Euclidean point: R x + t, by x' = x + 2 (w A + r × A + q0 r) with A = r × x − q
+  /// (see `rotate_translate`): 18 multiplications and 21 additions on the eight
+  /// coefficients, no rotation matrix or translation vector built. Precondition: M
+  /// normalised. For one motor applied to many points one at a time, `rigid_transform()`
+  /// once and then `RigidTransform::apply` (9 + 9 flops per point) is cheaper.
+  [[nodiscard]] Vector3<Scalar> apply(const Vector3<Scalar>& x) const { return rotate_translate<true>(x, Scalar(1)); }
+  /// A direction (free vector): R d, by the quaternion formula d + w u + r × u, u = 2 r × d.
+  [[nodiscard]] Vector3<Scalar> apply_direction(const Vector3<Scalar>& d) const {
+    const Scalar w = (*this)[0];
+    const Scalar rx = -this->template at<blade::e23>(), ry = this->template at<blade::e13>(),
+                 rz = -this->template at<blade::e12>();
+    const Scalar ux = Scalar(2) * (ry * d.z() - rz * d.y());
+    const Scalar uy = Scalar(2) * (rz * d.x() - rx * d.z());
+    const Scalar uz = Scalar(2) * (rx * d.y() - ry * d.x());
+    return Vector3<Scalar>(d.x() + w * ux + (ry * uz - rz * uy), d.y() + w * uy + (rz * ux - rx * uz),
+                           d.z() + w * uz + (rx * uy - ry * ux));
+  }
   /// Many Euclidean points (3 × n, in place): one rotation matrix, then a matrix product.
   template <class Derived>
   void transform(Eigen::MatrixBase<Derived>& points) const {
@@ -220,6 +263,9 @@ class Motor : public Multivector<Scalar, sets::motor> {
     const Vector3<Scalar> t = translation();
     points = (r * points).colwise() + t;
   }
+  /// The motion as a cached rotation matrix and translation (`RigidTransform`), for applying
+  /// one motor to many points one at a time (see RigidTransform). Precondition: normalised.
+  [[nodiscard]] RigidTransform<Scalar> rigid_transform() const;
 
   /// M̃ (the inverse motion for a normalised motor).
   [[nodiscard]] Motor inverse() const { return Motor(reverse(this->mv())); }
@@ -258,6 +304,34 @@ class Motor : public Multivector<Scalar, sets::motor> {
   }
 
  private:
+  /// R x + a t on the eight coefficients. With the rotor's quaternion (w, r) =
+  /// (s, −e23, e13, −e12) and the dual part q0 = e123∞, q = (e1∞, e2∞, e3∞), M = T R gives
+  /// (q0, q) = −½ (0, t)(w, r), i.e. t = 2 (q0 r − w q − r × q). With the quaternion
+  /// rotation R x = x + w u + r × u, u = 2 r × x, the sum collapses to
+  ///   R x + a t = x + 2 (w A + r × A + a q0 r),   A = r × x − a q.
+  /// UnitWeight: a = 1 (the multiplications by a are dropped).
+  template <bool UnitWeight>
+  Vector3<Scalar> rotate_translate(const Vector3<Scalar>& x, const Scalar& a) const {
+    const Scalar w = (*this)[0];
+    const Scalar rx = -this->template at<blade::e23>(), ry = this->template at<blade::e13>(),
+                 rz = -this->template at<blade::e12>();
+    const Scalar q0 = this->template at<blade::e123i>();
+    Scalar qx = this->template at<blade::e1i>(), qy = this->template at<blade::e2i>(), qz = this->template at<blade::e3i>();
+    Scalar aq0 = q0;
+    if constexpr (!UnitWeight) {
+      qx *= a;
+      qy *= a;
+      qz *= a;
+      aq0 *= a;
+    }
+    const Scalar ax = (ry * x.z() - rz * x.y()) - qx;
+    const Scalar ay = (rz * x.x() - rx * x.z()) - qy;
+    const Scalar az = (rx * x.y() - ry * x.x()) - qz;
+    const Scalar bx = w * ax + (ry * az - rz * ay) + aq0 * rx;
+    const Scalar by = w * ay + (rz * ax - rx * az) + aq0 * ry;
+    const Scalar bz = w * az + (rx * ay - ry * ax) + aq0 * rz;
+    return Vector3<Scalar>(x.x() + (bx + bx), x.y() + (by + by), x.z() + (bz + bz));
+  }
   Eigen::Quaternion<Scalar> real_quaternion() const {
     return Eigen::Quaternion<Scalar>((*this)[0], -this->template at<blade::e23>(), this->template at<blade::e13>(),
                                      -this->template at<blade::e12>());
@@ -267,6 +341,94 @@ class Motor : public Multivector<Scalar, sets::motor> {
                                      this->template at<blade::e2i>(), this->template at<blade::e3i>());
   }
 };
+
+/// A rigid motion x ↦ R x + t stored as its 3×3 rotation matrix and translation (12
+/// scalars, plus ½|t|²): the "motor as 3×4 matrix" view, built once by
+/// `Motor::rigid_transform()`.
+///
+/// **Why it exists.** A motor stores 8 numbers; applying it to a point directly
+/// (`Motor::apply`) costs 18 multiplications and 21 additions, because R and t are implied
+/// by the coefficients. A 3×4 matrix applies in 9 + 9, like `Eigen::Isometry3d`. Building
+/// the matrix costs about two point applications, so when one motor moves many points one
+/// at a time (a loop over a neighbourhood, a stream of contacts), convert it once:
+/// \code
+/// const tec::cga::RigidTransformd world_T_tool = world_M_tool.rigid_transform();
+/// for (const auto& x : contacts) sink(world_T_tool.apply(x));          // 18 flops each
+/// \endcode
+/// For a 3×n block at once `Motor::transform` does the same internally. Composition, exp,
+/// log, interpolation and line/plane transforms stay with `Motor` (a matrix does not give
+/// them); `motor()` converts back.
+///
+/// `apply(Point)` computes the exact sandwich of any grade-1 element X = a e0 + x + b e∞:
+/// X' = a e0 + (R x + a t) + (b + t·R x + a ½|t|²) e∞, which for a null point of weight a
+/// is a C(R p + t) (the embedding of the transformed Euclidean point, weight kept).
+template <RealScalar Scalar>
+class RigidTransform {
+ public:
+  using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
+  /// Identity.
+  RigidTransform() : r_(Matrix3::Identity()), t_(Vector3<Scalar>::Zero()), half_t2_(Scalar(0)) {}
+  /// From a rotation matrix (precondition: orthonormal, det 1; not checked) and translation.
+  RigidTransform(const Matrix3& rotation, const Vector3<Scalar>& translation)
+      : r_(rotation), t_(translation), half_t2_(translation.squaredNorm() / Scalar(2)) {}
+  /// The motion of a normalised motor (same as `m.rigid_transform()`).
+  explicit RigidTransform(const Motor<Scalar>& m) : RigidTransform(m.rotation_matrix(), m.translation()) {}
+  /// From an isometry (its linear part must be a rotation).
+  explicit RigidTransform(const Eigen::Transform<Scalar, 3, Eigen::Isometry>& iso)
+      : RigidTransform(Matrix3(iso.linear()), Vector3<Scalar>(iso.translation())) {}
+
+  [[nodiscard]] const Matrix3& rotation() const { return r_; }
+  [[nodiscard]] const Vector3<Scalar>& translation() const { return t_; }
+  /// R x + t (written out per coefficient: Eigen's Matrix3 * Vector3 product measured 1.7x
+  /// the latency of this in a dependent chain x ← T x).
+  [[nodiscard]] Vector3<Scalar> apply(const Vector3<Scalar>& x) const {
+    return Vector3<Scalar>(row(0, x) + t_.x(), row(1, x) + t_.y(), row(2, x) + t_.z());
+  }
+  /// R d.
+  [[nodiscard]] Vector3<Scalar> apply_direction(const Vector3<Scalar>& d) const {
+    return Vector3<Scalar>(row(0, d), row(1, d), row(2, d));
+  }
+  /// The sandwich M X M̃ of a conformal point (see the class docs), exact for any weight.
+  [[nodiscard]] Point<Scalar> apply(const Point<Scalar>& x) const { return Point<Scalar>(apply_vector(x)); }
+  [[nodiscard]] DualSphere<Scalar> apply(const DualSphere<Scalar>& x) const { return DualSphere<Scalar>(apply_vector(x)); }
+  [[nodiscard]] Multivector<Scalar, sets::vector> apply_vector(const Multivector<Scalar, sets::vector>& x) const {
+    const Scalar a = x.template at<blade::e0>();
+    const Vector3<Scalar> e(x.template at<blade::e1>(), x.template at<blade::e2>(), x.template at<blade::e3>());
+    const Scalar rx = row(0, e), ry = row(1, e), rz = row(2, e);
+    Multivector<Scalar, sets::vector> r;
+    r.template at<blade::e0>() = a;
+    r.template at<blade::e1>() = rx + a * t_.x();
+    r.template at<blade::e2>() = ry + a * t_.y();
+    r.template at<blade::e3>() = rz + a * t_.z();
+    r.template at<blade::ei>() = x.template at<blade::ei>() + (t_.x() * rx + t_.y() * ry + t_.z() * rz) + a * half_t2_;
+    return r;
+  }
+  /// Many points (3 × n, in place), as one matrix product.
+  template <class Derived>
+  void transform(Eigen::MatrixBase<Derived>& points) const {
+    points = (r_ * points).colwise() + t_;
+  }
+  /// The motor of this motion (R from the matrix via a quaternion).
+  [[nodiscard]] Motor<Scalar> motor() const { return Motor<Scalar>(Rotor<Scalar>::from_matrix(r_), t_); }
+  [[nodiscard]] Eigen::Transform<Scalar, 3, Eigen::Isometry> isometry() const {
+    Eigen::Transform<Scalar, 3, Eigen::Isometry> iso;
+    iso.linear() = r_;
+    iso.translation() = t_;
+    iso.makeAffine();
+    return iso;
+  }
+
+ private:
+  Scalar row(int i, const Vector3<Scalar>& x) const { return r_(i, 0) * x.x() + r_(i, 1) * x.y() + r_(i, 2) * x.z(); }
+  Matrix3 r_;
+  Vector3<Scalar> t_;
+  Scalar half_t2_;
+};
+
+template <RealScalar Scalar>
+RigidTransform<Scalar> Motor<Scalar>::rigid_transform() const {
+  return RigidTransform<Scalar>(*this);
+}
 
 template <RealScalar Scalar>
 Motor<Scalar> operator*(const Translator<Scalar>& t, const Rotor<Scalar>& r) {
@@ -323,5 +485,7 @@ using Translatord = Translator<double>;
 using Translatorf = Translator<float>;
 using Motord = Motor<double>;
 using Motorf = Motor<float>;
+using RigidTransformd = RigidTransform<double>;
+using RigidTransformf = RigidTransform<float>;
 
 }  // namespace tec::cga

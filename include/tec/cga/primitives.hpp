@@ -78,7 +78,8 @@ class Point : public Multivector<Scalar, sets::vector> {
     this->template at<blade::e1>() = x.x();
     this->template at<blade::e2>() = x.y();
     this->template at<blade::e3>() = x.z();
-    this->template at<blade::ei>() = x.squaredNorm() / Scalar(2);
+    // The same scalar sum as Motor::apply(Point) uses (so its (b − ½|x|²) bracket is 0).
+    this->template at<blade::ei>() = (x.x() * x.x() + x.y() * x.y() + x.z() * x.z()) / Scalar(2);
   }
   Point(const Scalar& x, const Scalar& y, const Scalar& z) : Point(Vector3<Scalar>(x, y, z)) {}
   /// The weight w (the e0 coefficient, −P·e∞).
