@@ -10,3 +10,4 @@
 #include <tec/robot/robot.hpp>
 #include <tec/control/control.hpp>
 #include <tec/hw/hw.hpp>
+#include <tec/pipeline/pipeline.hpp>

@@ -1,0 +1,172 @@
+#pragma once
+/// \file
+/// Surface acquisition for the closed loop (§V-A1): one camera frame → the object's surface as
+/// a filtered, down-sampled cloud in the world frame with normals, and the target p read from
+/// its colours; and the re-measurement of Fig. 3's outer loop: a later frame → the target on
+/// the *same* points (so L, M and Φ are reused).
+///
+/// **acquire_surface** (the order of the paper's PCL chain):
+/// 1. camera → world with the pose the camera reported; non-finite points dropped;
+/// 2. crop to `workspace` (a world box around the object) and drop everything below
+///    `table_height + table_clearance` (the table);
+/// 3. voxel grid (`voxel`, 3 mm as the paper): centroids, colours averaged;
+/// 4. statistical outlier removal (`outlier_neighbours`, `outlier_std`);
+/// 5. PCA normals (`normal_neighbours`) oriented towards the camera centre;
+/// 6. target p_i = 1 where the colour rule holds, else 0.
+/// A cloud left with fewer than `min_points` points or fewer than `min_target_points` target
+/// points is an `Error` naming the stage and the counts (a wrong crop or a camera that sees
+/// nothing is the usual cause).
+///
+/// **remeasure_target**: the new frame goes through steps 1-2; each point i of the model
+/// cloud then looks at its (at most `match_votes`) nearest camera points within
+/// `match_radius`: p_i = 1 if more than half of them satisfy the rule, else 0 (seen clean);
+/// with none (occluded, out of view, dropped by the camera) p_i keeps its old value. The
+/// model cloud is in the object frame; `world_T_object` places it. Complexity
+/// O((n_camera + n) log n_camera).
+///
+/// \code
+/// auto surface = tec::pipeline::acquire_surface(frame, world_T_camera, options, tec::rules::pure_red());
+/// ... later ...
+/// auto update = tec::pipeline::remeasure_target(surface.cloud, surface.target, object_pose, frame2, world_T_camera2, options, rule);
+/// \endcode
+
+#include <tec/cloud/filters.hpp>
+#include <tec/cloud/kdtree.hpp>
+#include <tec/cloud/point_cloud.hpp>
+#include <tec/cloud/target.hpp>
+#include <tec/core/error.hpp>
+#include <tec/core/types.hpp>
+
+#include <Eigen/Geometry>
+
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace tec::pipeline {
+
+template <RealScalar Scalar>
+struct AcquisitionOptions {
+  /// World box the object lies in (default: everything).
+  Eigen::AlignedBox<Scalar, 3> workspace{Vector3<Scalar>::Constant(-std::numeric_limits<Scalar>::max()),
+                                         Vector3<Scalar>::Constant(std::numeric_limits<Scalar>::max())};
+  Scalar table_height{0};          ///< world z of the table top (m)
+  Scalar table_clearance{0.002};   ///< points below table_height + this are the table
+  Scalar voxel{0.003};             ///< voxel-grid leaf (m), 3 mm as the paper
+  Index outlier_neighbours = 16;   ///< statistical outlier removal: k (0 = off)
+  Scalar outlier_std{2.5};         ///< and the std multiplier
+  Index normal_neighbours = 20;    ///< PCA normals
+  Index min_points = 200;          ///< fewer after filtering is an error
+  Index min_target_points = 3;     ///< fewer target points is an error (nothing to clean)
+  Scalar match_radius{0.003};      ///< remeasure: camera points within this of a model point ...
+  Index match_votes = 5;           ///< ... at most this many nearest of them vote
+};
+
+template <RealScalar Scalar>
+struct AcquiredSurface {
+  PointCloud<Scalar> cloud;                     ///< world frame at capture, normals set
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> target;  ///< p per point (0/1)
+  Index camera_points = 0, cropped_points = 0, filtered_points = 0, target_points = 0;
+};
+
+template <RealScalar Scalar>
+struct TargetUpdate {
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> target;
+  Index observed = 0;        ///< model points with camera points nearby
+  Index target_points = 0;   ///< points with p > 0 after the update
+  Index camera_points = 0;   ///< camera points after the crop
+};
+
+namespace detail {
+template <class Scalar>
+PointCloud<Scalar> to_world_and_crop(const PointCloud<Scalar>& camera_cloud, const Eigen::Transform<Scalar, 3, Eigen::Isometry>& world_T_camera,
+                                     const AcquisitionOptions<Scalar>& o) {
+  if (!world_T_camera.matrix().allFinite()) throw InvalidArgument("acquire_surface: the camera pose is not finite");
+  std::vector<Index> keep;
+  keep.reserve(static_cast<std::size_t>(camera_cloud.size()));
+  const Scalar floor = o.table_height + o.table_clearance;
+  for (Index i = 0; i < camera_cloud.size(); ++i) {
+    const Vector3<Scalar> c = camera_cloud.positions.col(i);
+    if (!c.allFinite()) continue;
+    const Vector3<Scalar> w = world_T_camera * c;
+    if (w.z() < floor || !o.workspace.contains(w)) continue;
+    keep.push_back(i);
+  }
+  PointCloud<Scalar> out = camera_cloud.select(keep);
+  for (Index i = 0; i < out.size(); ++i) out.positions.col(i) = world_T_camera * Vector3<Scalar>(out.positions.col(i));
+  if (out.has_normals())
+    for (Index i = 0; i < out.size(); ++i) out.normals.col(i) = world_T_camera.linear() * Vector3<Scalar>(out.normals.col(i));
+  return out;
+}
+}  // namespace detail
+
+/// One frame → the object's surface and target (see the file docs).
+template <RealScalar Scalar, ColorRule Rule>
+[[nodiscard]] AcquiredSurface<Scalar> acquire_surface(const PointCloud<Scalar>& camera_cloud,
+                                                      const Eigen::Transform<Scalar, 3, Eigen::Isometry>& world_T_camera,
+                                                      const AcquisitionOptions<Scalar>& o, const Rule& rule) {
+  if (!camera_cloud.has_colors()) throw InvalidArgument("acquire_surface: the camera cloud has no colours (the target is read from them)");
+  AcquiredSurface<Scalar> s;
+  s.camera_points = camera_cloud.size();
+  PointCloud<Scalar> w = detail::to_world_and_crop(camera_cloud, world_T_camera, o);
+  s.cropped_points = w.size();
+  if (w.size() < o.min_points)
+    throw Error("acquire_surface: " + std::to_string(w.size()) + " of " + std::to_string(s.camera_points) +
+                " camera points are inside the workspace box and above the table (need " + std::to_string(o.min_points) +
+                "): check the crop box, the table height and that the camera sees the object");
+  if (o.voxel > Scalar(0)) w = voxel_grid(w, o.voxel);
+  if (o.outlier_neighbours > 0 && w.size() > o.outlier_neighbours + 1) w = statistical_outlier_removal(w, o.outlier_neighbours, o.outlier_std);
+  s.filtered_points = w.size();
+  if (w.size() < o.min_points)
+    throw Error("acquire_surface: " + std::to_string(w.size()) + " points left after the voxel grid (" + std::to_string(double(o.voxel)) +
+                " m) and outlier removal (need " + std::to_string(o.min_points) + ")");
+  const Vector3<Scalar> eye = world_T_camera.translation();
+  w = estimate_normals(w, o.normal_neighbours, Vector3<Scalar>(eye));
+  s.target = target_from_colors(w, rule);
+  s.target_points = (s.target.array() > Scalar(0)).count();
+  if (s.target_points < o.min_target_points)
+    throw Error("acquire_surface: only " + std::to_string(s.target_points) + " of " + std::to_string(w.size()) +
+                " surface points match the target colour rule (need " + std::to_string(o.min_target_points) + ")");
+  s.cloud = std::move(w);
+  return s;
+}
+
+/// A later frame → the target on the model's points (see the file docs). `model_points` in
+/// the object frame, placed in the world by `world_T_object`.
+template <RealScalar Scalar, ColorRule Rule>
+[[nodiscard]] TargetUpdate<Scalar> remeasure_target(const KdTree<Scalar>& model_tree, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& old_target,
+                                                    const Eigen::Transform<Scalar, 3, Eigen::Isometry>& world_T_object,
+                                                    const PointCloud<Scalar>& camera_cloud,
+                                                    const Eigen::Transform<Scalar, 3, Eigen::Isometry>& world_T_camera,
+                                                    const AcquisitionOptions<Scalar>& o, const Rule& rule) {
+  if (old_target.size() != model_tree.size())
+    throw InvalidArgument("remeasure_target: " + std::to_string(old_target.size()) + " target values for " +
+                          std::to_string(model_tree.size()) + " model points");
+  if (!camera_cloud.has_colors()) throw InvalidArgument("remeasure_target: the camera cloud has no colours");
+  const PointCloud<Scalar> w = detail::to_world_and_crop(camera_cloud, world_T_camera, o);
+  const auto is_target = target_from_colors(w, rule);
+  const Eigen::Transform<Scalar, 3, Eigen::Isometry> object_T_world = world_T_object.inverse();
+  TargetUpdate<Scalar> u;
+  u.camera_points = w.size();
+  u.target = old_target;
+  if (w.size() == 0) return u;
+  // The camera points in the object frame, and per model point the majority label of its
+  // nearest camera points within match_radius (a vote, not "any": a single red point must not
+  // dilate the dirt by the radius, and depth noise must not flip a point).
+  typename PointCloud<Scalar>::Positions local(3, w.size());
+  for (Index j = 0; j < w.size(); ++j) local.col(j) = object_T_world * Vector3<Scalar>(w.positions.col(j));
+  const KdTree<Scalar> camera_tree(std::move(local));
+  Neighbors<Scalar> nb;
+  for (Index i = 0; i < model_tree.size(); ++i) {
+    camera_tree.radius(model_tree.positions().col(i), o.match_radius, o.match_votes, nb);
+    if (nb.indices.empty()) continue;
+    ++u.observed;
+    Index red = 0;
+    for (const Index j : nb.indices) red += is_target(j) > Scalar(0) ? 1 : 0;
+    u.target(i) = 2 * red > static_cast<Index>(nb.indices.size()) ? Scalar(1) : Scalar(0);
+  }
+  u.target_points = (u.target.array() > Scalar(0)).count();
+  return u;
+}
+
+}  // namespace tec::pipeline

@@ -1,0 +1,636 @@
+#pragma once
+/// \file
+/// The closed loop of §V-A and Fig. 3 as one control law: a state machine that takes a
+/// torque-controlled arm with a wrist camera and a wrist force/torque sensor from its picture
+/// pose to a clean surface. It is a `hw::run()` law (`task(state, command)` once per tick), so
+/// the same object drives the MuJoCo robot, libfranka's callback loop or any other adapter.
+///
+/// ## Stages (Fig. 3; the paper's three robot states plus the outer loop)
+/// | stage | robot | leaves when |
+/// |---|---|---|
+/// | `move_to_picture` | joint impedance move to `picture_q` | arrived (settled) |
+/// | `capture` | holds the pose; camera frame → surface → (first time) L, M, Φ, explorer; (later) target re-measured | processed; clean or time up → `done` |
+/// | `move_to_hover` | joint move to the IK solution `hover_height` above the agent, tool +z = −n | arrived |
+/// | `approach` | line law on the normal line, force PID off, feed-forward f_z = D_z · v_approach | measured f_z ≥ `contact_threshold` → `explore`; `max_approach_distance` travelled → `failed` |
+/// | `explore` | line law + force PID, W_d ramped to `desired_force`; one exploration step every `explore_period_ticks` | `remeasure_steps` steps → `retract`; contact lost (f_z < `contact_lost_threshold` for `contact_lost_time`) → `approach` |
+/// | `retract` | force PID off, feed-forward back along the line at `retract_speed` | `retract_distance` → `move_to_picture` |
+/// | `done` / `failed` | holds (joint impedance) and finishes the run | — |
+/// Any latched controller fault (safe stop: NaN, force ceiling, joint speed) ends in `failed`
+/// with the fault named; so does an acquisition or pre-processing error (its message kept).
+///
+/// ## Exploration inside the robot loop
+/// One exploration step (Explorer::step: tangent fit, coverage, source, diffusion, gradient,
+/// agent) runs every `explore_period_ticks` ticks (default 100 at 1 kHz: 10 Hz). The agent's
+/// limits are Table II's read per exploration step: v_max = `agent_speed` · period, so the
+/// default 0.03 m/s moves the agent ≤ 3 mm per step, one voxel, as in the kinematic study, and
+/// δt = α h² per step keeps the study's diffusion per agent displacement. With `follow_robot`
+/// (default) the agent is re-seeded from the tool point before each step ("the actual agent
+/// position from the robot control node", §V-A2), so the exploration never runs away from a
+/// robot that lags. Between two steps the target line moves from L_k to L_{k+1} by the screw
+/// motion X = motor_between_lines(L_k, L_{k+1}) (Eq. 36): L(s) = exp(s log X) L_k, s = 0…1,
+/// which keeps the line law's error small and smooth.
+///
+/// ## Outer loop (Fig. 3)
+/// After `remeasure_steps` steps (≈ 200 as the paper) the tool retracts, the arm returns to the
+/// picture pose and a new frame re-measures the dirt on the model's points
+/// (acquisition.hpp's `remeasure_target`); the explorer gets the new target (coverage reset)
+/// without recomputing L, M or Φ. Clean when the target points fall to `clean_fraction` of the
+/// first measurement.
+///
+/// ## Pre-processing: synchronous or in the background
+/// `Preprocessing::synchronous` (default; simulators, whose time stands still between ticks)
+/// runs acquisition and the model build inside the capture tick. `background` runs them on a
+/// worker thread while the tick keeps holding the pose, as a real 1 kHz loop must; the camera
+/// frame itself is taken in the tick.
+///
+/// ## Per-tick cost and allocation
+/// Outside stage changes a tick does FK, Jacobians, the line law, at most one exploration step
+/// and a log append into preallocated storage: no allocation (tests/pipeline checks it on the
+/// explore stage). Stage changes (IK, capture, model build) allocate; they are not periodic.
+///
+/// \code
+/// tec::pipeline::CleaningOptions<double, 7> opt;
+/// opt.picture_q = q_picture;
+/// tec::pipeline::CleaningTask<7, Sensor, Camera> task(chain, sensor, camera, opt);
+/// tec::hw::run(robot, task);
+/// std::cout << tec::pipeline::to_string(task.report().outcome);
+/// \endcode
+
+#include <tec/cga/motor.hpp>
+#include <tec/cga/motor_between_lines.hpp>
+#include <tec/cga/primitives.hpp>
+#include <tec/cloud/target.hpp>
+#include <tec/control/impedance.hpp>
+#include <tec/control/joint_impedance.hpp>
+#include <tec/ergodic/explorer.hpp>
+#include <tec/hw/concepts.hpp>
+#include <tec/pipeline/acquisition.hpp>
+#include <tec/pipeline/surface_model.hpp>
+#include <tec/robot/inverse_kinematics.hpp>
+#include <tec/robot/serial_chain.hpp>
+
+#include <Eigen/Geometry>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace tec::pipeline {
+
+enum class Stage : std::uint8_t { move_to_picture, capture, move_to_hover, approach, explore, retract, done, failed };
+
+[[nodiscard]] inline const char* to_string(Stage s) noexcept {
+  switch (s) {
+    case Stage::move_to_picture: return "move_to_picture";
+    case Stage::capture: return "capture";
+    case Stage::move_to_hover: return "move_to_hover";
+    case Stage::approach: return "approach";
+    case Stage::explore: return "explore";
+    case Stage::retract: return "retract";
+    case Stage::done: return "done";
+    case Stage::failed: return "failed";
+  }
+  return "?";
+}
+
+enum class Outcome : std::uint8_t { running, clean, time_limit, failed };
+
+[[nodiscard]] inline const char* to_string(Outcome o) noexcept {
+  switch (o) {
+    case Outcome::running: return "running";
+    case Outcome::clean: return "clean";
+    case Outcome::time_limit: return "time_limit";
+    case Outcome::failed: return "failed";
+  }
+  return "?";
+}
+
+enum class Preprocessing : std::uint8_t { synchronous, background };
+
+template <RealScalar Scalar, int Dof>
+struct CleaningOptions {
+  using Vector = Eigen::Matrix<Scalar, Dof, 1>;
+  Vector picture_q;                        ///< joint pose where the camera sees the object (required)
+  Scalar hover_height{0.04};               ///< m above the start point, along the normal
+  Scalar desired_force{5};                 ///< N along the tool axis
+  Scalar force_ramp_time{0.3};             ///< s from first contact to the full force
+  Scalar approach_speed{0.02};             ///< m/s along the tool axis
+  Scalar max_approach_distance{0.12};      ///< m without contact → failed
+  Scalar contact_threshold{1.0};           ///< N: contact made
+  Scalar contact_lost_threshold{0.3};      ///< N ...
+  Scalar contact_lost_time{0.05};          ///< ... for this long (s): contact lost
+  Scalar retract_distance{0.05};           ///< m
+  Scalar retract_speed{0.05};              ///< m/s
+  Scalar settle_time{0.2};                 ///< s of holding after a joint move, before capture
+  int explore_period_ticks = 100;          ///< ticks per exploration step
+  int remeasure_steps = 200;               ///< exploration steps between re-measurements (0: never)
+  Scalar agent_speed{0.03};                ///< m/s
+  Scalar agent_acceleration{0.3};          ///< m/s²
+  Scalar agent_radius{0.015};              ///< footprint radius r_a (m)
+  bool follow_robot = true;                ///< re-seed the agent from the tool point each step
+  Scalar clean_fraction{0.03};             ///< clean when target points ≤ this × the first count
+  double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
+  Preprocessing preprocessing = Preprocessing::synchronous;
+  AcquisitionOptions<Scalar> acquisition{};
+  SurfaceModelOptions<Scalar> model{};
+  ExplorerOptions<Scalar> explorer{};      ///< limits are overwritten from agent_speed/acceleration
+  control::ImpedanceGains<Scalar, Dof> line_gains{};
+  control::JointImpedanceGains<Scalar, Dof> joint_gains{};
+  int log_every = 10;                      ///< ticks per log sample
+  std::size_t log_capacity = 0;            ///< samples preallocated; 0: time_limit · 1000 / log_every + 1000
+};
+
+/// One log sample (every `log_every` ticks).
+template <RealScalar Scalar>
+struct TickSample {
+  double time = 0;
+  Stage stage = Stage::move_to_picture;
+  Scalar force{0};          ///< measured f_z, tool frame (N)
+  Scalar desired_force{0};  ///< W_d,z (N)
+  Scalar angle_error{0};    ///< |ω| of the line error (rad): tool axis vs target line
+  Scalar line_distance{0};  ///< |v| of the line error (m): tool point off the line
+  float compute_us = 0;     ///< this tick's law time
+};
+
+/// One exploration step.
+template <RealScalar Scalar>
+struct StepSample {
+  double time = 0;
+  Vector3<Scalar> agent = Vector3<Scalar>::Zero();  ///< x'_a, world
+  Vector3<Scalar> tool = Vector3<Scalar>::Zero();   ///< tool point, world
+  Scalar metric{1};     ///< ε (Eq. 48 as method §4) against the current target
+  float step_us = 0;    ///< Explorer::step time
+};
+
+/// A stage change or another event worth a line in a report.
+struct Event {
+  double time = 0;
+  Stage stage = Stage::move_to_picture;  ///< the stage entered (or current)
+  const char* what = "";                 ///< static text
+  double value = 0;
+};
+
+/// What the run did.
+template <RealScalar Scalar>
+struct CleaningReport {
+  Outcome outcome = Outcome::running;
+  std::string message;                 ///< why it failed, or a summary
+  Index initial_target_points = 0, target_points = 0;
+  int measurements = 0, contacts = 0, contact_losses = 0;
+  std::uint64_t ticks = 0, wrench_issue_ticks = 0, exploration_steps = 0;
+  double acquisition_seconds = 0, laplacian_seconds = 0, eigen_seconds = 0;
+  Index model_points = 0;
+  std::vector<TickSample<Scalar>> ticks_log;
+  std::vector<StepSample<Scalar>> steps_log;
+  std::vector<Event> events;
+  std::vector<float> explore_tick_us;   ///< law time of every explore-stage tick
+  std::vector<std::pair<double, Index>> target_history;  ///< (time, target points) per measurement
+};
+
+template <int Dof, hw::WrenchSensor Sensor, hw::PointCloudCamera Camera, ColorRule Rule = rules::PureRed>
+  requires std::same_as<typename Sensor::Scalar, typename Camera::Scalar>
+class CleaningTask {
+ public:
+  using Scalar = typename Sensor::Scalar;
+  using Vector = Eigen::Matrix<Scalar, Dof, 1>;
+  using Options = CleaningOptions<Scalar, Dof>;
+  using Chain = robot::SerialChain<Scalar, Dof>;
+  using Isometry = Eigen::Transform<Scalar, 3, Eigen::Isometry>;
+  using Line = cga::Line<Scalar>;
+  using Motor = cga::Motor<Scalar>;
+  using Vector6 = cga::Vector6<Scalar>;
+  using ExplorerType = Explorer<Scalar, GaussianFootprint<Scalar>>;
+
+  /// `chain` with the tool offset (flange → tool point); `sensor` and `camera` are referenced
+  /// and must outlive the task. Throws InvalidArgument for a missing/invalid picture pose or
+  /// bad timing options.
+  CleaningTask(const Chain& chain, Sensor& sensor, Camera& camera, Options options, Rule rule = Rule{})
+      : chain_(chain), data_(chain_), sensor_(&sensor), camera_(&camera), opt_(std::move(options)), rule_(rule),
+        line_(chain_, with_outward_lines(opt_.line_gains)), joint_(chain_, opt_.joint_gains) {
+    const Index n = chain_.dof();
+    if (opt_.picture_q.size() != n || !opt_.picture_q.allFinite())
+      throw InvalidArgument("CleaningTask: picture_q needs " + std::to_string(n) + " finite joint values");
+    if (opt_.explore_period_ticks < 1 || opt_.remeasure_steps < 0 || opt_.log_every < 1)
+      throw InvalidArgument("CleaningTask: explore_period_ticks and log_every must be >= 1, remeasure_steps >= 0");
+    if (!(opt_.desired_force > Scalar(0)) || !(opt_.approach_speed > Scalar(0)) || !(opt_.retract_speed > Scalar(0)) ||
+        !(opt_.agent_speed > Scalar(0)) || !(opt_.agent_acceleration > Scalar(0)) || !(opt_.agent_radius > Scalar(0)))
+      throw InvalidArgument("CleaningTask: forces, speeds and the agent radius must be > 0");
+    const std::size_t cap =
+        opt_.log_capacity ? opt_.log_capacity : static_cast<std::size_t>(opt_.time_limit * 1000.0 / opt_.log_every) + 1000;
+    report_.ticks_log.reserve(cap);
+    report_.steps_log.reserve(static_cast<std::size_t>(opt_.time_limit * 1000.0 / opt_.explore_period_ticks) + 100);
+    report_.explore_tick_us.reserve(static_cast<std::size_t>(opt_.time_limit * 1000.0) + 1000);
+    report_.events.reserve(4096);
+    report_.target_history.reserve(1024);
+    tau_last_ = Vector::Zero(n);
+    zero_ = Vector::Zero(n);
+  }
+  CleaningTask(const CleaningTask&) = delete;
+  CleaningTask& operator=(const CleaningTask&) = delete;
+  ~CleaningTask() {
+    if (worker_.joinable()) worker_.join();
+  }
+
+  /// One tick (a hw::run() law).
+  void operator()(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    const auto t0 = std::chrono::steady_clock::now();
+    now_ = s.time;
+    if (first_tick_) {
+      first_tick_ = false;
+      start_time_ = s.time;
+      joint_.reset(zero_);
+      joint_.start(clamp_to_limits(s.q), opt_.picture_q);
+      enter(Stage::move_to_picture);
+    }
+    read_wrench(s.time);
+    switch (stage_) {
+      case Stage::move_to_picture:
+      case Stage::move_to_hover: tick_joint_move(s, c); break;
+      case Stage::capture: tick_capture(s, c); break;
+      case Stage::approach: tick_approach(s, c); break;
+      case Stage::explore: tick_explore(s, c); break;
+      case Stage::retract: tick_retract(s, c); break;
+      case Stage::done:
+      case Stage::failed:
+        hold(s, c);
+        c.finished = true;
+        break;
+    }
+    tau_last_ = c.tau;
+    ++report_.ticks;
+    const float us = std::chrono::duration<float, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    if (stage_ == Stage::explore && report_.explore_tick_us.size() < report_.explore_tick_us.capacity()) report_.explore_tick_us.push_back(us);
+    if (report_.ticks % static_cast<std::uint64_t>(opt_.log_every) == 0 && report_.ticks_log.size() < report_.ticks_log.capacity()) {
+      TickSample<Scalar> t;
+      t.time = s.time;
+      t.stage = stage_;
+      t.force = force_;
+      t.desired_force = line_.gains().desired_wrench(5);
+      const Vector6& e = line_.last_line_error();
+      t.angle_error = e.template head<3>().norm();
+      t.line_distance = e.template tail<3>().norm();
+      t.compute_us = us;
+      report_.ticks_log.push_back(t);
+    }
+  }
+
+  [[nodiscard]] Stage stage() const noexcept { return stage_; }
+  [[nodiscard]] const CleaningReport<Scalar>& report() const noexcept { return report_; }
+  [[nodiscard]] const Options& options() const noexcept { return opt_; }
+  /// The pre-processed model and the explorer (null before the first capture).
+  [[nodiscard]] const SurfaceModel<Scalar>* model() const noexcept { return model_.get(); }
+  [[nodiscard]] const ExplorerType* explorer() const noexcept { return explorer_.get(); }
+  [[nodiscard]] const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& target() const noexcept { return target_; }
+  [[nodiscard]] const Line& target_line() const noexcept { return line_now_; }
+  [[nodiscard]] const control::LineImpedanceController<Scalar, Dof>& line_controller() const noexcept { return line_; }
+  /// The object's pose for the explorer (world_T_object; identity: the frame of the first
+  /// capture). A tracker (registration, a motion-capture system) calls this when the object
+  /// moves rigidly; nothing is recomputed (§VI-A: rigid motions keep L, M and Φ).
+  void set_object_pose(const Isometry& world_T_object) noexcept {
+    object_pose_ = world_T_object;
+    if (explorer_) explorer_->set_object_pose(world_T_object);
+  }
+  [[nodiscard]] const Isometry& object_pose() const noexcept { return object_pose_; }
+
+ private:
+  static control::ImpedanceGains<Scalar, Dof> with_outward_lines(control::ImpedanceGains<Scalar, Dof> g) {
+    g.target_orientation = control::LineTarget::outward_normal;
+    g.desired_wrench.setZero();
+    return g;
+  }
+  Vector clamp_to_limits(const Vector& q) const {
+    Vector r = q;
+    for (Index i = 0; i < r.size(); ++i) r(i) = std::clamp(r(i), chain_.limits().q_min(i), chain_.limits().q_max(i));
+    return r;
+  }
+  void enter(Stage st, const char* what = "stage") noexcept {
+    stage_ = st;
+    stage_start_ = now_;
+    event(what, 0);
+  }
+  void event(const char* what, double value) noexcept {
+    if (report_.events.size() < report_.events.capacity()) report_.events.push_back(Event{now_, stage_, what, value});
+  }
+  void fail(std::string why) {
+    report_.outcome = Outcome::failed;
+    report_.message = std::move(why);
+    enter(Stage::failed, "failed");
+  }
+  void read_wrench(double time) noexcept {
+    hw::WrenchSample<Scalar> w;
+    wrench_ = control::MeasuredWrench<Scalar>{};
+    if (sensor_->read(w)) {
+      wrench_.wrench = w.wrench;
+      wrench_.frame = w.frame == hw::WrenchFrame::world ? control::WrenchFrame::world : control::WrenchFrame::tool;
+      wrench_.age = Scalar(time - w.stamp);
+      wrench_.valid = w.valid;
+    }
+  }
+  // ---- joint-space stages ----
+  void hold(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) noexcept {
+    if (!holding_) {
+      joint_.reset(tau_last_);
+      joint_.hold(clamp_to_limits(s.q));
+      holding_ = true;
+    }
+    joint_.step(s.q, s.dq, Scalar(s.period), c.tau, s.tau_offset);
+  }
+  void tick_joint_move(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    const auto st = joint_.step(s.q, s.dq, Scalar(s.period), c.tau, s.tau_offset);
+    if (st.safe_stop) return fail(std::string("joint move: safe stop (fault ") + std::to_string(int(st.fault)) + ")");
+    if (!joint_.arrived()) {
+      settled_since_ = -1;
+      return;
+    }
+    if (settled_since_ < 0) settled_since_ = now_;
+    if (now_ - settled_since_ < double(opt_.settle_time)) return;
+    settled_since_ = -1;
+    if (stage_ == Stage::move_to_picture) {
+      capture_started_ = false;
+      enter(Stage::capture);
+    } else {  // hover reached: hand over to the line law
+      start_line_stage(s, Stage::approach);
+    }
+  }
+  void start_line_stage(const hw::RobotState<Scalar, Dof>& s, Stage st) {
+    robot::update_kinematics(chain_, data_, s.q);
+    line_.reset(tau_last_);
+    line_.set_force_loop(false);
+    Vector6 ff = Vector6::Zero();
+    ff(5) = line_.gains().damping(5) * (st == Stage::retract ? -opt_.retract_speed : opt_.approach_speed);
+    line_.set_feedforward_wrench(ff);
+    line_.set_desired_wrench(Vector6::Zero());
+    stage_origin_ = data_.world_M_tool.translation();
+    below_since_ = -1;
+    holding_ = false;
+    if (st == Stage::retract) {
+      // Retract along the tool axis as it is now.
+      const Vector3<Scalar> n = -data_.world_M_tool.apply_direction(Vector3<Scalar>::UnitZ());
+      line_from_ = line_now_ = Line(stage_origin_, n);
+      xi_ = cga::Twist<Scalar>();
+    }
+    enter(st);
+  }
+  // ---- capture: first acquisition or re-measurement ----
+  void tick_capture(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    hold(s, c);
+    if (!capture_started_) {
+      capture_started_ = true;
+      processed_ = false;
+      if (!camera_->capture(frame_, frame_pose_)) return fail("capture: the camera returned no frame");
+      ++report_.measurements;
+      event("frame", double(frame_.size()));
+      if (opt_.preprocessing == Preprocessing::background) {
+        worker_ = std::thread([this] { process_frame(); processed_.store(true, std::memory_order_release); });
+        return;
+      }
+      process_frame();
+      processed_.store(true, std::memory_order_release);
+    }
+    if (!processed_.load(std::memory_order_acquire)) return;
+    if (worker_.joinable()) worker_.join();
+    if (!process_error_.empty()) return fail(process_error_);
+    report_.target_history.emplace_back(now_, report_.target_points);
+    const bool clean = report_.target_points <= Index(std::floor(opt_.clean_fraction * Scalar(report_.initial_target_points)));
+    if (clean || now_ - start_time_ >= opt_.time_limit) {
+      report_.outcome = clean ? Outcome::clean : Outcome::time_limit;
+      report_.message = std::string(clean ? "clean: " : "time limit: ") + std::to_string(report_.target_points) + " of " +
+                        std::to_string(report_.initial_target_points) + " target points left";
+      enter(Stage::done, clean ? "clean" : "time_limit");
+      return;
+    }
+    plan_hover(s);
+  }
+  // Runs in the tick (synchronous) or on the worker (background): touches no robot state.
+  void process_frame() {
+    try {
+      const auto t0 = std::chrono::steady_clock::now();
+      if (!model_) {
+        AcquiredSurface<Scalar> surface = acquire_surface(frame_, frame_pose_, opt_.acquisition, rule_);
+        report_.acquisition_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        target_ = surface.target;
+        report_.initial_target_points = report_.target_points = surface.target_points;
+        model_ = std::make_unique<SurfaceModel<Scalar>>(std::move(surface.cloud), opt_.model);
+        report_.laplacian_seconds = model_->laplacian_seconds();
+        report_.eigen_seconds = model_->eigen_seconds();
+        report_.model_points = model_->cloud().size();
+        make_explorer();
+      } else {
+        const TargetUpdate<Scalar> u = remeasure_target(model_->tree(), target_, object_pose_, frame_, frame_pose_, opt_.acquisition, rule_);
+        target_ = u.target;
+        report_.target_points = u.target_points;
+        if (u.target_points > 0) explorer_->set_target(target_, true, false);
+      }
+      process_error_.clear();
+    } catch (const std::exception& e) {
+      process_error_ = std::string("capture/pre-processing: ") + e.what();
+    }
+  }
+  void make_explorer() {
+    ExplorerOptions<Scalar> eo = opt_.explorer;
+    const Scalar period = Scalar(opt_.explore_period_ticks) * Scalar(0.001);
+    eo.limits.dt = Scalar(1);
+    eo.limits.v_max = opt_.agent_speed * period;
+    eo.limits.a_max = opt_.agent_acceleration * period * period;
+    // Start where the dirt is: the target point nearest to the target's centroid.
+    const auto& P = model_->cloud().positions;
+    Vector3<Scalar> centroid = Vector3<Scalar>::Zero();
+    Scalar w = 0;
+    for (Index i = 0; i < P.cols(); ++i) {
+      centroid += target_(i) * P.col(i);
+      w += target_(i);
+    }
+    centroid /= w;
+    Index best = 0;
+    Scalar best_d = std::numeric_limits<Scalar>::infinity();
+    for (Index i = 0; i < P.cols(); ++i)
+      if (target_(i) > Scalar(0) && (P.col(i) - centroid).squaredNorm() < best_d) {
+        best_d = (P.col(i) - centroid).squaredNorm();
+        best = i;
+      }
+    const std::vector<Vector3<Scalar>> starts{Vector3<Scalar>(P.col(best))};
+    explorer_ = std::make_unique<ExplorerType>(model_->tree(), model_->heat(), target_, GaussianFootprint<Scalar>(opt_.agent_radius), eo,
+                                               std::span<const Vector3<Scalar>>(starts), &model_->cloud().normals);
+    explorer_->set_object_pose(object_pose_);
+  }
+  // Hover above the agent, tool +z into the surface, keeping the tool's x axis as it is.
+  void plan_hover(const hw::RobotState<Scalar, Dof>& s) {
+    const auto& out = explorer_->output(0);
+    Vector3<Scalar> x0 = out.ok ? out.position_world : Vector3<Scalar>(object_pose_ * explorer_->agent_position(0));
+    Vector3<Scalar> n = out.ok ? out.normal_world : Vector3<Scalar>::UnitZ();
+    if (!out.ok) {
+      // Before the first step there is no fit yet: use the nearest model point's normal.
+      Neighbors<Scalar> nb;
+      model_->tree().knn(object_pose_.inverse() * x0, 1, nb);
+      n = object_pose_.linear() * Vector3<Scalar>(model_->cloud().normals.col(nb.indices[0]));
+      x0 = object_pose_ * Vector3<Scalar>(model_->cloud().positions.col(nb.indices[0]));
+    }
+    robot::update_kinematics(chain_, data_, s.q);
+    const Vector3<Scalar> z = -n.normalized();
+    Vector3<Scalar> x = data_.world_M_tool.apply_direction(Vector3<Scalar>::UnitX());
+    x = (x - x.dot(z) * z);
+    if (x.norm() < Scalar(1e-6)) x = z.unitOrthogonal();
+    x.normalize();
+    Eigen::Matrix<Scalar, 3, 3> r;
+    r.col(0) = x;
+    r.col(1) = z.cross(x);
+    r.col(2) = z;
+    Isometry pose = Isometry::Identity();
+    pose.linear() = r;
+    pose.translation() = x0 + opt_.hover_height * n;
+    const auto ik = robot::inverse_kinematics(chain_, Motor::from_isometry(pose), clamp_to_limits(s.q));
+    if (!ik.converged)
+      return fail("hover: no joint solution " + std::to_string(double(opt_.hover_height)) + " m above the start point (IK error " +
+                  std::to_string(double(ik.linear_error)) + " m, " + std::to_string(double(ik.angular_error)) + " rad)");
+    line_from_ = line_now_ = Line(x0, n);
+    xi_ = cga::Twist<Scalar>();
+    joint_.reset(tau_last_);
+    joint_.start(clamp_to_limits(s.q), ik.q);
+    holding_ = false;
+    enter(Stage::move_to_hover);
+  }
+  // ---- line stages ----
+  Line interpolated_line() const noexcept {
+    const Scalar sfrac = std::min(Scalar(1), Scalar(ticks_since_step_) / Scalar(opt_.explore_period_ticks));
+    return Motor::exp(cga::Twist<Scalar>(xi_.mv() * sfrac)).apply(line_from_);
+  }
+  control::ControlStatus line_step(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) noexcept {
+    const auto st = line_.step(s.q, s.dq, line_now_, wrench_, Scalar(s.period), c.tau, s.tau_offset);
+    if (st.wrench_issue != control::WrenchIssue::none) ++report_.wrench_issue_ticks;
+    else force_ = line_.last_measured_wrench()(5);
+    return st;
+  }
+  Scalar travelled() const noexcept { return (line_.data().world_M_tool.translation() - stage_origin_).norm(); }
+  void tick_approach(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    const auto st = line_step(s, c);
+    if (st.safe_stop) return fail(std::string("approach: safe stop (fault ") + std::to_string(int(st.fault)) + ")");
+    if (st.wrench_issue == control::WrenchIssue::none && force_ >= opt_.contact_threshold) {
+      ++report_.contacts;
+      line_.set_feedforward_wrench(Vector6::Zero());
+      line_.set_force_loop(true);
+      ramp_from_ = std::max(Scalar(0), force_);
+      ramp_start_ = now_;
+      ticks_since_step_ = 0;
+      enter(Stage::explore, "contact");
+      return;
+    }
+    if (travelled() > opt_.max_approach_distance)
+      fail("approach: no contact after " + std::to_string(double(opt_.max_approach_distance)) +
+           " m along the normal line (is the surface where the camera saw it?)");
+  }
+  void tick_explore(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    // Force ramp from the first contact force to W_d.
+    const Scalar ramp = std::min(Scalar(1), Scalar(now_ - ramp_start_) / std::max(Scalar(1e-6), opt_.force_ramp_time));
+    Vector6 wd = Vector6::Zero();
+    wd(5) = ramp_from_ + (opt_.desired_force - ramp_from_) * ramp;
+    line_.set_desired_wrench(wd);
+    if (ticks_since_step_ >= opt_.explore_period_ticks) exploration_step();
+    ++ticks_since_step_;
+    line_now_ = interpolated_line();
+    const auto st = line_step(s, c);
+    if (st.safe_stop) return fail(std::string("explore: safe stop (fault ") + std::to_string(int(st.fault)) + ")");
+    // Contact lost?
+    if (st.wrench_issue == control::WrenchIssue::none && force_ < opt_.contact_lost_threshold) {
+      if (below_since_ < 0) below_since_ = now_;
+      if (now_ - below_since_ >= double(opt_.contact_lost_time)) {
+        ++report_.contact_losses;
+        below_since_ = -1;
+        // Approach again along the current line.
+        robot::update_kinematics(chain_, data_, s.q);
+        line_.set_force_loop(false);
+        Vector6 ff = Vector6::Zero();
+        ff(5) = line_.gains().damping(5) * opt_.approach_speed;
+        line_.set_feedforward_wrench(ff);
+        line_.set_desired_wrench(Vector6::Zero());
+        stage_origin_ = data_.world_M_tool.translation();
+        line_from_ = line_now_;
+        xi_ = cga::Twist<Scalar>();
+        enter(Stage::approach, "contact_lost");
+        return;
+      }
+    } else {
+      below_since_ = -1;
+    }
+    const bool remeasure = opt_.remeasure_steps > 0 && steps_since_measure_ >= opt_.remeasure_steps;
+    const bool out_of_time = now_ - start_time_ >= opt_.time_limit;
+    if (remeasure || out_of_time) {
+      steps_since_measure_ = 0;
+      start_line_stage(s, Stage::retract);
+    }
+  }
+  void exploration_step() noexcept {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Vector3<Scalar> tool = line_.data().world_M_tool.translation();
+    if (opt_.follow_robot) explorer_->set_agent_position_world(0, tool);
+    explorer_->step();
+    const float us = std::chrono::duration<float, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    const auto& out = explorer_->output(0);
+    line_from_ = line_now_;
+    if (out.ok) {
+      const Line next = out.normal_line_world;
+      xi_ = cga::log(cga::motor_between_lines(line_from_, next));
+      if (!xi_.vector6().allFinite()) xi_ = cga::Twist<Scalar>();
+    }
+    ticks_since_step_ = 0;
+    ++steps_since_measure_;
+    ++report_.exploration_steps;
+    if (report_.steps_log.size() < report_.steps_log.capacity()) {
+      StepSample<Scalar> st;
+      st.time = now_;
+      st.agent = out.position_world;
+      st.tool = tool;
+      st.metric = explorer_->metric();
+      st.step_us = us;
+      report_.steps_log.push_back(st);
+    }
+  }
+  void tick_retract(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    const auto st = line_step(s, c);
+    if (st.safe_stop) return fail(std::string("retract: safe stop (fault ") + std::to_string(int(st.fault)) + ")");
+    if (travelled() >= opt_.retract_distance) {
+      joint_.reset(tau_last_);
+      joint_.start(clamp_to_limits(s.q), opt_.picture_q);
+      holding_ = false;
+      enter(Stage::move_to_picture);
+    }
+  }
+
+  Chain chain_;
+  robot::ChainData<Scalar, Dof> data_;
+  Sensor* sensor_;
+  Camera* camera_;
+  Options opt_;
+  Rule rule_;
+  control::LineImpedanceController<Scalar, Dof> line_;
+  control::JointImpedanceController<Scalar, Dof> joint_;
+  std::unique_ptr<SurfaceModel<Scalar>> model_;
+  std::unique_ptr<ExplorerType> explorer_;
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> target_;
+  Isometry object_pose_ = Isometry::Identity();
+  PointCloud<Scalar> frame_;
+  Isometry frame_pose_ = Isometry::Identity();
+  std::thread worker_;
+  std::atomic<bool> processed_{false};
+  std::string process_error_;
+  bool capture_started_ = false;
+  control::MeasuredWrench<Scalar> wrench_{};
+  Scalar force_{0};
+  Stage stage_ = Stage::move_to_picture;
+  bool first_tick_ = true, holding_ = false;
+  double now_ = 0, start_time_ = 0, stage_start_ = 0, settled_since_ = -1, below_since_ = -1, ramp_start_ = 0;
+  Scalar ramp_from_{0};
+  Vector3<Scalar> stage_origin_ = Vector3<Scalar>::Zero();
+  Line line_from_, line_now_;
+  cga::Twist<Scalar> xi_{};
+  int ticks_since_step_ = 0, steps_since_measure_ = 0;
+  Vector tau_last_, zero_;
+  CleaningReport<Scalar> report_;
+};
+
+}  // namespace tec::pipeline

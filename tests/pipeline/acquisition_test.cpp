@@ -1,0 +1,144 @@
+// Surface acquisition and re-measurement on procedural single-view frames (no simulator).
+#include <tec/cloud/cloud.hpp>
+#include <tec/pipeline/pipeline.hpp>
+
+#include <catch2/catch.hpp>
+
+using namespace tec;
+using Iso = Eigen::Isometry3d;
+
+namespace {
+// A frame as a camera at `eye` looking at the plate would return it: camera-frame points.
+PointCloudd frame_of(const PointCloudd& world_view, const Iso& world_T_camera) {
+  PointCloudd f = world_view;
+  const Iso camera_T_world = world_T_camera.inverse();
+  for (Index i = 0; i < f.size(); ++i) f.positions.col(i) = camera_T_world * Eigen::Vector3d(f.positions.col(i));
+  f.normals.resize(3, 0);
+  return f;
+}
+Iso look_from(const Eigen::Vector3d& eye, const Eigen::Vector3d& at) {
+  const Eigen::Vector3d z = (at - eye).normalized();
+  const Eigen::Vector3d x = z.unitOrthogonal();
+  Iso t = Iso::Identity();
+  t.linear().col(0) = x;
+  t.linear().col(1) = z.cross(x);
+  t.linear().col(2) = z;
+  t.translation() = eye;
+  return t;
+}
+// The plate's view plus a table ring around it (which the crop must remove).
+PointCloudd plate_scene_view(const PlateParams<double>& p, const Eigen::Vector3d& eye) {
+  PointCloudd plate = plate_cloud(p, 0.002);
+  PartialViewOptions<double> v;
+  v.noise_sigma = 0.0005;
+  PointCloudd view = partial_view(plate, eye, v);
+  // table points at z = 0 outside the plate
+  const Index extra = 400;
+  PointCloudd table;
+  table.positions.resize(3, extra);
+  table.colors.resize(3, extra);
+  for (Index i = 0; i < extra; ++i) {
+    const double a = 2 * M_PI * double(i) / extra, r = 0.15 + 0.02 * double(i % 5);
+    table.positions.col(i) = Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.0);
+    table.colors.col(i) << 90, 60, 40;
+  }
+  PointCloudd all;
+  all.positions.resize(3, view.size() + extra);
+  all.colors.resize(3, view.size() + extra);
+  all.positions << view.positions, table.positions;
+  all.colors << view.colors, table.colors;
+  return all;
+}
+}  // namespace
+
+TEST_CASE("acquire_surface: crop, table removal, voxel grid, normals to the camera, target from colour") {
+  PlateParams<double> p;
+  const Eigen::Vector3d eye(0.25, 0.0, 0.45);
+  const Iso cam = look_from(eye, Eigen::Vector3d::Zero());
+  const PointCloudd frame = frame_of(plate_scene_view(p, eye), cam);
+  pipeline::AcquisitionOptions<double> o;
+  o.workspace = Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, -0.05), Eigen::Vector3d(0.2, 0.2, 0.1));
+  const auto s = pipeline::acquire_surface(frame, cam, o, rules::pure_red());
+  INFO("camera " << s.camera_points << " cropped " << s.cropped_points << " filtered " << s.filtered_points << " target " << s.target_points);
+  CHECK(s.cropped_points < s.camera_points - 350);  // the table ring is gone
+  CHECK(s.filtered_points < s.cropped_points);      // 2 mm samples into 3 mm voxels
+  REQUIRE(s.cloud.has_normals());
+  // Every point is on the plate's top (z between its thickness and its rim), normals up-ish
+  // towards the camera, and the target is where the dirt blob is.
+  int wrong_target = 0;
+  for (Index i = 0; i < s.cloud.size(); ++i) {
+    const Eigen::Vector3d x = s.cloud.positions.col(i);
+    CHECK(x.z() > 0.002);
+    CHECK(x.z() < p.rim_height + 0.003);
+    CHECK(s.cloud.normals.col(i).dot(eye - x) > 0);
+    const bool in_blob = (x - p.dirt.center).norm() < p.dirt.radius - 0.004;
+    const bool out_blob = (x - p.dirt.center).norm() > p.dirt.radius + 0.004;
+    if ((in_blob && s.target(i) == 0) || (out_blob && s.target(i) != 0)) ++wrong_target;
+  }
+  CHECK(wrong_target == 0);
+  CHECK(s.target_points > 100);
+}
+
+TEST_CASE("acquire_surface names the problem: no colours, nothing in the box, no target") {
+  PlateParams<double> p;
+  const Eigen::Vector3d eye(0.25, 0.0, 0.45);
+  const Iso cam = look_from(eye, Eigen::Vector3d::Zero());
+  PointCloudd frame = frame_of(plate_scene_view(p, eye), cam);
+  pipeline::AcquisitionOptions<double> o;
+  o.workspace = Eigen::AlignedBox3d(Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(2, 2, 2));
+  CHECK_THROWS_WITH(pipeline::acquire_surface(frame, cam, o, rules::pure_red()), Catch::Contains("inside the workspace box"));
+  o = {};
+  p.dirt = Dirt<double>::none();
+  const PointCloudd clean = frame_of(plate_scene_view(p, eye), cam);
+  CHECK_THROWS_WITH(pipeline::acquire_surface(clean, cam, o, rules::pure_red()), Catch::Contains("match the target colour rule"));
+  frame.colors.resize(3, 0);
+  CHECK_THROWS_WITH(pipeline::acquire_surface(frame, cam, o, rules::pure_red()), Catch::Contains("no colours"));
+}
+
+TEST_CASE("remeasure_target: cleaned points drop out, unseen points keep their value, the object may have moved") {
+  PlateParams<double> p;
+  const Eigen::Vector3d eye(0.25, 0.0, 0.45);
+  const Iso cam = look_from(eye, Eigen::Vector3d::Zero());
+  pipeline::AcquisitionOptions<double> o;
+  const auto s = pipeline::acquire_surface(frame_of(plate_scene_view(p, eye), cam), cam, o, rules::pure_red());
+  const KdTreed tree(s.cloud);
+  // Half the blob cleaned (x > centre), and the object moved by 2 cm and 10° since the model was taken.
+  PlateParams<double> later = p;
+  Iso moved = Iso::Identity();
+  moved.rotate(Eigen::AngleAxisd(0.17, Eigen::Vector3d::UnitZ()));
+  moved.translation() = Eigen::Vector3d(0.02, -0.01, 0);
+  PointCloudd plate = plate_cloud(later, 0.002);
+  for (Index i = 0; i < plate.size(); ++i)
+    if (plate.positions(0, i) > p.dirt.center.x() && plate.colors(0, i) == 255 && plate.colors(1, i) == 0) plate.colors.col(i) << p.color.r, p.color.g, p.color.b;
+  // Hide a quarter of the plate (y < -0.05) from the second frame: those points are unseen.
+  std::vector<Index> keep;
+  for (Index i = 0; i < plate.size(); ++i)
+    if (plate.positions(1, i) > -0.05) keep.push_back(i);
+  plate = plate.select(keep);
+  for (Index i = 0; i < plate.size(); ++i) {
+    plate.positions.col(i) = moved * Eigen::Vector3d(plate.positions.col(i));
+    plate.normals.col(i) = moved.linear() * Eigen::Vector3d(plate.normals.col(i));
+  }
+  PartialViewOptions<double> v;
+  v.noise_sigma = 0.0003;
+  v.look_at = Eigen::Vector3d(0.02, -0.01, 0);
+  const PointCloudd view = partial_view(plate, eye, v);
+  const auto u = pipeline::remeasure_target(tree, s.target, moved, frame_of(view, cam), cam, o, rules::pure_red());
+  INFO("observed " << u.observed << " of " << tree.size() << ", target " << s.target_points << " -> " << u.target_points);
+  CHECK(u.target_points < s.target_points * 3 / 4);
+  CHECK(u.target_points > s.target_points / 5);
+  int kept_unseen = 0, wrong = 0;
+  for (Index i = 0; i < tree.size(); ++i) {
+    const Eigen::Vector3d x = s.cloud.positions.col(i);
+    if (x.y() < -0.06) {  // unseen: unchanged
+      if (u.target(i) == s.target(i)) ++kept_unseen;
+      else ++wrong;
+    } else if (x.x() > p.dirt.center.x() + 0.004) {
+      if (u.target(i) != 0) ++wrong;  // cleaned half
+    }
+  }
+  CHECK(wrong == 0);
+  CHECK(kept_unseen > 0);
+  Eigen::VectorXd bad(3);
+  CHECK_THROWS_AS(pipeline::remeasure_target(tree, bad, moved, view, cam, o, rules::pure_red()), InvalidArgument);
+}
