@@ -114,7 +114,7 @@ tec::Index press(Scene& s, tec::sim::DirtModeld& dirt, double push, int steps, d
 
 /// The rule of the header applied by brute force to particle k at the state in d.
 bool rule_removes(const tec::sim::DirtModeld& dirt, const Scene& s, tec::Index k, bool facing = true) {
-  Eigen::Vector3d c, a;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero(), a = c;
   dirt.pad_face(s.d, c, a);
   const int b = dirt.object_body();
   Eigen::Matrix3d R;
@@ -360,7 +360,7 @@ TEST_CASE("dirt: from a procedural cloud's target; errors", "[sim][dirt]") {
   CHECK(dirt.object_normals().cols() == dirt.size());
   CHECK(dirt.particle_radius() > 0.4 * 0.003);
   CHECK(dirt.particle_radius() < 0.9 * 0.003);
-  Eigen::Vector3d c, a;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero(), a = c;
   dirt.pad_face(s.d, c, a);
   CHECK(tec::test::max_abs_diff(c, Eigen::Vector3d(0.3, 0, 0.095)) < 1e-12);
   CHECK(std::abs(a.z()) == Approx(1.0));

@@ -555,9 +555,8 @@ class RayCastCamera {
       out = t + depth_[static_cast<std::size_t>(q)] * (R * dirs_.col(q));
       return true;
     };
-    Eigen::Vector3d a, b, du, dv;
+    Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = a, du = a, dv = a, c = a;
     const bool l = point(u - 1, v, a), r = point(u + 1, v, b);
-    Eigen::Vector3d c;
     point(u, v, c);
     if (l && r) du = b - a;
     else if (r) du = b - c;

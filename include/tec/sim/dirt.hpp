@@ -231,10 +231,10 @@ class DirtModel {
     pressed_ = force >= static_cast<double>(opt_.min_normal_force);
     if (!pressed_ || live_ == 0) return 0;
 
-    Eigen::Vector3d c, a;
+    Eigen::Vector3d c = Eigen::Vector3d::Zero(), a = Eigen::Vector3d::UnitZ();
     pad_face(d, c, a);
-    Eigen::Matrix3d Rb;
-    Eigen::Vector3d tb;
+    Eigen::Matrix3d Rb = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d tb = Eigen::Vector3d::Zero();
     body_pose(d, Rb, tb);
     const Eigen::Vector3d co = Rb.transpose() * (c - tb), ao = Rb.transpose() * a;
     const Eigen::Vector3d gpos(d->geom_xpos[3 * pad_.geom], d->geom_xpos[3 * pad_.geom + 1], d->geom_xpos[3 * pad_.geom + 2]);
@@ -288,8 +288,8 @@ class DirtModel {
   bool color_at(const mjModel*, const mjData* d, const RayHit& hit, Rgb& color) const noexcept {
     if (hit.geom < 0 || hit.geom >= ngeom_ || !object_geom_[static_cast<std::size_t>(hit.geom)] || live_ == 0)
       return false;
-    Eigen::Matrix3d Rb;
-    Eigen::Vector3d tb;
+    Eigen::Matrix3d Rb = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d tb = Eigen::Vector3d::Zero();
     body_pose(d, Rb, tb);
     const Eigen::Vector3d q = Rb.transpose() * (hit.point - tb);
     const Eigen::Vector3d nq = Rb.transpose() * hit.normal;
@@ -341,8 +341,8 @@ class DirtModel {
   /// them, removed ones grey (128, 128, 128), with a field "alive" (1/0) and a field
   /// "removal_time" (s; −1 while alive). For snapshots (PLY); allocates.
   [[nodiscard]] PointCloud<Scalar> world_cloud(const mjData* d, bool alive_only = true) const {
-    Eigen::Matrix3d Rb;
-    Eigen::Vector3d tb;
+    Eigen::Matrix3d Rb = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d tb = Eigen::Vector3d::Zero();
     body_pose(d, Rb, tb);
     const Index n = alive_only ? live_ : size();
     PointCloud<Scalar> out;
