@@ -115,6 +115,7 @@ namespace detail {
 // Series-safe coefficients of the SO(3)/SE(3) exponential and logarithm.
 template <class Scalar>
 struct ExpCoefficients {
+  Scalar cos_half;   // cos(θ/2)
   Scalar half_sinc;  // sin(θ/2)/θ
   Scalar a;          // (1 − cos θ)/θ²
   Scalar b;          // (θ − sin θ)/θ³
@@ -124,15 +125,18 @@ ExpCoefficients<Scalar> exp_coefficients(const Scalar& theta2) {
   using std::cos;
   using std::sin;
   using std::sqrt;
-  // Below this θ² the 3-term series are exact to rounding (error ~ θ⁶/10⁵).
+  // Below this θ² the 3-term series are exact to rounding (error ~ θ⁶/10⁵). The series also
+  // keep derivatives finite at θ = 0 for autodiff scalars (√θ² has none there).
   const Scalar small = Scalar(Eigen::NumTraits<Scalar>::epsilon()) > Scalar(1e-10) ? Scalar(1e-3) : Scalar(1e-5);
   if (theta2 < small) {
-    return {Scalar(0.5) - theta2 / Scalar(48) + theta2 * theta2 / Scalar(3840),
+    return {Scalar(1) - theta2 / Scalar(8) + theta2 * theta2 / Scalar(384),
+            Scalar(0.5) - theta2 / Scalar(48) + theta2 * theta2 / Scalar(3840),
             Scalar(0.5) - theta2 / Scalar(24) + theta2 * theta2 / Scalar(720),
             Scalar(1) / Scalar(6) - theta2 / Scalar(120) + theta2 * theta2 / Scalar(5040)};
   }
   const Scalar theta = sqrt(theta2);
-  return {sin(theta / Scalar(2)) / theta, (Scalar(1) - cos(theta)) / theta2, (theta - sin(theta)) / (theta2 * theta)};
+  return {cos(theta / Scalar(2)), sin(theta / Scalar(2)) / theta, (Scalar(1) - cos(theta)) / theta2,
+          (theta - sin(theta)) / (theta2 * theta)};
 }
 }  // namespace detail
 
@@ -160,11 +164,8 @@ class Motor : public Multivector<Scalar, sets::motor> {
     const Vector3<Scalar> w = xi.angular();
     const Vector3<Scalar> v = xi.linear();
     const auto k = detail::exp_coefficients<Scalar>(w.squaredNorm());
-    using std::cos;
-    using std::sqrt;
     Rotor<Scalar> r;
-    const Scalar theta = sqrt(w.squaredNorm());
-    r[0] = cos(theta / Scalar(2));
+    r[0] = k.cos_half;
     r.template at<blade::e23>() = -k.half_sinc * w.x();
     r.template at<blade::e13>() = k.half_sinc * w.y();
     r.template at<blade::e12>() = -k.half_sinc * w.z();
@@ -444,14 +445,15 @@ template <RealScalar Scalar>
   const Scalar w = m[0];
   const Vector3<Scalar> qv(-m.template at<blade::e23>(), m.template at<blade::e13>(), -m.template at<blade::e12>());
   const Scalar n2 = qv.squaredNorm();
-  const Scalar n = sqrt(n2);
-  // ω = (θ / |q_v|) q_v with θ = 2 atan2(|q_v|, w); series for small |q_v|.
+  // ω = (θ / |q_v|) q_v with θ = 2 atan2(|q_v|, w); series for small |q_v| (which also keeps
+  // autodiff derivatives finite at the identity: √|q_v|² is only taken away from 0).
   Scalar scale;
   const Scalar small = Scalar(Eigen::NumTraits<Scalar>::epsilon()) > Scalar(1e-10) ? Scalar(1e-3) : Scalar(1e-5);
   if (n2 < small * w * w) {
     const Scalar r2 = n2 / (w * w);
     scale = (Scalar(2) / w) * (Scalar(1) - r2 / Scalar(3) + r2 * r2 / Scalar(5));
   } else {
+    const Scalar n = sqrt(n2);
     scale = Scalar(2) * atan2(n, w) / n;
   }
   const Vector3<Scalar> omega = scale * qv;

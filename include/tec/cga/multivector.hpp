@@ -263,9 +263,9 @@ constexpr auto product(const Multivector<Scalar, A>& a, const Multivector<Scalar
         [&] {
           constexpr Term t = terms_v<A, B, K, F>.t[I];
           if constexpr (t.first)
-            r[t.o] = times_coef(t.coef, a[t.ia] * b[t.ib]);
+            r[t.o] = times_coef<Scalar>(t.coef, a[t.ia] * b[t.ib]);
           else
-            r[t.o] += times_coef(t.coef, a[t.ia] * b[t.ib]);
+            r[t.o] += times_coef<Scalar>(t.coef, a[t.ia] * b[t.ib]);
         }(),
         ...);
   }(std::make_index_sequence<N>{});
