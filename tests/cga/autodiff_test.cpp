@@ -188,3 +188,30 @@ TEST_CASE("autodiff: the motor between lines", "[cga][autodiff]") {
     CHECK_THAT(jacobian(log(m)), tec::test::IsClose(finite_differences(log_d, V6::Zero()), 1e-7));
   }
 }
+
+TEST_CASE("autodiff: the tangent-space step (fit, Eq. 27 projection) in the agent position", "[cga][autodiff]") {
+  Rng rng(109);
+  for (int trial = 0; trial < 5; ++trial) {
+    // 20 points on a 5 cm sphere patch, the agent just outside it
+    const Eigen::Vector3d c = Eigen::Vector3d(0.4, 0, 0) + 0.1 * rng.vec3<double>();
+    const Eigen::Vector3d axis = rng.unit3<double>();
+    Eigen::Matrix<double, 3, Eigen::Dynamic> pts(3, 20);
+    for (int i = 0; i < 20; ++i) pts.col(i) = c + 0.05 * (axis + 0.3 * rng.vec3<double>()).normalized();
+    const Eigen::Vector3d agent = c + 0.052 * (axis + 0.1 * rng.vec3<double>()).normalized();
+    Eigen::Matrix<AD, 3, Eigen::Dynamic> pts_ad(3, 20);
+    for (int i = 0; i < 20; ++i) pts_ad.col(i) = constant3(Eigen::Vector3d(pts.col(i)));
+    const Eigen::Matrix<AD, 6, 1> q = seeded(V6::Zero());
+    const Vector3<AD> agent_ad = constant3(agent) + Vector3<AD>(q(0), q(1), q(2));
+    const auto ts = tangent_space(pts_ad, agent_ad);
+    REQUIRE(ts.ok);
+    REQUIRE(ts.fit.is_sphere());
+    const auto position_d = [&](const V6& qq) { return Eigen::VectorXd(tangent_space(pts, Eigen::Vector3d(agent + qq.head<3>())).position); };
+    CHECK_THAT(jacobian(ts.position).leftCols(3), tec::test::IsClose(finite_differences(position_d, V6::Zero()).leftCols(3), 1e-7));
+    // on a sphere of radius r: d(projection)/d(agent) = r/|x − c| (I − n nᵀ), n the normal
+    const auto fit = tangent_space(pts, agent);
+    const Eigen::Vector3d n = fit.normal;
+    const double ratio = (fit.position - fit.fit.center()).norm() / (agent - fit.fit.center()).norm();
+    const Eigen::Matrix3d expect = ratio * (Eigen::Matrix3d::Identity() - n * n.transpose());
+    CHECK_THAT(Eigen::Matrix3d(jacobian(ts.position).leftCols(3)), tec::test::IsClose(expect, 1e-9));
+  }
+}
