@@ -29,6 +29,7 @@
 /// cloud = tec::estimate_normals(cloud, 20, Eigen::Vector3d(0, 0, 1));  // towards the camera
 /// \endcode
 
+#include <tec/cloud/detail/voxel.hpp>
 #include <tec/cloud/kdtree.hpp>
 #include <tec/cloud/point_cloud.hpp>
 #include <tec/core/error.hpp>
@@ -246,7 +247,6 @@ template <class Scalar>
 /// The finite points' voxel entries sorted by (key, index). See voxel_grid_labels.
 template <class Scalar>
 [[nodiscard]] std::vector<VoxelEntry> sorted_voxel_entries(const PointCloud<Scalar>& cloud, Scalar leaf_size) {
-  using std::floor;
   if (!(leaf_size > Scalar(0)) || !(leaf_size < std::numeric_limits<Scalar>::infinity()))
     throw InvalidArgument("voxel_grid: leaf size " + to_text(leaf_size) + " must be finite and > 0");
   const Index n = cloud.size();
@@ -267,7 +267,7 @@ template <class Scalar>
   std::uint64_t cells[3];
   std::uint64_t total = 1;
   for (int d = 0; d < 3; ++d) {
-    const Scalar c = floor((hi(d) - lo(d)) / leaf_size) + Scalar(1);
+    const Scalar c = voxel_cells(Scalar(hi(d) - lo(d)), leaf_size);
     if (!(c < static_cast<Scalar>(max_cells)) || total > max_cells / static_cast<std::uint64_t>(c)) {
       std::ostringstream os;
       os << "voxel_grid: leaf size " << leaf_size << " is too small for the cloud's extent (" << (hi - lo).transpose()
@@ -278,16 +278,12 @@ template <class Scalar>
     total *= cells[d];
   }
 
+  // The voxel key of each point: detail/voxel.hpp, the one grid voxel_grid_to_count counts.
+  const VoxelGrid<Scalar> grid(lo, leaf_size, cells);
   entries.reserve(static_cast<std::size_t>(finite));
   for (Index i = 0; i < n; ++i) {
     if (!finite_point(cloud, i)) continue;
-    std::uint64_t v[3];
-    for (int d = 0; d < 3; ++d) {
-      const Scalar f = floor((cloud.positions(d, i) - lo(d)) / leaf_size);
-      const auto u = f > Scalar(0) ? static_cast<std::uint64_t>(f) : std::uint64_t(0);
-      v[d] = std::min(u, cells[d] - 1);  // guards rounding at the upper end
-    }
-    entries.push_back({v[0] + cells[0] * (v[1] + cells[1] * v[2]), i});
+    entries.push_back({grid.key(cloud.positions.col(i)), i});
   }
   int bits = 0;
   while (bits < 64 && ((total - 1) >> bits) != 0) ++bits;

@@ -35,6 +35,7 @@
 /// tec::PointCloudd bunny = tec::bunny_cloud(TEC_DATA_DIR, 18001, 1, &report);
 /// \endcode
 
+#include <tec/cloud/detail/voxel.hpp>
 #include <tec/cloud/filters.hpp>
 #include <tec/cloud/ply.hpp>
 #include <tec/cloud/point_cloud.hpp>
@@ -249,46 +250,27 @@ struct VoxelCountOptions {
 
 namespace detail {
 
-/// The voxel index floor((x − lo) / leaf) of a coordinate offset d = x − lo ≥ 0, computed
-/// with the reciprocal and, when the quotient is within rounding of an integer, with the
-/// division itself, so it always equals what `voxel_grid` computes (it divides).
-template <RealScalar Scalar>
-inline std::uint64_t voxel_index(Scalar d, Scalar leaf, Scalar inverse_leaf) noexcept {
-  using std::floor;
-  const Scalar q = d * inverse_leaf;
-  const auto k = static_cast<std::uint64_t>(q);  // truncation = floor for q >= 0
-  const Scalar frac = q - static_cast<Scalar>(k);
-  const Scalar guard = Scalar(16) * std::numeric_limits<Scalar>::epsilon() * (q + Scalar(1));
-  if (frac > guard && frac < Scalar(1) - guard) return k;
-  const Scalar exact = floor(d / leaf);
-  return exact > Scalar(0) ? static_cast<std::uint64_t>(exact) : std::uint64_t(0);
-}
-
-/// Counts the voxels `voxel_grid(cloud, leaf)` would output, with the same grid (anchored
-/// at lo, v = floor((p − lo) / leaf) per axis, clamped to the last cell), in O(n) with an
+/// Counts the voxels `voxel_grid(cloud, leaf)` would output, with the same grid and the same
+/// key function (detail/voxel.hpp, shared with voxel_grid), in O(n) with an
 /// open-addressing hash set (`table` is reused between calls). Returns −1 if the grid has
 /// more than 2^20 cells along an axis (finer than any search here needs).
 template <RealScalar Scalar>
 Index count_voxels(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& points, const Vector3<Scalar>& lo,
                    const Vector3<Scalar>& hi, Scalar leaf, std::vector<std::uint64_t>& table) {
-  using std::floor;
   std::uint64_t cells[3];
   for (int d = 0; d < 3; ++d) {
-    const Scalar c = floor((hi(d) - lo(d)) / leaf) + Scalar(1);
+    const Scalar c = voxel_cells(Scalar(hi(d) - lo(d)), leaf);
     if (!(c < Scalar(1LL << 20))) return -1;
     cells[d] = static_cast<std::uint64_t>(c);
   }
-  const Scalar inverse_leaf = Scalar(1) / leaf;
+  const VoxelGrid<Scalar> grid(lo, leaf, cells);
   constexpr std::uint64_t empty = ~std::uint64_t(0);
   constexpr std::uint64_t mix = 0x9e3779b97f4a7c15ULL;
   std::size_t size = std::size_t(1) << 12;
   table.assign(size, empty);
   Index count = 0;
   for (Index i = 0; i < points.cols(); ++i) {
-    std::uint64_t v[3];
-    for (int d = 0; d < 3; ++d)
-      v[d] = std::min(voxel_index(Scalar(points(d, i) - lo(d)), leaf, inverse_leaf), cells[d] - 1);
-    const std::uint64_t key = v[0] + cells[0] * (v[1] + cells[1] * v[2]);
+    const std::uint64_t key = grid.key(points.col(i));
     std::size_t slot = static_cast<std::size_t>((key * mix) >> 20) & (size - 1);
     while (table[slot] != empty && table[slot] != key) slot = (slot + 1) & (size - 1);
     if (table[slot] == key) continue;
