@@ -53,18 +53,24 @@
 #include <tec/core/error.hpp>
 #include <tec/core/types.hpp>
 #include <tec/spectral/concepts.hpp>
+#include <tec/spectral/detail/heat_kernel.hpp>
 #include <tec/spectral/detail/sparse_factor.hpp>
+#include <tec/spectral/detail/worker_team.hpp>
 #include <tec/spectral/eigenbasis.hpp>
 
 #include <Eigen/Core>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
 #include <span>
 #include <string>
+#include <thread>
+#include <type_traits>
 #include <vector>
 
 namespace tec {
@@ -92,24 +98,95 @@ void check_time_step(Scalar dt, const char* who) {
 }
 }  // namespace detail
 
+/// Where the spectral step reads Φ from: the eigenbasis itself (`scalar`), or, for Scalar =
+/// double, a copy rounded to float (`float32`: half the bytes per step, nP·nK·4 bytes more
+/// memory; for other scalars `float32` is ignored). With `float32` the products and the
+/// short sums (4 rows in pass 1, the k-lanes of a row in pass 2) run in float and every
+/// long sum in double: the step's result differs from the double step by a few 1e-7 of
+/// max|u| (relative rounding 2⁻²⁴ ≈ 6e-8 of Φ, w = Mu and the coefficients; measured in
+/// tests/spectral/heat_threads_test.cpp), far below the truncation error of nK modes. The
+/// copy is M-orthonormal only to ~1e-7, so the mass 1ᵀMu also changes by ~1e-7
+/// (relative) per step instead of ~1e-15, which adds up over many steps: use `scalar`
+/// where mass must be kept to round-off.
+enum class PhiStorage { scalar, float32 };
+
+/// Construction options of SpectralHeatIntegrator.
+///
+/// Threads: `threads = 1` (default) runs the step on the calling thread only. `threads = n
+/// ≥ 2` starts n − 1 persistent worker threads at construction (never per step). Φ's rows
+/// are cut into (at most) 8 fixed blocks; pass 1: the threads claim blocks and each writes
+/// its blocks' partial projections Σ_i (M_i u_i) Φ_i; once all are done, each thread sums
+/// the partials itself (block order) and scales by e^{−λδt}; pass 2: the threads claim
+/// blocks and write their rows of u⁺. The caller works too and never waits for a worker
+/// to wake: a sleeping or descheduled worker just takes fewer blocks (none at worst, then
+/// the step costs what it costs on one thread plus about a microsecond).
+/// `threads = 0` chooses automatically: 2
+/// threads if the machine has at least 2 hardware threads and Φ has at least
+/// `auto_threshold_entries` entries (nP·nK; default 200 000, about 1.6 MB of double Φ:
+/// below it the step is so short that the hand-over costs a visible part of it), else 1.
+/// The default is 1 because a second thread takes a second core whenever steps run back to
+/// back (the worker spins for `spin` after each step, then sleeps): a 1 kHz robot loop or
+/// a caller that already runs one integrator per core should not pay that silently.
+///
+/// Determinism: the result does not depend on the thread count or on which thread ran which
+/// block (bit-identical for threads = 1, 2, …, run after run): a block's arithmetic is the
+/// same on every thread and the partials are summed in block order.
+struct SpectralHeatOptions {
+  int threads = 1;
+  PhiStorage phi_storage = PhiStorage::scalar;
+  /// How long an idle worker spins after a step before it sleeps (futex). Steps that come
+  /// closer together than this find the worker awake (no wake-up latency).
+  std::chrono::microseconds spin{200};
+  /// threads = 0: use 2 threads from this many entries of Φ (nP·nK) on.
+  Index auto_threshold_entries = 200000;
+};
+
 /// Spectral acceleration (Eq. 19): u ← Φ diag(e^{−λδt}) Φᵀ M u. Model of HeatIntegrator.
+///
+/// Copying an integrator copies its decay factors and buffers (and its float copy of Φ) and
+/// starts a new worker team of the same size; the eigenbasis stays shared (referenced).
+/// `step` and `project` are not reentrant (one caller at a time per integrator object);
+/// `reconstruct` is const and runs on the calling thread only.
 template <RealScalar Scalar_>
 class SpectralHeatIntegrator {
  public:
   using Scalar = Scalar_;
   using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
   using Basis = Eigenbasis<Scalar>;
+  using FloatMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
   /// Keeps a reference to `basis` (it must outlive the integrator). Throws InvalidArgument
-  /// for an empty basis or a time step that is not positive and finite.
-  SpectralHeatIntegrator(const Basis& basis, Scalar time_step) : basis_(&basis), dt_(time_step) {
+  /// for an empty basis, a time step that is not positive and finite, or threads < 0.
+  SpectralHeatIntegrator(const Basis& basis, Scalar time_step) : SpectralHeatIntegrator(basis, time_step, {}) {}
+
+  /// As above, with threads and Φ storage chosen by `options` (see SpectralHeatOptions).
+  /// Throws std::system_error if a worker thread cannot be started.
+  SpectralHeatIntegrator(const Basis& basis, Scalar time_step, const SpectralHeatOptions& options)
+      : basis_(&basis), dt_(time_step) {
     detail::check_time_step(time_step, "SpectralHeatIntegrator");
     if (basis.n_eigen() < 1 || basis.n_points() < 1)
       throw InvalidArgument("SpectralHeatIntegrator: the eigenbasis is empty");
+    if (options.threads < 0)
+      throw InvalidArgument("SpectralHeatIntegrator: threads = " + std::to_string(options.threads) +
+                            " (0 = automatic, 1 = calling thread only, n = n threads)");
+    const Index nP = basis.n_points(), nK = basis.n_eigen();
     decay_ = (-basis.eigenvalues().array() * time_step).exp().matrix();
-    a_.resize(basis.n_eigen());
-    w_.resize(basis.n_points());
     mass_phi_ = basis.phi().transpose() * basis.mass();
+    blocks_ = detail::heat_block_count(nP);
+    int threads = options.threads;
+    if (threads == 0)
+      threads = (std::thread::hardware_concurrency() >= 2 && nP * nK >= options.auto_threshold_entries) ? 2 : 1;
+    threads = static_cast<int>(std::min<Index>(threads, blocks_));
+    if constexpr (std::is_same_v<Scalar, double>) {
+      use_float_ = options.phi_storage == PhiStorage::float32;
+      if (use_float_) {
+        phi_float_ = basis.phi().template cast<float>();
+        combined_float_.resize(static_cast<Index>(threads) * nK);
+      }
+    }
+    partials_.resize(blocks_ * nK);
+    combined_.resize(static_cast<Index>(threads) * nK);
+    team_ = detail::WorkerTeamHandle(threads, std::chrono::duration_cast<std::chrono::nanoseconds>(options.spin));
   }
 
   [[nodiscard]] Index size() const noexcept { return basis_->n_points(); }
@@ -120,32 +197,124 @@ class SpectralHeatIntegrator {
   /// Φᵀ M 1 (nK): the mass of each mode, 1ᵀMu = (ΦᵀM1)·a for u = Φa.
   [[nodiscard]] const Vector& mode_mass() const noexcept { return mass_phi_; }
   [[nodiscard]] const Basis& basis() const noexcept { return *basis_; }
+  /// Threads the step runs on (1 = the calling thread only).
+  [[nodiscard]] int threads() const noexcept { return team_.size(); }
+  /// The Φ storage the step reads (float32 only if requested and Scalar is not float).
+  [[nodiscard]] PhiStorage phi_storage() const noexcept { return use_float_ ? PhiStorage::float32 : PhiStorage::scalar; }
+  /// Bytes of Φ one step reads at least (two passes): 2 · nP · nK · sizeof(storage).
+  [[nodiscard]] double step_bytes() const noexcept {
+    return 2.0 * double(size()) * double(n_eigen()) * double(use_float_ ? sizeof(float) : sizeof(Scalar));
+  }
 
-  /// u ← Φ diag(e^{−λδt}) Φᵀ M u, in place (two passes over Φ). No allocation.
+  /// u ← Φ diag(e^{−λδt}) Φᵀ M u, in place (two passes over Φ, on threads() threads). No
+  /// allocation, no thread creation.
   void step(Eigen::Ref<Vector> u) noexcept {
     eigen_assert(u.size() == size());
-    project(u, a_);
-    a_.array() *= decay_.array();
-    reconstruct(a_, u);
+    u_ = u.data();
+    team_.run(job(true));
   }
 
-  /// a = Φᵀ M u (nK spectral coefficients). No allocation.
+  /// a = Φᵀ M u (nK spectral coefficients; the step's pass 1, same rounding). No allocation.
   void project(const Eigen::Ref<const Vector>& u, Eigen::Ref<Vector> a) noexcept {
     eigen_assert(u.size() == size() && a.size() == n_eigen());
-    w_.array() = basis_->mass().array() * u.array();
-    a.noalias() = basis_->phi().transpose() * w_;
+    u_ = const_cast<Scalar*>(u.data());  // read only: the job has no second phase
+    team_.run(job(false));
+    detail::heat_sum(partials_.data(), blocks_, n_eigen(), a.data());
   }
 
-  /// u = Φ a. No allocation.
+  /// u = Φ a (calling thread only; reads the Φ storage the step uses). No allocation.
   void reconstruct(const Eigen::Ref<const Vector>& a, Eigen::Ref<Vector> u) const noexcept {
     eigen_assert(u.size() == size() && a.size() == n_eigen());
-    u.noalias() = basis_->phi() * a;
+    if constexpr (std::is_same_v<Scalar, double>)
+      if (use_float_) {
+        detail::heat_reconstruct_rows(phi_float_.data(), n_eigen(), 0, size(), a.data(), u.data());
+        return;
+      }
+    detail::heat_reconstruct_rows(basis_->phi().data(), n_eigen(), 0, size(), a.data(), u.data());
   }
 
+  /// Blocks of the last step or projection computed by worker threads (0 with threads() = 1,
+  /// or when the workers were asleep or descheduled and the caller did everything).
+  [[nodiscard]] Index last_worker_blocks() const noexcept {
+    return team_.get() ? static_cast<Index>(team_.get()->worker_blocks()) : 0;
+  }
+  /// Number of fixed row blocks (the unit of work and of the summation order).
+  [[nodiscard]] Index blocks() const noexcept { return blocks_; }
+
  private:
+  // The step as a two-phase block job (detail/worker_team.hpp): phase 1 = one block's
+  // partial projection; prepare = the participant's own d = e ⊙ Σ_b partials (block order);
+  // phase 2 = one block's rows of u⁺. The same arithmetic whichever thread runs a block.
+  [[nodiscard]] detail::TwoPhaseJob job(bool two_phases) noexcept {
+    detail::TwoPhaseJob j;
+    j.context = this;
+    j.blocks = blocks_;
+    if constexpr (std::is_same_v<Scalar, double>)
+      if (use_float_) {
+        j.phase1 = &phase1<float>;
+        j.prepare = &prepare<float>;
+        j.phase2 = two_phases ? &phase2<float> : nullptr;
+        return j;
+      }
+    j.phase1 = &phase1<Scalar>;
+    j.prepare = &prepare<Scalar>;
+    j.phase2 = two_phases ? &phase2<Scalar> : nullptr;
+    return j;
+  }
+
+  template <class S>
+  static constexpr bool kF32 = std::is_same_v<S, float> && std::is_same_v<Scalar, double>;
+
+  template <class S>
+  [[nodiscard]] const S* phi_data() const noexcept {
+    if constexpr (kF32<S>) return phi_float_.data();
+    else return basis_->phi().data();
+  }
+
+  template <class S>
+  static void phase1(void* self, std::int64_t b) noexcept {
+    auto& h = *static_cast<SpectralHeatIntegrator*>(self);
+    const Index nP = h.size(), nK = h.n_eigen();
+    const Index r0 = detail::heat_block_begin(nP, h.blocks_, b), r1 = detail::heat_block_begin(nP, h.blocks_, b + 1);
+    Scalar* p = h.partials_.data() + b * nK;
+    if constexpr (kF32<S>) detail::heat_project_rows_f32(h.template phi_data<S>(), nK, r0, r1, h.basis_->mass().data(), h.u_, p);
+    else detail::heat_project_rows(h.template phi_data<S>(), nK, r0, r1, h.basis_->mass().data(), h.u_, p);
+  }
+
+  template <class S>
+  static void prepare(void* self, int t) noexcept {
+    auto& h = *static_cast<SpectralHeatIntegrator*>(self);
+    const Index nK = h.n_eigen();
+    Scalar* d = h.combined_.data() + t * nK;
+    detail::heat_sum(h.partials_.data(), h.blocks_, nK, d);
+    for (Index k = 0; k < nK; ++k) d[k] *= h.decay_[k];
+    if constexpr (kF32<S>) {
+      float* df = h.combined_float_.data() + t * nK;
+      for (Index k = 0; k < nK; ++k) df[k] = static_cast<float>(d[k]);
+    }
+  }
+
+  template <class S>
+  static void phase2(void* self, std::int64_t b, int t) noexcept {
+    auto& h = *static_cast<SpectralHeatIntegrator*>(self);
+    const Index nP = h.size(), nK = h.n_eigen();
+    const Index r0 = detail::heat_block_begin(nP, h.blocks_, b), r1 = detail::heat_block_begin(nP, h.blocks_, b + 1);
+    if constexpr (kF32<S>)
+      detail::heat_reconstruct_rows_f32(h.template phi_data<S>(), nK, r0, r1, h.combined_float_.data() + t * nK, h.u_);
+    else
+      detail::heat_reconstruct_rows(h.template phi_data<S>(), nK, r0, r1, h.combined_.data() + t * nK, h.u_);
+  }
+
   const Basis* basis_;
   Scalar dt_;
-  Vector decay_, a_, w_, mass_phi_;
+  Vector decay_, mass_phi_;
+  Index blocks_ = 1;
+  bool use_float_ = false;
+  FloatMatrix phi_float_;
+  Vector partials_, combined_;
+  Eigen::VectorXf combined_float_;
+  Scalar* u_ = nullptr;
+  detail::WorkerTeamHandle team_;  // last: destroyed (workers joined) before the buffers
 };
 
 /// Exact implicit Euler: (M + δt L) u⁺ = M u, sparse Cholesky factored once. Model of
@@ -259,6 +428,15 @@ class SpectralHeatState {
     clear_residual();
     clear_source();
     c_ = a;
+  }
+
+  /// u ← u + Φ β: adds a smooth field given by its nK coefficients now (c ← c + β; r and
+  /// S are unchanged). O(nK). No allocation. E.g. a field known in the basis (a previous
+  /// state's `coefficients`, a target's projection) added to the potential without a pass
+  /// over Φ.
+  void add_coefficients(const Eigen::Ref<const Vector>& beta) noexcept {
+    eigen_assert(beta.size() == n_eigen());
+    c_ += beta;
   }
 
   /// One diffusion step u ← H u, then the persistent source is added again:
