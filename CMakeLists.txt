@@ -13,6 +13,7 @@ option(TEC_BUILD_BENCHMARKS "Build tec's benchmark binaries" ${PROJECT_IS_TOP_LE
 find_package(Eigen3 3.4 REQUIRED CONFIG)
 find_package(spectra 1.0 REQUIRED CONFIG)
 find_package(nanoflann REQUIRED CONFIG)
+find_package(Threads REQUIRED)   # std::thread in tec/spectral/detail/worker_team.hpp
 
 # ---- the library: header-only, no optimisation flags forced on users --------------------
 add_library(tec INTERFACE)
@@ -21,7 +22,7 @@ target_compile_features(tec INTERFACE cxx_std_20)
 target_include_directories(tec INTERFACE
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(tec INTERFACE Eigen3::Eigen Spectra::Spectra nanoflann::nanoflann)
+target_link_libraries(tec INTERFACE Eigen3::Eigen Spectra::Spectra nanoflann::nanoflann Threads::Threads)
 
 # ---- install + export: find_package(tec CONFIG) -> tec::tec --------------------------------
 set(TEC_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/tec/cmake)

@@ -2,10 +2,13 @@
 // Helpers shared by the benchmark binaries: timing, medians, CSV, gnuplot, progress,
 // and a streaming-read bandwidth probe for "fraction of the memory bound" figures.
 
+#include <tec/spectral/detail/worker_team.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -89,6 +92,74 @@ inline double streaming_read_bandwidth(std::size_t bytes, int repeats = 31) {
   }, repeats, 3);
   return static_cast<double>(a.size() * sizeof(double)) / median(times);
 }
+
+/// Sum of a[0..n) with 8 independent lanes (4 vectors of 2 doubles with g++/clang, plain
+/// otherwise): a streaming read limited by the memory system rather than by the latency of
+/// one or four addition chains (streaming_read_once above reaches ~45 GB/s here, this one ~70).
+inline double streaming_read_lanes(const double* a, std::size_t n) {
+#if defined(__GNUC__)
+  typedef double D2 __attribute__((vector_size(16)));
+  D2 s0{}, s1{}, s2{}, s3{};
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    D2 x0, x1, x2, x3;
+    std::memcpy(&x0, a + i, 16);
+    std::memcpy(&x1, a + i + 2, 16);
+    std::memcpy(&x2, a + i + 4, 16);
+    std::memcpy(&x3, a + i + 6, 16);
+    s0 += x0;
+    s1 += x1;
+    s2 += x2;
+    s3 += x3;
+  }
+  const D2 t = (s0 + s1) + (s2 + s3);
+  double sum = t[0] + t[1];
+#else
+  double sum = 0;
+  std::size_t i = 0;
+#endif
+  for (; i < n; ++i) sum += a[i];
+  do_not_optimize(sum);
+  return sum;
+}
+
+/// A streaming-read probe on one and on two threads, for "fraction of the bandwidth" figures
+/// of kernels that run on one or two threads. The buffer (`bytes`, sized like the data the
+/// kernel reads, so caches play the same role) is cut into 8 blocks; the two-thread read uses
+/// the same persistent worker team and block hand-out as the spectral heat step
+/// (tec/spectral/detail/worker_team.hpp), so both see the same thread start and stop costs.
+class StreamProbe {
+ public:
+  explicit StreamProbe(std::size_t bytes)
+      : data_(std::max<std::size_t>(bytes / sizeof(double), 8), 1.0), team_(2, std::chrono::microseconds(200)) {}
+  [[nodiscard]] std::size_t bytes() const { return data_.size() * sizeof(double); }
+  /// Seconds for one read of the whole buffer on the calling thread.
+  double read1() {
+    const auto t0 = Clock::now();
+    streaming_read_lanes(data_.data(), data_.size());
+    return seconds_since(t0);
+  }
+  /// Seconds for one read of the whole buffer on two threads (8 blocks handed out).
+  double read2() {
+    tec::detail::TwoPhaseJob job;
+    job.context = this;
+    job.blocks = 8;
+    job.phase1 = [](void* self, std::int64_t b) noexcept {
+      auto& p = *static_cast<StreamProbe*>(self);
+      const std::size_t n = p.data_.size(), per = (n + 7) / 8;
+      const std::size_t lo = std::min(n, static_cast<std::size_t>(b) * per), hi = std::min(n, lo + per);
+      p.partial_[static_cast<std::size_t>(b)] = streaming_read_lanes(p.data_.data() + lo, hi - lo);
+    };
+    const auto t0 = Clock::now();
+    team_.run(job);
+    return seconds_since(t0);
+  }
+
+ private:
+  std::vector<double> data_;
+  double partial_[8] = {};
+  tec::detail::WorkerTeam team_;
+};
 
 /// The output folder from argv[1] (created), or a usage error.
 inline std::filesystem::path output_dir(int argc, char** argv, const char* what) {

@@ -3,13 +3,19 @@
 // the implicit (exact) step with the sparse Cholesky factor. Bunny clouds at the Table I
 // sizes, robust Laplacian (accurate mode, 30 neighbours), δt = 10 h² (Eq. 21).
 //
-// For each row: the minimum bytes the step must read (two-pass: Φ twice, 2·nP·nK·8; the
-// coefficient state: the Φ rows it touches; implicit: the factor's values and indices twice)
-// and the fraction of a streaming-read bandwidth measured in the same run, interleaved with
-// the step's own samples (one read after each timed batch, so both see the same machine
-// load), on a buffer the size of Φ (bench_util's streaming-read kernel). Baselines beside each row: numpy with
-// OpenBLAS (u ← Φ(e ⊙ (Φᵀ M u)), nK = 100: 60 µs at 2996 … 558 µs at 18001) and scipy's
-// SuperLU solve (136 µs … 1417 µs), from ../shared/notes/eigensolver.md.
+// Two-pass rows: the spectral step on 1 and 2 threads (SpectralHeatOptions::threads; the
+// second thread is a persistent worker) with Φ read as double or as a float copy
+// (PhiStorage::float32). For each row: the minimum bytes the step must read (two-pass: Φ
+// twice, 2·nP·nK·sizeof(storage); the coefficient state: the Φ rows it touches; implicit:
+// the factor's values and indices twice) and the fraction of a streaming-read bandwidth
+// measured in the same run with the same thread count (bench_util's StreamProbe: 8-lane
+// reads of a buffer as large as one pass's data, one read on 1 thread and one on 2 threads
+// after every timed batch, so the probe sees the same load as the step).
+// Baselines beside each row: numpy with OpenBLAS (u ← Φ(e ⊙ (Φᵀ M u)), nK = 100: 60 µs at
+// 2996 … 558 µs at 18001) and scipy's SuperLU solve (136 µs … 1417 µs), the issue's and
+// ../shared/notes/eigensolver.md's reference numbers, measured on this machine kind earlier.
+// If numpy can be imported here the program says so (it is not installed on the machine
+// these figures come from); the references are printed as references either way.
 //
 // Coefficient-state workloads (one exploration tick each):
 //   coeff_incremental: step(); set_source at 40 changed points; evaluate u at 20 points
@@ -26,6 +32,7 @@
 #include "bench_util.hpp"
 
 #include <algorithm>
+#include <cstdlib>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -41,31 +48,34 @@ double numpy_reference(long n, long k) {
 double superlu_reference(long n) { return n == 2996 ? 136 : n == 18001 ? 1417 : -1; }
 
 // Median wall and thread-CPU time of one call of f, in µs: batches of `batch` calls, as many
-// as fit in ~budget s. After each batch one streaming read of `probe` (bench_util's kernel) is
-// timed too, so the bandwidth the step is compared with is measured under the same load.
+// as fit in ~budget s. After each batch one 1-thread and one 2-thread streaming read of the
+// probe are timed too, so the bandwidth the step is compared with is measured under the
+// same load.
 struct PerCall {
-  double wall_us, cpu_us, stream_Bps;
+  double wall_us, cpu_us, stream1_Bps, stream2_Bps;
 };
 template <class F>
-PerCall per_call_us(F&& f, int batch, const std::vector<double>& probe, double budget = 0.4) {
+PerCall per_call_us(F&& f, int batch, tec::bench::StreamProbe& probe, double budget = 0.4) {
   for (int i = 0; i < batch; ++i) f();
   const auto t0 = tec::bench::Clock::now();
   for (int i = 0; i < batch; ++i) f();
   const double once = std::max(tec::bench::seconds_since(t0), 1e-7);
   const int samples = std::clamp(static_cast<int>(budget / once), 15, 2001);
-  std::vector<double> wall, cpu, stream;
+  std::vector<double> wall, cpu, s1, s2;
   for (int s = 0; s < samples; ++s) {
     const auto w0 = tec::bench::Clock::now();
     const double c0 = tec::bench::thread_cpu_seconds();
     for (int i = 0; i < batch; ++i) f();
     cpu.push_back(tec::bench::thread_cpu_seconds() - c0);
     wall.push_back(tec::bench::seconds_since(w0));
-    const auto p0 = tec::bench::Clock::now();
-    tec::bench::streaming_read_once(probe);
-    stream.push_back(static_cast<double>(probe.size() * sizeof(double)) / tec::bench::seconds_since(p0));
+    s1.push_back(static_cast<double>(probe.bytes()) / probe.read1());
+    s2.push_back(static_cast<double>(probe.bytes()) / probe.read2());
   }
-  return {tec::bench::median(wall) / batch * 1e6, tec::bench::median(cpu) / batch * 1e6, tec::bench::median(stream)};
+  return {tec::bench::median(wall) / batch * 1e6, tec::bench::median(cpu) / batch * 1e6, tec::bench::median(s1),
+          tec::bench::median(s2)};
 }
+
+bool numpy_importable() { return std::system("python3 -c 'import numpy' > /dev/null 2>&1") == 0; }
 
 }  // namespace
 
@@ -89,24 +99,33 @@ int main(int argc, char** argv) {
   const long kmax = *std::max_element(eigen.begin(), eigen.end());
 
   if (!plot_only) {
+  const bool numpy = numpy_importable();
+  std::cerr << (numpy ? "numpy is importable here, but this program does not time it: the numpy figures below are "
+                        "the issue's references\n"
+                      : "numpy is not importable here: the numpy figures below are the issue's references (numpy + "
+                        "OpenBLAS on this machine kind, 2 threads)\n");
   bench::Csv csv(dir / "fig5_diffusion.csv",
-                 {"n_points", "n_eigen", "method", "median_us", "cpu_us", "min_bytes", "achieved_GBps", "stream_GBps",
-                  "bw_fraction", "bound_us", "ratio_to_bound", "reference_us", "ratio_to_reference"});
+                 {"n_points", "n_eigen", "method", "threads", "phi_bytes_per_entry", "median_us", "cpu_us", "min_bytes",
+                  "achieved_GBps", "stream_GBps", "bw_fraction", "bound_us", "ratio_to_bound", "reference_us",
+                  "ratio_to_reference", "stream1_GBps", "stream2_GBps"});
   struct Row {
     long n, k;
     std::string method;
-    double us, cpu, fraction, ref;
+    int threads;
+    double us, cpu, fraction, ref, s1, s2;
   };
   std::vector<Row> rows;
-  const std::size_t total = sizes.size() * (1 + 3 * eigen.size());
+  const std::size_t total = sizes.size() * (1 + 6 * eigen.size());
   std::size_t done = 0;
-  auto record = [&](long n, long k, const std::string& method, PerCall t, double bytes, double ref) {
-    const double us = t.wall_us, stream = t.stream_Bps;
+  auto record = [&](long n, long k, const std::string& method, int threads, int entry_bytes, PerCall t, double bytes,
+                    double ref) {
+    const double us = t.wall_us, stream = threads == 2 ? t.stream2_Bps : t.stream1_Bps;
     const double achieved = bytes / (us * 1e-6);
     const double bound_us = bytes / stream * 1e6;
-    csv.row(n, k, method, us, t.cpu_us, static_cast<long long>(bytes), achieved / 1e9, stream / 1e9, achieved / stream,
-            bound_us, us / bound_us, ref, ref > 0 ? us / ref : -1);
-    rows.push_back({n, k, method, us, t.cpu_us, achieved / stream, ref});
+    csv.row(n, k, method, threads, entry_bytes, us, t.cpu_us, static_cast<long long>(bytes), achieved / 1e9,
+            stream / 1e9, achieved / stream, bound_us, us / bound_us, ref, ref > 0 ? us / ref : -1,
+            t.stream1_Bps / 1e9, t.stream2_Bps / 1e9);
+    rows.push_back({n, k, method, threads, us, t.cpu_us, achieved / stream, ref, t.stream1_Bps, t.stream2_Bps});
   };
 
   for (const long n : sizes) {
@@ -123,22 +142,35 @@ int main(int argc, char** argv) {
       tec::ImplicitHeatIntegratord implicit(lm, dt);
       Vec u = u0;
       const double bytes = 2.0 * static_cast<double>(implicit.factor_nonzeros()) * (8 + 4);
-      const std::vector<double> probe(static_cast<std::size_t>(bytes / 2 / 8), 1.0);
+      bench::StreamProbe probe(static_cast<std::size_t>(bytes / 2));
       const PerCall us = per_call_us([&] { implicit.step(u); }, 4, probe);
-      record(n, 0, "implicit", us, bytes, superlu_reference(n));
+      record(n, 0, "implicit", 1, 12, us, bytes, superlu_reference(n));
       bench::progress(++done, total, "bunny " + std::to_string(n) + ": implicit");
     }
     for (const long k : eigen) {
       const tec::Eigenbasisd basis(full.phi().leftCols(k), full.eigenvalues().head(k), full.mass(), full.info());
-      tec::SpectralHeatIntegratord heat(basis, dt);
-      const double phi_bytes = static_cast<double>(n) * k * 8;
-      const std::vector<double> probe(static_cast<std::size_t>(phi_bytes / 8), 1.0);
-      {
+      const double entries = static_cast<double>(n) * static_cast<double>(k);
+      bench::StreamProbe probe8(static_cast<std::size_t>(entries * 8)), probe4(static_cast<std::size_t>(entries * 4));
+      struct Variant {
+        const char* method;
+        int threads;
+        tec::PhiStorage storage;
+      };
+      for (const Variant v : {Variant{"two_pass", 1, tec::PhiStorage::scalar}, Variant{"two_pass", 2, tec::PhiStorage::scalar},
+                              Variant{"two_pass_f32", 1, tec::PhiStorage::float32},
+                              Variant{"two_pass_f32", 2, tec::PhiStorage::float32}}) {
+        tec::SpectralHeatOptions options;
+        options.threads = v.threads;
+        options.phi_storage = v.storage;
+        tec::SpectralHeatIntegratord heat(basis, dt, options);
+        const int entry = v.storage == tec::PhiStorage::float32 ? 4 : 8;
         Vec u = u0;
-        const PerCall us = per_call_us([&] { heat.step(u); }, 10, probe);
-        record(n, k, "two_pass", us, 2 * phi_bytes, numpy_reference(n, k));
-        bench::progress(++done, total, "bunny " + std::to_string(n) + ": nK " + std::to_string(k) + " two-pass");
+        const PerCall us = per_call_us([&] { heat.step(u); }, 10, entry == 4 ? probe4 : probe8);
+        record(n, k, v.method, heat.threads(), entry, us, heat.step_bytes(), numpy_reference(n, k));
+        bench::progress(++done, total, "bunny " + std::to_string(n) + ": nK " + std::to_string(k) + " " + v.method +
+                                           " " + std::to_string(v.threads) + "t");
       }
+      tec::SpectralHeatIntegratord heat(basis, dt);
       std::vector<tec::Index> eval(20);
       for (int j = 0; j < 20; ++j) eval[static_cast<std::size_t>(j)] = (j * 7919L) % n;
       Vec out(20);
@@ -151,9 +183,9 @@ int main(int argc, char** argv) {
           for (long j = 0; j < 40; ++j) state.set_source((tick * 131 + j * 17) % n, 1e-4 * double((tick + j) % 5));
           state.evaluate(eval, out);
           ++tick;
-        }, 50, probe);
+        }, 50, probe8);
         bench::do_not_optimize(out);
-        record(n, k, "coeff_incremental", us, 60.0 * k * 8, numpy_reference(n, k));
+        record(n, k, "coeff_incremental", 1, 8, us, 60.0 * k * 8, numpy_reference(n, k));
         bench::progress(++done, total, "bunny " + std::to_string(n) + ": nK " + std::to_string(k) + " coeff incremental");
       }
       {
@@ -166,9 +198,9 @@ int main(int argc, char** argv) {
           state.step();
           state.evaluate(eval, out);
           ++tick;
-        }, 5, probe);
+        }, 5, probe8);
         bench::do_not_optimize(out);
-        record(n, k, "coeff_dense_source", us, (static_cast<double>(support) + 20) * k * 8, numpy_reference(n, k));
+        record(n, k, "coeff_dense_source", 1, 8, us, (static_cast<double>(support) + 20) * k * 8, numpy_reference(n, k));
         bench::progress(++done, total, "bunny " + std::to_string(n) + ": nK " + std::to_string(k) + " coeff dense");
       }
     }
@@ -176,40 +208,57 @@ int main(int argc, char** argv) {
   bench::progress(total, total, "done");
 
   std::cout << "\nFig. 5 -- one diffusion step, bunny, robust Laplacian, dt = 10 h^2\n"
-            << "baselines: numpy + OpenBLAS two-pass (nK = 100) and SuperLU solve (implicit), from the note;\n"
-            << "bw = achieved / streaming-read bandwidth measured here on a buffer of the same size\n\n"
+            << "baselines: numpy + OpenBLAS two-pass (nK = 100; goal: half of it) and SuperLU solve (implicit): "
+               "REFERENCE numbers from the issue, not measured in this run"
+            << (numpy ? " (numpy is importable here but not timed)" : " (numpy is not importable here)") << ";\n"
+            << "bw = achieved / streaming read measured in this run with the same thread count on a buffer the size "
+               "of one pass's data;\n"
+            << "stream1/stream2 = that probe's 1- and 2-thread bandwidths, GB/s\n\n"
             << std::left << std::setw(9) << "n_points" << std::setw(5) << "nK" << std::setw(20) << "method"
-            << std::right << std::setw(11) << "median us" << std::setw(9) << "cpu us" << std::setw(8) << "bw" << std::setw(10) << "ref us"
-            << std::setw(9) << "x ref" << "\n";
-  for (const auto& r : rows)
-    std::cout << std::left << std::setw(9) << r.n << std::setw(5) << r.k << std::setw(20) << r.method << std::right
-              << std::setw(11) << bench::format_fixed(r.us, 2) << std::setw(9) << bench::format_fixed(r.cpu, 2) << std::setw(8) << bench::format_fixed(r.fraction, 2) << std::setw(10)
-              << bench::format_fixed(r.ref, 0) << std::setw(9) << (r.ref > 0 ? bench::format_fixed(r.us / r.ref, 3) : "-") << "\n";
+            << std::setw(4) << "thr" << std::right << std::setw(11) << "median us" << std::setw(10) << "cpu us"
+            << std::setw(7) << "bw" << std::setw(9) << "stream1" << std::setw(9) << "stream2" << std::setw(8)
+            << "ref us" << std::setw(8) << "x ref" << std::setw(7) << "goal" << "\n";
+  for (const auto& r : rows) {
+    const bool two_pass = r.method.rfind("two_pass", 0) == 0;
+    const std::string goal = (r.ref > 0 && two_pass) ? (r.us <= 0.5 * r.ref ? "met" : "no") : "-";
+    std::cout << std::left << std::setw(9) << r.n << std::setw(5) << r.k << std::setw(20) << r.method << std::setw(4)
+              << r.threads << std::right << std::setw(11) << bench::format_fixed(r.us, 2) << std::setw(10)
+              << bench::format_fixed(r.cpu, 2) << std::setw(7) << bench::format_fixed(r.fraction, 2) << std::setw(9)
+              << bench::format_fixed(r.s1 / 1e9, 1) << std::setw(9) << bench::format_fixed(r.s2 / 1e9, 1)
+              << std::setw(8) << bench::format_fixed(r.ref, 0) << std::setw(8)
+              << (r.ref > 0 ? bench::format_fixed(r.us / r.ref, 3) : "-") << std::setw(7) << goal << "\n";
+  }
   }
 
   std::ostringstream gp;
-  // Series filtered with awk (connected lines). Plotted: thread CPU time (column 5); the CSV
-  // also has the wall medians.
+  // Series filtered with awk (connected lines). Plotted: wall time (column 6; thread CPU
+  // time of the calling thread would hide the second thread's work); the CSV has both.
   auto series = [](const std::string& cond) {
     return "'< awk -F, ''NR>1 && " + cond + "'' fig5_diffusion.csv'";
   };
-  gp << "set title 'Fig. 5: one diffusion step (bunny, dt = 10 h^2), CPU time'\n"
-        "set xlabel 'n_points'\nset ylabel 'median CPU time per step [us]'\nset logscale y\nset grid\n"
+  gp << "set title 'Fig. 5: one diffusion step (bunny, dt = 10 h^2), median wall time'\n"
+        "set xlabel 'n_points'\nset ylabel 'median wall time per step [us]'\nset logscale y\nset grid\n"
         "set xtics 3000\nset key outside right top\nplot ";
   const char* colors[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a"};
   for (std::size_t e = 0; e < eigen.size(); ++e) {
     const long k = eigen[e];
     const char* c = colors[e % 4];
     const std::string kk = "$2==" + std::to_string(k);
-    gp << series(kk + " && $3==\"two_pass\"") << " using 1:5 with linespoints lc rgb '" << c
-       << "' lw 2 pt 7 title 'nK=" << k << " two-pass', "
-       << series(kk + " && $3==\"coeff_incremental\"") << " using 1:5 with linespoints lc rgb '" << c
+    gp << series(kk + " && $3==\"two_pass\" && $4==1") << " using 1:6 with linespoints lc rgb '" << c
+       << "' lw 2 pt 7 title 'nK=" << k << " two-pass 1 thread', "
+       << series(kk + " && $3==\"two_pass\" && $4==2") << " using 1:6 with linespoints lc rgb '" << c
+       << "' lw 2 dt 3 pt 9 title 'nK=" << k << " two-pass 2 threads', "
+       << series(kk + " && $3==\"two_pass_f32\" && $4==2") << " using 1:6 with linespoints lc rgb '" << c
+       << "' lw 1 dt 4 pt 4 title 'nK=" << k << " two-pass 2 threads, float Phi', "
+       << series(kk + " && $3==\"coeff_incremental\"") << " using 1:6 with linespoints lc rgb '" << c
        << "' dt 2 pt 6 title 'nK=" << k << " coefficient state', ";
   }
-  gp << series("$3==\"implicit\"") << " using 1:5 with linespoints lc rgb 'black' lw 2 pt 5 "
+  gp << series("$3==\"implicit\"") << " using 1:6 with linespoints lc rgb 'black' lw 2 pt 5 "
         "title 'implicit Euler (Cholesky)', "
-     << series("$3==\"two_pass\" && $12>0") << " using 1:12 with points lc rgb 'black' pt 2 ps 1.5 "
-        "title 'numpy+OpenBLAS nK=100 (note)'\n";
+     << series("$3==\"two_pass\" && $4==1 && $14>0") << " using 1:14 with points lc rgb 'black' pt 2 ps 1.5 "
+        "title 'numpy+OpenBLAS nK=100 (reference)', "
+     << series("$3==\"two_pass\" && $4==1 && $14>0") << " using 1:($14/2) with points lc rgb 'red' pt 1 ps 1.5 "
+        "title 'goal: half of numpy'\n";
   bench::gnuplot(dir, "fig5_diffusion", gp.str());
   std::cout << "\nwrote " << (dir / "fig5_diffusion.csv").string() << " and fig5_diffusion.{png,svg}\n";
   return 0;
