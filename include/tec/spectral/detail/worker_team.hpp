@@ -11,7 +11,7 @@
 //   simply takes no block.
 // - Blocks are claimed with a compare-and-swap on a counter tagged with g: a worker that
 //   wakes late (after the step, or during a later one) fails the tag check and touches
-//   nothing. A participant's phase-2 block waits until all phase-1 blocks are done;
+//   nothing else (it reads the job only while it holds a claimed block). A participant's phase-2 block waits until all phase-1 blocks are done;
 //   before its first phase-2 block it calls `prepare` (its own combined coefficients).
 // - `run` returns when every block of the last phase is done: no worker then holds a block
 //   of this generation, so nothing the job points to is read or written afterwards.
@@ -88,8 +88,9 @@ class WorkerTeam {
     done1_.store(0, std::memory_order_relaxed);
     done2_.store(0, std::memory_order_relaxed);
     worker_blocks_.store(0, std::memory_order_relaxed);
-    next1_.store(g << 32, std::memory_order_release);
-    next2_.store(g << 32, std::memory_order_release);
+    const auto blocks = static_cast<std::uint64_t>(job.blocks) & 0xffffffffu;
+    next1_.store(g << 32 | blocks, std::memory_order_release);
+    next2_.store(g << 32 | (job.phase2 ? blocks : 0), std::memory_order_release);
     generation_.store(static_cast<std::uint32_t>(g), std::memory_order_seq_cst);
     if (sleepers_.load(std::memory_order_seq_cst) > 0) generation_.notify_all();
     participate(g, 0);
@@ -98,15 +99,17 @@ class WorkerTeam {
   }
 
  private:
-  // A block index of generation g from `counter`, or −1 (other generation, or none left).
-  std::int64_t claim(std::atomic<std::uint64_t>& counter, std::uint64_t g) noexcept {
+  // A block index of generation g from `counter` = (generation << 32 | blocks left), or −1
+  // (another generation, or none left). Blocks are handed out from the last one down. Only
+  // the counter is read: a participant without a claim must not read job_, which run()
+  // rewrites for the next generation as soon as every claimed block is done.
+  static std::int64_t claim(std::atomic<std::uint64_t>& counter, std::uint64_t g) noexcept {
     std::uint64_t v = counter.load(std::memory_order_acquire);
     for (;;) {
-      if ((v >> 32) != g) return -1;
-      if (counter.compare_exchange_weak(v, v + 1, std::memory_order_acq_rel, std::memory_order_acquire)) break;
+      if ((v >> 32) != g || (v & 0xffffffffu) == 0) return -1;
+      if (counter.compare_exchange_weak(v, v - 1, std::memory_order_acq_rel, std::memory_order_acquire)) break;
     }
-    const auto b = static_cast<std::int64_t>(v & 0xffffffffu);
-    return b < job_.blocks ? b : -1;  // job_ is visible: the claim synchronised with run()
+    return static_cast<std::int64_t>(v & 0xffffffffu) - 1;
   }
 
   static void wait_until(const std::atomic<std::int64_t>& counter, std::int64_t value) noexcept {
@@ -124,7 +127,7 @@ class WorkerTeam {
     }
     bool prepared = false;
     std::int64_t b;
-    while ((b = job_phase2_claim(g)) >= 0) {
+    while ((b = claim(next2_, g)) >= 0) {
       wait_until(done1_, job_.blocks);
       if (!prepared) {
         job_.prepare(job_.context, t);
@@ -134,18 +137,6 @@ class WorkerTeam {
       if (t != 0) worker_blocks_.fetch_add(1, std::memory_order_relaxed);
       done2_.fetch_add(1, std::memory_order_acq_rel);
     }
-  }
-
-  // Phase-2 claims only for two-phase jobs; the generation check comes first, so job_ is
-  // read only once this participant holds a claim of generation g.
-  std::int64_t job_phase2_claim(std::uint64_t g) noexcept {
-    std::uint64_t v = next2_.load(std::memory_order_acquire);
-    for (;;) {
-      if ((v >> 32) != g) return -1;
-      if (next2_.compare_exchange_weak(v, v + 1, std::memory_order_acq_rel, std::memory_order_acquire)) break;
-    }
-    const auto b = static_cast<std::int64_t>(v & 0xffffffffu);
-    return (job_.phase2 && b < job_.blocks) ? b : -1;
   }
 
   void worker_loop(int t) noexcept {
