@@ -154,7 +154,7 @@ class MujocoRobot {
     jacr_.assign(static_cast<std::size_t>(3 * m_->nv), 0.0);
     full_m_.assign(static_cast<std::size_t>(m_->nv * m_->nv), 0.0);
     if (options_.reset_to_home) sim.reset(names::home_key);
-    else mj_forward(m_, d_);
+    settle_sensors();
     // flange → tool point, from the model itself (one source of truth: the XML).
     const Eigen::Isometry3d world_T_flange = detail::site_pose(d_, flange_site_);
     const Eigen::Isometry3d world_T_tool = detail::site_pose(d_, tool_site_);
@@ -260,6 +260,17 @@ class MujocoRobot {
       d_->qpos[qadr_[static_cast<std::size_t>(i)]] = q(i);
       d_->qvel[vadr_[static_cast<std::size_t>(i)]] = dq(i);
     }
+    settle_sensors();
+  }
+
+  /// ctrl ← g(q) and mj_forward: the acceleration-stage quantities (the F/T sensor) then
+  /// describe an arm held still at the current state instead of one falling with the last
+  /// command. Called at construction and by set_state.
+  void settle_sensors() noexcept {
+    mj_forward(m_, d_);
+    Vector g;
+    gravity_torque(g);
+    for (int i = 0; i < dof; ++i) d_->ctrl[aadr_[static_cast<std::size_t>(i)]] = g(i);
     mj_forward(m_, d_);
   }
 

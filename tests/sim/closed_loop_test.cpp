@@ -1,0 +1,123 @@
+// Closed-loop smoke test: tec::control::LineImpedanceController drives MujocoRobot through
+// tec::hw::run and presses the sponge on a surface (the paper's force loop on the simulated
+// Panda), plus the real-time factor of the Panda scene. TEC_SIM_TRACE=1 prints a trace.
+#include <tec/control/impedance.hpp>
+#include <tec/hw/run.hpp>
+#include <tec/sim/mujoco_robot.hpp>
+#include <tec/sim/scene.hpp>
+
+#include "sim/sim_test_util.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+namespace {
+
+struct PressResult {
+  double rms_error = 0, max_force = 0, contact_time = -1, max_line_distance = 0, physics_rtf = 0, loop_rtf = 0;
+  bool fault = false;
+  std::uint64_t ticks = 0;
+};
+
+PressResult press(tec::sim::ObjectKind kind, const Eigen::Vector3d& surface_point, double desired, int ticks) {
+  tec::sim::SceneOptions o;
+  o.object = kind;
+  tec::sim::Scene scene(o);
+  tec::sim::MujocoRobot robot(scene.sim());
+  tec::sim::MujocoWrenchSensor sensor(robot);
+  const auto chain = tec::robot::panda<double>(robot.flange_M_tool());
+  // Start 10 mm above the surface, tool pointing down.
+  const Eigen::Vector3d start = surface_point + Eigen::Vector3d(0, 0, 0.01);
+  const Eigen::Matrix<double, 7, 1> q0 = tec::test::panda_ik(chain, tec::test::tool_down_at(start), tec::robot::panda_ready_pose<double>());
+  robot.set_state(q0);
+  REQUIRE((robot.world_T_tool().translation() - start).norm() < 1e-6);
+
+  tec::control::ImpedanceGains<double, 7> gains;
+  gains.desired_wrench << 0, 0, 0, 0, 0, desired;
+  gains.q_rest = q0;
+  tec::control::LineImpedanceController<double, 7> ctrl(chain, gains);
+  const tec::cga::Line<double> line(surface_point, Eigen::Vector3d(0, 0, -1));  // tool +z into the surface
+
+  std::vector<double> fz, time;
+  fz.reserve(static_cast<std::size_t>(ticks));
+  time.reserve(static_cast<std::size_t>(ticks));
+  PressResult r;
+  const bool trace = std::getenv("TEC_SIM_TRACE") != nullptr;
+  tec::hw::WrenchSample<double> w;
+  auto law = [&](const tec::hw::RobotState<double, 7>& s, tec::hw::TorqueCommand<double, 7>& c) {
+    sensor.read(w);
+    tec::control::MeasuredWrench<double> m;
+    m.wrench = w.wrench;
+    m.frame = tec::control::WrenchFrame::tool;
+    m.age = s.time - w.stamp;
+    m.valid = w.valid;
+    const auto status = ctrl.step(s.q, s.dq, line, m, s.period, c.tau, s.tau_offset);
+    r.fault = r.fault || status.safe_stop;
+    fz.push_back(w.wrench(5));
+    time.push_back(s.time);
+    const Eigen::Vector3d p = robot.world_T_tool().translation();
+    r.max_line_distance = std::max(r.max_line_distance, std::hypot(p.x() - surface_point.x(), p.y() - surface_point.y()));
+    if (trace && s.sequence % 50 == 0)
+      std::printf("t %.3f fz %.3f sponge %.2f mm z %.5f I %.3f Wc %.3f sat %d rate %d lim %d xy %.5f %.5f tq %.4f %.4f\n", s.time,
+                  w.wrench(5), robot.sponge_compression() * 1e3, p.z(), ctrl.pid().integral()(5), ctrl.last_control_wrench()(5),
+                  status.saturated, status.rate_limited, status.joint_limit_active, p.x(), p.y(), w.wrench(3), w.wrench(4));
+  };
+  robot.reset_timing();
+  const auto t0 = std::chrono::steady_clock::now();
+  const tec::hw::RunResult run = tec::hw::run(robot, law, {static_cast<std::uint64_t>(ticks)});
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.ticks = run.ticks;
+  r.physics_rtf = robot.real_time_factor();
+  r.loop_rtf = static_cast<double>(run.ticks) * robot.period() / wall;
+  std::size_t first = fz.size();
+  for (std::size_t k = 0; k < fz.size(); ++k)
+    if (fz[k] > 0.5) {
+      first = k;
+      break;
+    }
+  if (first == fz.size()) return r;
+  r.contact_time = time[first] - time[0];
+  double sum2 = 0;
+  std::size_t n = 0;
+  for (std::size_t k = first; k < fz.size(); ++k) {
+    r.max_force = std::max(r.max_force, fz[k]);
+    if (time[k] - time[first] >= 0.5) {
+      sum2 += (fz[k] - desired) * (fz[k] - desired);
+      ++n;
+    }
+  }
+  r.rms_error = n > 0 ? std::sqrt(sum2 / static_cast<double>(n)) : 1e9;
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("the impedance law presses the sponge on the table at 5 N through hw::run") {
+  const PressResult r = press(tec::sim::ObjectKind::none, Eigen::Vector3d(0.45, 0.1, 0.0), 5.0, 2500);
+  WARN("table, 5 N: contact after " << r.contact_time << " s, RMS force error " << r.rms_error << " N after 0.5 s settling, peak "
+                                    << r.max_force << " N, max distance from the line " << r.max_line_distance * 1e3
+                                    << " mm; real-time factor physics " << r.physics_rtf << "x, whole loop " << r.loop_rtf << "x");
+  CHECK(r.ticks == 2500);
+  CHECK_FALSE(r.fault);
+  REQUIRE(r.contact_time > 0);
+  CHECK(r.contact_time < 1.0);
+  CHECK(r.rms_error < 0.5);  // ≤ 10 % of the desired force
+  CHECK(r.max_force < 30);   // below the controller's force ceiling
+  CHECK(r.max_line_distance < 0.002);
+  CHECK(r.loop_rtf > 1.0);  // faster than real time
+}
+
+TEST_CASE("the impedance law presses the sponge on the plate at 10 N") {
+  const PressResult r = press(tec::sim::ObjectKind::plate, Eigen::Vector3d(0.47, 0.02, 0.004), 10.0, 2500);
+  WARN("plate, 10 N: contact after " << r.contact_time << " s, RMS force error " << r.rms_error << " N after 0.5 s settling, peak "
+                                     << r.max_force << " N; real-time factor physics " << r.physics_rtf << "x, whole loop " << r.loop_rtf << "x");
+  CHECK_FALSE(r.fault);
+  REQUIRE(r.contact_time > 0);
+  CHECK(r.rms_error < 1.0);
+  CHECK(r.max_force < 30);
+}
