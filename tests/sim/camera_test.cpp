@@ -8,6 +8,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -443,6 +445,100 @@ TEST_CASE("camera: geom groups, body and subtree exclusion, invisible geoms, col
     CHECK(int(cloud.colors(0, i)) == (left ? 255 : 0));
     CHECK(int(cloud.colors(1, i)) == 255);
   }
+}
+
+TEST_CASE("camera: the culled casts equal one plain mj_ray per pixel", "[sim][camera]") {
+  // Every geom type, rotated bodies, a material, groups, an invisible geom, nested bodies.
+  std::string xml = R"(
+<mujoco>
+  <asset>
+    <material name="blue" rgba="0 0 1 1"/>
+    <material name="hidden" rgba="1 1 1 0"/>
+    <mesh name="tet" vertex="0 0 0  0.08 0 0  0 0.08 0  0 0 0.08"/>
+    <hfield name="bumps" nrow="4" ncol="4" size="0.08 0.08 0.03 0.005"/>
+  </asset>
+  <worldbody>
+    <geom name="floor" type="plane" size="0 0 1"/>
+    <geom name="hf" type="hfield" hfield="bumps" pos="-0.25 -0.2 0"/>
+    <body name="tool" pos="0.1 0.1 0.25" euler="20 30 10">
+      <geom name="tet" type="mesh" mesh="tet" group="1"/>
+      <body name="finger" pos="0.05 0 -0.05">
+        <geom type="capsule" size="0.01 0.04" euler="0 90 0" group="2"/>
+      </body>
+    </body>
+    <geom type="box" pos="0 0 0.6" size="0.3 0.3 0.005" material="hidden"/>
+)";
+  for (int i = 0; i < 25; ++i) {
+    const char* types[] = {"sphere", "capsule", "ellipsoid", "cylinder", "box"};
+    char buf[400];
+    std::snprintf(buf, sizeof buf,
+                  "    <body pos='%.3f %.3f %.3f' euler='%d %d %d'><geom type='%s' size='0.025 0.018 0.012' group='%d'%s/></body>\n",
+                  -0.3 + 0.026 * i, 0.25 * std::sin(1.7 * i), 0.02 + 0.01 * (i % 5), 13 * i, 7 * i, 29 * i, types[i % 5],
+                  i % 3, i % 4 == 0 ? " material='blue'" : "");
+    xml += buf;
+  }
+  xml += "  </worldbody>\n</mujoco>";
+  Scene s(xml);
+  REQUIRE(s.m->ngeom == 30);
+  // MuJoCo 2.2.2 has no inline elevation: fill the height field's data here.
+  const float bumps[16] = {0, 0.2f, 0.4f, 0.1f, 0.3f, 1, 0.8f, 0.2f, 0.1f, 0.6f, 0.9f, 0.3f, 0, 0.2f, 0.1f, 0};
+  REQUIRE(s.m->nhfielddata == 16);
+  std::copy(bumps, bumps + 16, s.m->hfield_data);
+  auto look_at = [](const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
+    Isometry pose = Isometry::Identity();
+    const Eigen::Vector3d z = (target - eye).normalized();
+    const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
+    pose.linear().col(0) = x;
+    pose.linear().col(1) = z.cross(x);
+    pose.linear().col(2) = z;
+    pose.translation() = eye;
+    return pose;
+  };
+  const Isometry poses[] = {look_at({0.6, -0.5, 0.5}, {0, 0, 0.05}), look_at({-0.1, 0.05, 0.9}, {0, 0, 0}),
+                            look_at({0.05, -0.7, 0.12}, {0, 0.2, 0.05}), look_at({0.1, 0.1, 0.3}, {0.3, 0.3, 0})};
+  std::vector<tec::sim::CameraOptions<double>> variants(4);
+  variants[1].geom_groups[1] = false;
+  variants[1].geom_groups[2] = false;
+  variants[2].exclude_body = s.id(mjOBJ_BODY, "tool");
+  variants[2].include_static = false;
+  variants[3].exclude_subtrees = {s.id(mjOBJ_BODY, "tool")};
+  tec::Index compared = 0;
+  for (auto opt : variants)
+    for (const auto& pose : poses) {
+      opt.intrinsics = tec::sim::PinholeIntrinsics<double>::from_fovy(83, 61, 55.0);  // partial tiles
+      opt.culling = true;
+      tec::sim::RayCastCamerad fast(s.m, s.d, opt, pose);
+      opt.culling = false;
+      tec::sim::RayCastCamerad plain(s.m, s.d, opt, pose);
+      tec::PointCloudd a, b;
+      Isometry T;
+      fast.capture(a, T);
+      plain.capture(b, T);
+      CHECK(fast.geom_image() == plain.geom_image());
+      for (std::size_t p = 0; p < fast.depth_image().size(); ++p) {
+        const double x = fast.depth_image()[p], y = plain.depth_image()[p];
+        CHECK(std::isnan(x) == std::isnan(y));
+        if (!std::isnan(x)) CHECK(std::abs(x - y) <= 1e-9);
+      }
+      CHECK(a.size() == b.size());
+      compared += a.size();
+    }
+  CHECK(compared > 30000);
+  // Each geom type is seen somewhere (so every ray function was compared).
+  tec::sim::CameraOptions<double> opt;
+  opt.intrinsics = tec::sim::PinholeIntrinsics<double>::from_fovy(160, 120, 60.0);
+  std::array<bool, 8> seen_type{};
+  for (const auto& pose : poses) {
+    tec::sim::RayCastCamerad cam(s.m, s.d, opt, pose);
+    tec::PointCloudd c;
+    Isometry T;
+    cam.capture(c, T);
+    for (int g : cam.geom_image())
+      if (g >= 0) seen_type[static_cast<std::size_t>(s.m->geom_type[g])] = true;
+  }
+  for (int type : {mjGEOM_PLANE, mjGEOM_HFIELD, mjGEOM_SPHERE, mjGEOM_CAPSULE, mjGEOM_ELLIPSOID, mjGEOM_CYLINDER,
+                   mjGEOM_BOX, mjGEOM_MESH})
+    CHECK(seen_type[static_cast<std::size_t>(type)]);
 }
 
 TEST_CASE("camera: float scalar, and no allocation on a repeated capture", "[sim][camera]") {

@@ -27,7 +27,13 @@
 ///    `include_static` and `exclude_body` passed through (MuJoCo's own rules apply too: a geom
 ///    whose rgba alpha — or its material's — is 0 is invisible to rays; planes are seen from
 ///    their +z side only). Geoms of a body in `exclude_subtrees` (that body and all its
-///    descendants) are skipped by continuing the ray 1 µm past them. **Default: the camera
+///    descendants) are skipped. With `culling` (default) the casts use the per-geom functions
+///    mj_ray itself calls (mju_rayGeom, mj_rayMesh, mj_rayHfield) with mj_ray's elimination
+///    and tie rules, over the geoms whose bounding sphere meets each 8 × 8-pixel tile's
+///    frustum (planes, meshes and height fields are never culled): the same depth and geom
+///    per pixel as a plain mj_ray, which `culling = false` uses (the tests compare the two
+///    pixel by pixel); that path skips excluded subtrees by continuing the ray 1 µm past
+///    them. **Default: the camera
 ///    sees every geom** (all groups, static geoms included, nothing excluded), as a real camera
 ///    sees the robot; put the robot's geoms in a group you switch off, or list its base in
 ///    `exclude_subtrees`, to see past it.
@@ -59,8 +65,8 @@
 /// `m` and `d` outlive the camera; the kinematics in `d` (geom_xpos/xmat, site and camera
 /// poses) must be current: `mj_forward` or `mj_kinematics` after changing qpos, or the state
 /// `mj_step` leaves (whose positions are those at the start of the step). Single-threaded.
-/// Per capture: one `mj_ray` per pixel, O(pixels · geoms): about 17 ms for 320 × 240 on a
-/// 31-geom scene on this machine (see the report in docs for measured numbers). All
+/// Per capture: O(pixels · geoms in view of the pixel's tile) ray–geom tests (O(pixels ·
+/// geoms) for `culling = false`: one mj_ray per pixel). All
 /// per-pixel buffers are allocated at construction; `capture()` allocates nothing except when
 /// the output cloud's point count (or attribute set) differs from what it already holds
 /// (Eigen reallocates a matrix whose size changes): a capture of an unchanged scene, or with
@@ -168,6 +174,8 @@ struct CameraOptions {
                                       ///< bodies welded to the world.
   int exclude_body = -1;              ///< mj_ray's bodyexclude: this body's own geoms are invisible
   std::vector<int> exclude_subtrees;  ///< these bodies and all their descendants are invisible
+  bool culling = true;                ///< cast against the geoms in view of each 8 × 8 tile (same result, faster);
+                                      ///< false: one plain mj_ray per pixel
 
   /// Plausible RealSense-D415-like figures (order of magnitude, not a calibration):
   /// σ = 0.5 mm + 2e-3 · z² (1 mm at 0.5 m), 1% random drop-out, drop beyond 80° incidence,
@@ -228,6 +236,10 @@ class RayCastCamera {
     out_pixels_.assign(static_cast<std::size_t>(n), 0);
     out_geoms_.assign(static_cast<std::size_t>(n), -1);
     geom_colors_.assign(static_cast<std::size_t>(m_->ngeom), Rgb{});
+    candidates_.assign(static_cast<std::size_t>(m_->ngeom), -1);
+    tile_geoms_.assign(static_cast<std::size_t>(m_->ngeom), -1);
+    cand_radius_.assign(static_cast<std::size_t>(m_->ngeom), 0.0);
+    cand_centre_.resize(3, m_->ngeom);
     excluded_.assign(static_cast<std::size_t>(m_->ngeom), 0);
     for (int g = 0; g < m_->ngeom; ++g)
       for (int b = m_->geom_bodyid[g];; b = m_->body_parentid[b]) {
@@ -307,34 +319,12 @@ class RayCastCamera {
     stats_.pixels = n;
     refresh_geom_colors();
 
-    // Pass 1: ray casts.
-    const mjtByte* groups = groups_.data();
-    const bool any_excluded = !opt_.exclude_subtrees.empty();
-    for (Index p = 0; p < n; ++p) {
-      const Eigen::Vector3d dir = R * dirs_.col(p);
-      int geom = -1;
-      double x = mj_ray(m_, d_, t.data(), dir.data(), groups, opt_.include_static ? 1 : 0, opt_.exclude_body, &geom);
-      if (any_excluded) {
-        // Continue past excluded geoms: x stays relative to the current start point.
-        double travelled = 0;
-        for (int k = 0; k < 64 && x >= 0 && geom >= 0 && excluded_[static_cast<std::size_t>(geom)]; ++k) {
-          travelled += x + 1e-6;
-          const Eigen::Vector3d from = t + travelled * dir;
-          geom = -1;
-          x = mj_ray(m_, d_, from.data(), dir.data(), groups, opt_.include_static ? 1 : 0, opt_.exclude_body, &geom);
-        }
-        if (x >= 0 && geom >= 0 && excluded_[static_cast<std::size_t>(geom)]) x = -1;
-        if (x >= 0) x += travelled;
-      }
-      if (x >= 0 && geom >= 0) {
-        depth_[static_cast<std::size_t>(p)] = x;  // dir has camera-frame z = 1: x is the depth
-        hit_geom_[static_cast<std::size_t>(p)] = geom;
-        ++stats_.hits;
-      } else {
-        depth_[static_cast<std::size_t>(p)] = std::numeric_limits<double>::quiet_NaN();
-        hit_geom_[static_cast<std::size_t>(p)] = -1;
-      }
-    }
+    // Pass 1: ray casts (depth_, hit_geom_).
+    if (opt_.culling)
+      cast_culled(R, t);
+    else
+      cast_mj_ray(R, t);
+    for (Index p = 0; p < n; ++p) stats_.hits += hit_geom_[static_cast<std::size_t>(p)] >= 0;
 
     // Pass 2: range, drop-outs, noise, colour.
     const double zmin = static_cast<double>(opt_.min_range), zmax = static_cast<double>(opt_.max_range);
@@ -438,6 +428,140 @@ class RayCastCamera {
   [[nodiscard]] Eigen::Vector3d pixel_ray(Index u, Index v) const { return dirs_.col(v * opt_.intrinsics.width + u); }
 
  private:
+  /// Pass 1 with one mj_ray per pixel (plus re-casts past excluded subtrees).
+  void cast_mj_ray(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) noexcept {
+    const Index n = opt_.intrinsics.width * opt_.intrinsics.height;
+    const mjtByte* groups = groups_.data();
+    const mjtByte flg_static = opt_.include_static ? 1 : 0;
+    const bool any_excluded = !opt_.exclude_subtrees.empty();
+    for (Index p = 0; p < n; ++p) {
+      const Eigen::Vector3d dir = R * dirs_.col(p);
+      int geom = -1;
+      double x = mj_ray(m_, d_, t.data(), dir.data(), groups, flg_static, opt_.exclude_body, &geom);
+      if (any_excluded) {
+        // Continue past excluded geoms: x stays relative to the current start point.
+        double travelled = 0;
+        for (int k = 0; k < 64 && x >= 0 && geom >= 0 && excluded_[static_cast<std::size_t>(geom)]; ++k) {
+          travelled += x + 1e-6;
+          const Eigen::Vector3d from = t + travelled * dir;
+          geom = -1;
+          x = mj_ray(m_, d_, from.data(), dir.data(), groups, flg_static, opt_.exclude_body, &geom);
+        }
+        if (x >= 0 && geom >= 0 && excluded_[static_cast<std::size_t>(geom)]) x = -1;
+        if (x >= 0) x += travelled;
+      }
+      store_hit(p, x, geom);
+    }
+  }
+
+  void store_hit(Index p, double x, int geom) noexcept {
+    if (x >= 0 && geom >= 0) {
+      depth_[static_cast<std::size_t>(p)] = x;  // the ray has camera-frame z = 1: x is the depth
+      hit_geom_[static_cast<std::size_t>(p)] = geom;
+    } else {
+      depth_[static_cast<std::size_t>(p)] = std::numeric_limits<double>::quiet_NaN();
+      hit_geom_[static_cast<std::size_t>(p)] = -1;
+    }
+  }
+
+  /// mj_ray's geom elimination in MuJoCo 2.2.2 (checked against mj_ray by the tests), plus
+  /// the excluded subtrees.
+  [[nodiscard]] bool eliminated(int g) const noexcept {
+    const int body = m_->geom_bodyid[g];
+    if (body == opt_.exclude_body) return true;
+    const int mat = m_->geom_matid[g];
+    if (mat < 0 && m_->geom_rgba[4 * g + 3] == 0) return true;
+    if (mat >= 0 && m_->mat_rgba[4 * mat + 3] == 0) return true;
+    if (!opt_.include_static && body == 0) return true;
+    const int group = std::clamp(m_->geom_group[g], 0, mjNGROUP - 1);
+    if (!groups_[static_cast<std::size_t>(group)]) return true;
+    return excluded_[static_cast<std::size_t>(g)] != 0;
+  }
+
+  /// Radius of a sphere around geom_xpos that bounds the geom; < 0: unbounded or unknown
+  /// (planes, meshes, height fields are never culled).
+  [[nodiscard]] double bound_radius(int g) const noexcept {
+    const mjtNum* s = m_->geom_size + 3 * g;
+    switch (m_->geom_type[g]) {
+      case mjGEOM_SPHERE: return s[0];
+      case mjGEOM_CAPSULE: return s[0] + s[1];
+      case mjGEOM_ELLIPSOID: return std::max({s[0], s[1], s[2]});
+      case mjGEOM_CYLINDER: return std::sqrt(s[0] * s[0] + s[1] * s[1]);
+      case mjGEOM_BOX: return std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+      default: return -1;
+    }
+  }
+
+  /// Pass 1 with the same per-geom ray functions mj_ray uses (mju_rayGeom, mj_rayMesh,
+  /// mj_rayHfield), nearest hit with mj_ray's tie rule (lowest geom id), over the geoms that
+  /// survive mj_ray's elimination and whose bounding sphere meets the 8 × 8-pixel tile's
+  /// frustum. Same result as cast_mj_ray (the tests compare them pixel by pixel).
+  void cast_culled(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) noexcept {
+    const Index w = opt_.intrinsics.width, h = opt_.intrinsics.height;
+    Index nc = 0;
+    for (int g = 0; g < m_->ngeom; ++g) {
+      if (eliminated(g)) continue;
+      const double r = bound_radius(g);
+      const Eigen::Vector3d c(d_->geom_xpos[3 * g], d_->geom_xpos[3 * g + 1], d_->geom_xpos[3 * g + 2]);
+      const Eigen::Vector3d cc = R.transpose() * (c - t);
+      if (r >= 0 && cc.z() < -r) continue;  // wholly behind the camera
+      candidates_[static_cast<std::size_t>(nc)] = g;
+      cand_radius_[static_cast<std::size_t>(nc)] = r;
+      cand_centre_.col(nc) = cc;
+      ++nc;
+    }
+    constexpr Index tile = 8;
+    for (Index v0 = 0; v0 < h; v0 += tile)
+      for (Index u0 = 0; u0 < w; u0 += tile) {
+        const Index u1 = std::min(w, u0 + tile) - 1, v1 = std::min(h, v0 + tile) - 1;
+        // Inward normals of the four side planes through the corner rays (camera frame).
+        const Eigen::Vector3d a = dirs_.col(v0 * w + u0), b = dirs_.col(v0 * w + u1), c = dirs_.col(v1 * w + u1),
+                              e = dirs_.col(v1 * w + u0);
+        Eigen::Vector3d planes[4] = {a.cross(b), b.cross(c), c.cross(e), e.cross(a)};
+        const Eigen::Vector3d inside = a + b + c + e;
+        for (auto& pl : planes) {
+          const double len = pl.norm();
+          pl = len > 0 ? Eigen::Vector3d(pl / len) : Eigen::Vector3d::Zero();
+          if (pl.dot(inside) < 0) pl = -pl;
+        }
+        Index nt = 0;
+        for (Index k = 0; k < nc; ++k) {
+          const double r = cand_radius_[static_cast<std::size_t>(k)];
+          bool keep = true;
+          if (r >= 0)
+            for (const auto& pl : planes)
+              if (pl.dot(cand_centre_.col(k)) < -r - 1e-9) {
+                keep = false;
+                break;
+              }
+          if (keep) tile_geoms_[static_cast<std::size_t>(nt++)] = candidates_[static_cast<std::size_t>(k)];
+        }
+        for (Index v = v0; v <= v1; ++v)
+          for (Index u = u0; u <= u1; ++u) {
+            const Index p = v * w + u;
+            const Eigen::Vector3d dir = R * dirs_.col(p);
+            double best = -1;
+            int geom = -1;
+            for (Index k = 0; k < nt; ++k) {
+              const int g = tile_geoms_[static_cast<std::size_t>(k)];
+              double x;
+              switch (m_->geom_type[g]) {
+                case mjGEOM_MESH: x = mj_rayMesh(m_, d_, g, t.data(), dir.data()); break;
+                case mjGEOM_HFIELD: x = mj_rayHfield(m_, d_, g, t.data(), dir.data()); break;
+                default:
+                  x = mju_rayGeom(d_->geom_xpos + 3 * g, d_->geom_xmat + 9 * g, m_->geom_size + 3 * g, t.data(),
+                                  dir.data(), m_->geom_type[g]);
+              }
+              if (x >= 0 && (best < 0 || x < best)) {
+                best = x;
+                geom = g;
+              }
+            }
+            store_hit(p, best, geom);
+          }
+      }
+  }
+
   void check_options() const {
     if (m_ == nullptr || d_ == nullptr) throw InvalidArgument("RayCastCamera: mjModel and mjData must not be null");
     const auto& k = opt_.intrinsics;
@@ -593,6 +717,9 @@ class RayCastCamera {
   std::vector<int> out_geoms_;
   std::vector<Rgb> geom_colors_;
   std::vector<char> excluded_;
+  std::vector<int> candidates_, tile_geoms_;
+  std::vector<double> cand_radius_;
+  Eigen::Matrix<double, 3, Eigen::Dynamic> cand_centre_;
   CaptureStats stats_;
 };
 
