@@ -66,7 +66,20 @@
 /// poses) must be current: `mj_forward` or `mj_kinematics` after changing qpos, or the state
 /// `mj_step` leaves (whose positions are those at the start of the step). Single-threaded.
 /// Per capture: O(pixels · geoms in view of the pixel's tile) ray–geom tests (O(pixels ·
-/// geoms) for `culling = false`: one mj_ray per pixel). All
+/// geoms) for `culling = false`: one mj_ray per pixel). Measured (callgrind instructions per
+/// capture, load-independent; oblique view of a table scene):
+///
+/// | scene | size | culled, ideal | culled, `realsense_like()` | plain mj_ray path | bare mj_ray loop |
+/// |---|---|---|---|---|---|
+/// | 31 primitives | 160 × 120 | 9.0 M | 16.9 M | 92 M | 82 M |
+/// | 31 primitives | 320 × 240 | 35 M | 67 M | 369 M | 329 M |
+/// | Panda + sponge (18 geoms) | 160 × 120 | 12 M | 17 M | 60 M | 53 M |
+/// | Panda + sponge (18 geoms) | 320 × 240 | 49 M | 66 M | 238 M | 213 M |
+///
+/// i.e. a few ms at 160 × 120 and 10–20 ms at 320 × 240 on one core of this machine (wall
+/// medians under a load of 8 on 2 cores: 0.6–8 ms and 12–22 ms; the plain path 14–31 ms
+/// and 30–85 ms). Depth noise (a Box–Muller pair per two points) and grazing normals are
+/// most of the difference between the ideal and the realistic camera. All
 /// per-pixel buffers are allocated at construction; `capture()` allocates nothing except when
 /// the output cloud's point count (or attribute set) differs from what it already holds
 /// (Eigen reallocates a matrix whose size changes): a capture of an unchanged scene, or with

@@ -45,7 +45,10 @@
 /// frame, cell = particle_radius, at most 8n + 4096 cells). `update()` is O(ncon) plus, when
 /// pressed, O(cells meeting the disk's bounding box + live particles in them) — the particles
 /// under the pad; a cell keeps its live particles first, so removed ones are never visited
-/// again. `color_at` visits the cells within particle_radius of the hit. `update()`,
+/// again. `color_at` visits the cells within particle_radius of the hit. Measured (plate blob
+/// of `plate_cloud`, 20 mm pad pressed at 5 N, medians over 2000 steps, machine under load):
+/// 0.9 µs per pressed update at 2 mm spacing (1587 particles), 3.6 µs at 1 mm (6365), 0.03 µs
+/// when not pressed; for comparison mj_step of that 2-body scene took 2.6 µs. `update()`,
 /// `color_at()` and `reset()` never allocate nor throw.
 ///
 /// \code
