@@ -40,7 +40,18 @@ PressResult press(tec::sim::ObjectKind kind, const Eigen::Vector3d& surface_poin
   tec::control::ImpedanceGains<double, 7> gains;
   gains.desired_wrench << 0, 0, 0, 0, 0, desired;
   gains.q_rest = q0;
+  // Kd = 0.1 s instead of the paper's 0.5 s: with the 2000 N/m sponge, Kd·k = 1000 Ns/m of
+  // force-derivative damping against 1 ms of sensor delay makes the force loop chatter on the
+  // 1000 Nm/s torque-rate limit (RMS error ≈ 0.6 N at 5 N, rate-limited every tick); at
+  // 0.1 s it is ≈ 0.04 N (measured with this test's set-up).
+  gains.pid.kd = 0.1;
   tec::control::LineImpedanceController<double, 7> ctrl(chain, gains);
+  {
+    // The rate limit starts from the torque the motors hold now (gravity), not from 0.
+    tec::hw::RobotState<double, 7> s0;
+    robot.read(s0);
+    ctrl.reset(s0.tau_gravity);
+  }
   const tec::cga::Line<double> line(surface_point, Eigen::Vector3d(0, 0, -1));  // tool +z into the surface
 
   std::vector<double> fz, time;
@@ -106,7 +117,7 @@ TEST_CASE("the impedance law presses the sponge on the table at 5 N through hw::
   CHECK_FALSE(r.fault);
   REQUIRE(r.contact_time > 0);
   CHECK(r.contact_time < 1.0);
-  CHECK(r.rms_error < 0.5);  // ≤ 10 % of the desired force
+  CHECK(r.rms_error < 0.25);  // ≤ 5 % of the desired force (the issue's goal: 10 %)
   CHECK(r.max_force < 30);   // below the controller's force ceiling
   CHECK(r.max_line_distance < 0.002);
   CHECK(r.loop_rtf > 1.0);  // faster than real time
@@ -118,6 +129,6 @@ TEST_CASE("the impedance law presses the sponge on the plate at 10 N") {
                                      << r.max_force << " N; real-time factor physics " << r.physics_rtf << "x, whole loop " << r.loop_rtf << "x");
   CHECK_FALSE(r.fault);
   REQUIRE(r.contact_time > 0);
-  CHECK(r.rms_error < 1.0);
+  CHECK(r.rms_error < 0.5);
   CHECK(r.max_force < 30);
 }
