@@ -301,6 +301,9 @@ TEMPLATE_TEST_CASE("direct point formulas equal the sandwich; RigidTransform equ
       const DualPlane<S> plane(rng.unit3<S>(), S(rng.uniform()));
       CHECK(max_abs_diff(m.apply_vector(plane), sandwich(m.mv(), plane.mv())) < 4 * t);
       CHECK(max_abs_diff(g.apply_vector(plane), sandwich(m.mv(), plane.mv())) < 4 * t);
+      // lines: the Plücker formula equals the generic sandwich
+      const Line<S> line(rng.vec3<S>(), rng.vec3<S>());
+      CHECK(max_abs_diff(m.apply(line), Line<S>(sandwich(m.mv(), line.mv()))) < 4 * t);
       const Vec v = rng.multivector<S, tec::cga::sets::vector>();
       CHECK(max_abs_diff(m.apply_vector(v), sandwich(m.mv(), v)) < 4 * t);
       CHECK(max_abs_diff(g.apply_vector(v), sandwich(m.mv(), v)) < 4 * t);

@@ -246,6 +246,17 @@ class Motor : public Multivector<Scalar, sets::motor> {
   /// normalised. For one motor applied to many points one at a time, `rigid_transform()`
   /// once and then `RigidTransform::apply` (9 + 9 flops per point) is cheaper.
   [[nodiscard]] Vector3<Scalar> apply(const Vector3<Scalar>& x) const { return rotate_translate<true>(x, Scalar(1)); }
+  /// A line (Eq. 13 on Eq. 10): equal to the sandwich M L M̃ for a normalised motor, computed
+  /// on Plücker coordinates, d' = R d, m' = R m + t × R d (two quaternion rotations and the
+  /// translation: ~90 flops instead of the ~200 of the generic typed sandwich).
+  [[nodiscard]] Line<Scalar> apply(const Line<Scalar>& l) const {
+    const Vector3<Scalar> d = apply_direction(l.direction());
+    const Vector3<Scalar> m = apply_direction(l.moment());
+    const Vector3<Scalar> t = translation();
+    return Line<Scalar>::from_plucker(
+        d, Vector3<Scalar>(m.x() + (t.y() * d.z() - t.z() * d.y()), m.y() + (t.z() * d.x() - t.x() * d.z()),
+                           m.z() + (t.x() * d.y() - t.y() * d.x())));
+  }
   /// A direction (free vector): R d, by the quaternion formula d + w u + r × u, u = 2 r × d.
   [[nodiscard]] Vector3<Scalar> apply_direction(const Vector3<Scalar>& d) const {
     const Scalar w = (*this)[0];
