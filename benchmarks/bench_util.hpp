@@ -37,6 +37,15 @@ inline double median(std::vector<double> v) {
   return 0.5 * (*mid + *std::max_element(v.begin(), mid));
 }
 
+/// The q-quantile (0 ≤ q ≤ 1, nearest rank) of a sample; quantile(v, 0.1) is the best decile,
+/// the figure a loaded machine disturbs least.
+inline double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const auto k = static_cast<std::size_t>(std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size() - 1) + 0.5);
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
 /// Runs f() `repeats` times (after `warmup` untimed runs) and returns each time in seconds.
 template <class F>
 std::vector<double> time_runs(F&& f, int repeats, int warmup = 1) {

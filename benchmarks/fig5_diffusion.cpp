@@ -52,7 +52,7 @@ double superlu_reference(long n) { return n == 2996 ? 136 : n == 18001 ? 1417 : 
 // probe are timed too, so the bandwidth the step is compared with is measured under the
 // same load.
 struct PerCall {
-  double wall_us, cpu_us, stream1_Bps, stream2_Bps;
+  double wall_us, cpu_us, stream1_Bps, stream2_Bps, p10_us;
 };
 template <class F>
 PerCall per_call_us(F&& f, int batch, tec::bench::StreamProbe& probe, double budget = 0.4) {
@@ -72,7 +72,7 @@ PerCall per_call_us(F&& f, int batch, tec::bench::StreamProbe& probe, double bud
     s2.push_back(static_cast<double>(probe.bytes()) / probe.read2());
   }
   return {tec::bench::median(wall) / batch * 1e6, tec::bench::median(cpu) / batch * 1e6, tec::bench::median(s1),
-          tec::bench::median(s2)};
+          tec::bench::median(s2), tec::bench::quantile(wall, 0.1) / batch * 1e6};
 }
 
 bool numpy_importable() { return std::system("python3 -c 'import numpy' > /dev/null 2>&1") == 0; }
@@ -107,12 +107,12 @@ int main(int argc, char** argv) {
   bench::Csv csv(dir / "fig5_diffusion.csv",
                  {"n_points", "n_eigen", "method", "threads", "phi_bytes_per_entry", "median_us", "cpu_us", "min_bytes",
                   "achieved_GBps", "stream_GBps", "bw_fraction", "bound_us", "ratio_to_bound", "reference_us",
-                  "ratio_to_reference", "stream1_GBps", "stream2_GBps"});
+                  "ratio_to_reference", "stream1_GBps", "stream2_GBps", "p10_us"});
   struct Row {
     long n, k;
     std::string method;
     int threads;
-    double us, cpu, fraction, ref, s1, s2;
+    double us, cpu, fraction, ref, s1, s2, p10;
   };
   std::vector<Row> rows;
   const std::size_t total = sizes.size() * (1 + 6 * eigen.size());
@@ -124,8 +124,8 @@ int main(int argc, char** argv) {
     const double bound_us = bytes / stream * 1e6;
     csv.row(n, k, method, threads, entry_bytes, us, t.cpu_us, static_cast<long long>(bytes), achieved / 1e9,
             stream / 1e9, achieved / stream, bound_us, us / bound_us, ref, ref > 0 ? us / ref : -1,
-            t.stream1_Bps / 1e9, t.stream2_Bps / 1e9);
-    rows.push_back({n, k, method, threads, us, t.cpu_us, achieved / stream, ref, t.stream1_Bps, t.stream2_Bps});
+            t.stream1_Bps / 1e9, t.stream2_Bps / 1e9, t.p10_us);
+    rows.push_back({n, k, method, threads, us, t.cpu_us, achieved / stream, ref, t.stream1_Bps, t.stream2_Bps, t.p10_us});
   };
 
   for (const long n : sizes) {
@@ -213,9 +213,10 @@ int main(int argc, char** argv) {
             << (numpy ? " (numpy is importable here but not timed)" : " (numpy is not importable here)") << ";\n"
             << "bw = achieved / streaming read measured in this run with the same thread count on a buffer the size "
                "of one pass's data;\n"
-            << "stream1/stream2 = that probe's 1- and 2-thread bandwidths, GB/s\n\n"
+            << "stream1/stream2 = that probe's 1- and 2-thread bandwidths, GB/s; p10 = best-decile wall time "
+               "(least disturbed by other processes); goal = median <= ref/2\n\n"
             << std::left << std::setw(9) << "n_points" << std::setw(5) << "nK" << std::setw(20) << "method"
-            << std::setw(4) << "thr" << std::right << std::setw(11) << "median us" << std::setw(10) << "cpu us"
+            << std::setw(4) << "thr" << std::right << std::setw(11) << "median us" << std::setw(10) << "p10 us" << std::setw(10) << "cpu us"
             << std::setw(7) << "bw" << std::setw(9) << "stream1" << std::setw(9) << "stream2" << std::setw(8)
             << "ref us" << std::setw(8) << "x ref" << std::setw(7) << "goal" << "\n";
   for (const auto& r : rows) {
@@ -223,6 +224,7 @@ int main(int argc, char** argv) {
     const std::string goal = (r.ref > 0 && two_pass) ? (r.us <= 0.5 * r.ref ? "met" : "no") : "-";
     std::cout << std::left << std::setw(9) << r.n << std::setw(5) << r.k << std::setw(20) << r.method << std::setw(4)
               << r.threads << std::right << std::setw(11) << bench::format_fixed(r.us, 2) << std::setw(10)
+              << bench::format_fixed(r.p10, 2) << std::setw(10)
               << bench::format_fixed(r.cpu, 2) << std::setw(7) << bench::format_fixed(r.fraction, 2) << std::setw(9)
               << bench::format_fixed(r.s1 / 1e9, 1) << std::setw(9) << bench::format_fixed(r.s2 / 1e9, 1)
               << std::setw(8) << bench::format_fixed(r.ref, 0) << std::setw(8)
