@@ -132,3 +132,23 @@ TEST_CASE("the impedance law presses the sponge on the plate at 10 N") {
   CHECK(r.rms_error < 0.5);
   CHECK(r.max_force < 30);
 }
+
+TEST_CASE("the impedance law presses the sponge inside the bowl and the cup at 5 N") {
+  // Bowl: 20 mm off the axis on the spherical inside (tiles); the tool stays vertical, so the
+  // contact normal is tilted by asin(0.02 / R_i) ≈ 14°. Cup: the flat inner bottom.
+  const tec::BowlGeometry<double> bowl = tec::bowl_geometry(tec::BowlParams<double>{});
+  const double dx = 0.02;
+  const double bowl_z = bowl.center_z - std::sqrt(bowl.inner_radius * bowl.inner_radius - dx * dx);
+  const PressResult b = press(tec::sim::ObjectKind::bowl, Eigen::Vector3d(0.45 + dx, 0, bowl_z), 5.0, 2000);
+  WARN("bowl, 5 N: contact after " << b.contact_time << " s, RMS force error " << b.rms_error << " N, peak " << b.max_force
+                                   << " N; real-time factor physics " << b.physics_rtf << "x, whole loop " << b.loop_rtf << "x");
+  CHECK_FALSE(b.fault);
+  REQUIRE(b.contact_time > 0);
+  CHECK(b.rms_error < 0.5);
+  const PressResult c = press(tec::sim::ObjectKind::cup, Eigen::Vector3d(0.45, 0, tec::CupParams<double>{}.bottom_thickness), 5.0, 2000);
+  WARN("cup, 5 N: contact after " << c.contact_time << " s, RMS force error " << c.rms_error << " N, peak " << c.max_force
+                                  << " N; real-time factor physics " << c.physics_rtf << "x, whole loop " << c.loop_rtf << "x");
+  CHECK_FALSE(c.fault);
+  REQUIRE(c.contact_time > 0);
+  CHECK(c.rms_error < 0.5);
+}
