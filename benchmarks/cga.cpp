@@ -3,7 +3,8 @@
 //   cga OUTPUT_DIR [--quick] [--no-callgrind]
 //
 // Each row: median over repeats of (time of one loop over N inputs) / N, in ns per operation,
-// for tec and for the baseline, and their ratio (tec / baseline: < 1 is faster). The loop
+// for tec and for the baseline (their runs alternate), and their ratio (tec / baseline: < 1
+// is faster). The loop
 // kind is in the row's name:
 //   [indep]  N independent (transform_i, x_i) pairs: throughput, each transform used once
 //            (Isometry3d matrices are prebuilt outside the timed loop, motors are not
@@ -75,10 +76,6 @@ std::map<std::string, double> read_callgrind_totals(const std::filesystem::path&
   return out;
 }
 
-template <class F>
-double ns_per_op(F&& f, std::size_t n, int repeats) {
-  return tec::bench::median(tec::bench::time_runs(f, repeats, 3)) / double(n) * 1e9;
-}
 
 // ---- Eigen baselines ------------------------------------------------------------------------
 Iso se3_exp_eigen(const V3& w, const V3& v) {
@@ -208,8 +205,19 @@ int main(int argc, char** argv) {
       CALLGRIND_DUMP_STATS_AT(("base:" + k).c_str());
 #endif
     } else {
-      r.tec_ns = ns_per_op(f_tec, count, repeats);
-      r.base_ns = ns_per_op(f_base, count, repeats);
+      // alternate tec and baseline runs, so that a load change on this shared machine hits
+      // both medians alike
+      std::vector<double> tt, tb;
+      for (int w = 0; w < 3; ++w) {
+        f_tec();
+        f_base();
+      }
+      for (int k = 0; k < repeats; ++k) {
+        tt.push_back(tec::bench::time_runs(f_tec, 1, 0)[0]);
+        tb.push_back(tec::bench::time_runs(f_base, 1, 0)[0]);
+      }
+      r.tec_ns = tec::bench::median(tt) / double(count) * 1e9;
+      r.base_ns = tec::bench::median(tb) / double(count) * 1e9;
     }
     rows.push_back(r);
     row_n.push_back(count);
