@@ -6,7 +6,9 @@
 ///
 /// - `SpectralHeatIntegrator` (spectral acceleration, paper Eq. 19):
 ///   u ← Φ diag(e^{−λ_k δt}) Φᵀ M u, with δt = α h² (Eq. 21, `diffusion_time_step`).
-///   Two passes over Φ per step (a = Φᵀ(M u), then u = Φ(e ⊙ a)): O(nP·nK).
+///   Two passes over Φ per step (a = Φᵀ(M u), then u = Φ(e ⊙ a)): O(nP·nK), memory-bound.
+///   `SpectralHeatOptions` adds persistent worker threads (opt-in; results bit-identical
+///   for every thread count) and a float copy of Φ (half the bytes, ~1e-7 relative error).
 ///   It is the exact heat flow e^{−δt M⁻¹L} applied to the M-orthogonal projection Πu of u
 ///   onto span Φ: H u = e^{−δt M⁻¹L} Π u.
 ///   Mass: 1ᵀ M H u = Σ_k (1ᵀMφ_k) e^{−λ_k δt} a_k; when φ_0 is constant (connected cloud,
@@ -41,6 +43,9 @@
 /// const double dt = tec::diffusion_time_step(10.0, h);          // α = 10, Eq. 21
 /// tec::SpectralHeatIntegrator<double> heat(basis, dt);
 /// heat.step(u);                                                  // two-pass, Eq. 19
+/// tec::SpectralHeatIntegrator<double> fast(basis, dt, {.threads = 2,  // + 1 worker thread
+///                                                      .phi_storage = tec::PhiStorage::float32});
+/// fast.step(u);                                                  // same maths, 2 cores
 /// tec::SpectralHeatState<double> state(heat);
 /// state.assign(p_hat);                                           // u_0
 /// for (int tick = 0; tick < 500; ++tick) {
