@@ -7,6 +7,7 @@
 #include <tec/sim/scene.hpp>
 
 #include "sim/sim_test_util.hpp"
+#include "support/allocation_counter.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -22,6 +23,7 @@ struct PressResult {
   double rms_error = 0, max_force = 0, contact_time = -1, max_line_distance = 0, physics_rtf = 0, loop_rtf = 0;
   bool fault = false;
   std::uint64_t ticks = 0;
+  long allocations = -1;  ///< operator new calls inside hw::run (robot, sensor, law)
 };
 
 PressResult press(tec::sim::ObjectKind kind, const Eigen::Vector3d& surface_point, double desired, int ticks) {
@@ -79,9 +81,11 @@ PressResult press(tec::sim::ObjectKind kind, const Eigen::Vector3d& surface_poin
                   status.saturated, status.rate_limited, status.joint_limit_active, p.x(), p.y(), w.wrench(3), w.wrench(4));
   };
   robot.reset_timing();
+  const long allocations_before = tec::test::allocation_count();
   const auto t0 = std::chrono::steady_clock::now();
   const tec::hw::RunResult run = tec::hw::run(robot, law, {static_cast<std::uint64_t>(ticks)});
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.allocations = tec::test::allocation_count() - allocations_before;
   r.ticks = run.ticks;
   r.physics_rtf = robot.real_time_factor();
   r.loop_rtf = static_cast<double>(run.ticks) * robot.period() / wall;
@@ -121,6 +125,7 @@ TEST_CASE("the impedance law presses the sponge on the table at 5 N through hw::
   CHECK(r.max_force < 30);   // below the controller's force ceiling
   CHECK(r.max_line_distance < 0.002);
   CHECK(r.loop_rtf > 1.0);  // faster than real time
+  CHECK(r.allocations == 0);  // read, sensor, law and write allocate nothing per tick
 }
 
 TEST_CASE("the impedance law presses the sponge on the plate at 10 N") {
