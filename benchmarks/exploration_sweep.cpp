@@ -15,7 +15,9 @@
 // sweep_nk.png (ε vs nK per α, Figs. 6/9 style), sweep_alpha.png (ε vs α per nK, Figs. 7/10),
 // sweep_epsilon_t.png (Fig. 11), each also as SVG.
 //
-//   exploration_sweep OUT_DIR [--starts N] [--steps N] [--quick]
+//   exploration_sweep OUT_DIR [--starts N] [--steps N] [--quick] [--headline]
+//     variants: [--no-transport] [--unit-gradient] [--vmax MM] [--amax MM] [--sharpness S] [--disk]
+//               [--h-scale F] [--agents N]
 
 #include "bench_util.hpp"
 
@@ -64,12 +66,32 @@ struct Outcome {
   std::vector<double> eps_t;
 };
 
-Outcome run(const Object& o, const tec::Eigenbasisd& basis, const Job& j, bool record) {
-  tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(j.alpha, o.h));
-  std::vector<Eigen::Vector3d> starts{o.cloud.positions.col(o.starts[static_cast<std::size_t>(j.start)])};
+// Variants of the study (command-line switches; defaults = the library's defaults).
+struct Config {
+  bool transport = true;   // --no-transport: the raw 3-D velocity (before the trapping fix)
+  double sharpness = 1.0;  // --sharpness S: Gaussian footprint eps = S / r_a
+  bool disk = false;       // --disk: flat disk footprint
+  double h_scale = 1.0;    // --h-scale F: h <- F h in dt = alpha h^2
+  int agents = 1;          // --agents N
+  bool unit = false;       // --unit-gradient: a = a_max grad/|grad| (the authors' code) instead of Eq. 6
+  double v_max = 3e-3;     // --vmax MM (per tick)
+  double a_max = 3e-3;     // --amax MM (per tick^2)
+};
+Config config;
+
+template <class F>
+Outcome run_with(const Object& o, const tec::Eigenbasisd& basis, const Job& j, bool record, F footprint) {
+  tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(j.alpha, config.h_scale * o.h));
+  std::vector<Eigen::Vector3d> starts;
+  for (int a = 0; a < config.agents; ++a)
+    starts.push_back(o.cloud.positions.col(o.starts[static_cast<std::size_t>(j.start + a) % o.starts.size()]));
   tec::ExplorerOptions<double> opt;
+  opt.transport_velocity = config.transport;
+  opt.limits.drive = config.unit ? tec::GradientDrive::unit : tec::GradientDrive::raw;
+  opt.limits.v_max = config.v_max;
+  opt.limits.a_max = config.a_max;
   const Eigen::Matrix3Xd* normals = o.cloud.has_normals() ? &o.cloud.normals : nullptr;
-  tec::Explorerd ex(o.tree, heat, o.p, tec::GaussianFootprintd(o.radius), opt, starts, normals);
+  tec::Explorer<double, F> ex(o.tree, heat, o.p, footprint, opt, starts, normals);
   Outcome out;
   if (record) out.eps_t.push_back(ex.metric());
   const auto t0 = tec::bench::Clock::now();
@@ -81,6 +103,11 @@ Outcome run(const Object& o, const tec::Eigenbasisd& basis, const Job& j, bool r
   out.epsilon = ex.metric();
   out.untouched = ex.untouched();
   return out;
+}
+
+Outcome run(const Object& o, const tec::Eigenbasisd& basis, const Job& j, bool record) {
+  if (config.disk) return run_with(o, basis, j, record, tec::DiskFootprintd(o.radius));
+  return run_with(o, basis, j, record, tec::GaussianFootprintd(o.radius, config.sharpness));
 }
 
 double mean(const std::vector<double>& v) {
@@ -100,15 +127,38 @@ double stdev(const std::vector<double>& v) {
 int main(int argc, char** argv) {
   const auto dir = tec::bench::output_dir(argc, argv, "exploration_sweep");
   int n_starts = 10, base_steps = 500;
-  bool quick = false;
+  bool quick = false, headline = false;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--starts" && i + 1 < argc) n_starts = std::stoi(argv[++i]);
     else if (a == "--steps" && i + 1 < argc) base_steps = std::stoi(argv[++i]);
     else if (a == "--quick") quick = true;
+    else if (a == "--headline") headline = true;
+    else if (a == "--no-transport") config.transport = false;
+    else if (a == "--sharpness" && i + 1 < argc) config.sharpness = std::stod(argv[++i]);
+    else if (a == "--disk") config.disk = true;
+    else if (a == "--h-scale" && i + 1 < argc) config.h_scale = std::stod(argv[++i]);
+    else if (a == "--agents" && i + 1 < argc) config.agents = std::stoi(argv[++i]);
+    else if (a == "--unit-gradient") config.unit = true;
+    else if (a == "--vmax" && i + 1 < argc) config.v_max = 1e-3 * std::stod(argv[++i]);
+    else if (a == "--amax" && i + 1 < argc) config.a_max = 1e-3 * std::stod(argv[++i]);
+    else {
+      std::fprintf(stderr, "exploration_sweep: unknown option '%s'\n", a.c_str());
+      return 2;
+    }
   }
-  const std::vector<Index> nks = quick ? std::vector<Index>{50, 200} : std::vector<Index>{25, 50, 100, 200};
-  const std::vector<double> alphas = quick ? std::vector<double>{1, 10, 100} : std::vector<double>{1, 5, 10, 50, 100};
+  std::vector<Index> nks = quick ? std::vector<Index>{50, 200} : std::vector<Index>{25, 50, 100, 200};
+  std::vector<double> alphas = quick ? std::vector<double>{1, 10, 100} : std::vector<double>{1, 5, 10, 50, 100};
+  if (headline) {  // only Fig. 11's pair
+    nks = {200};
+    alphas = {10};
+  }
+  std::fprintf(stderr,
+               "variant: %s velocity, %s drive, v_max %.2f mm, a_max %.2f mm, %s footprint (sharpness %g), h x %g, "
+               "%d agent(s)\n",
+               config.transport ? "transported" : "raw 3-D", config.unit ? "unit-gradient" : "raw-gradient",
+               1e3 * config.v_max, 1e3 * config.a_max, config.disk ? "disk" : "Gaussian", config.sharpness,
+               config.h_scale, config.agents);
 
   std::vector<Object> objects;
   objects.reserve(3);

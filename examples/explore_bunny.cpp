@@ -6,13 +6,14 @@
 //   3. robust point-cloud Laplacian (L, M; 40 neighbours like the authors) and the nK = 200
 //      smallest eigenpairs (Eq. 20), δt = α h² with α = 10 (Eq. 21);
 //   4. one second-order agent (Eq. 6; Table II: v_max = 3 mm/tick, a_max = 3 mm/tick²,
-//      nN = 20), Gaussian footprint (Eq. 30) of radius r_a = 7.5 mm, 500 ticks of
+//      nN = 20), Gaussian footprint (Eq. 30, sharpness 1) of radius r_a = 7.5 mm, 500 ticks of
 //      neighbours → CGA fit → coverage → source (Eq. 1) → diffusion (Eq. 19, coefficient
 //      state) → gradient (Eqs. 32-33) → dynamics;
 //   5. writes the trajectory, the final potential and coverage as coloured PLYs, ε(t) as CSV,
 //      and exploration.png (trajectory over the surface and ε(t)).
 //
 //   explore_bunny --data DIR --out DIR [--steps N] [--nk K] [--alpha A] [--seed S] [--agents N]
+//                 [--sharpness S | --disk] [--unit-gradient] [--no-transport]
 
 #include "explore_common.hpp"
 
@@ -32,13 +33,18 @@ namespace {
 [[noreturn]] void usage(const std::string& problem) {
   std::cerr << "explore_bunny: " << problem << "\n"
             << "usage: explore_bunny --data DIR --out DIR [--steps N] [--nk K] [--alpha A] [--seed S] [--agents N]\n"
+            << "                     [--sharpness S | --disk] [--unit-gradient] [--no-transport]\n"
             << "  --data DIR   tec's data folder (holds bunny.ply)\n"
             << "  --out DIR    output folder (created)\n"
             << "  --steps N    ticks to simulate (default 500)\n"
             << "  --nk K       eigenpairs nK (default 200)\n"
             << "  --alpha A    diffusion coefficient alpha, dt = alpha h^2 (default 10)\n"
             << "  --seed S     seed of the agents' start points (default 1)\n"
-            << "  --agents N   number of agents sharing the coverage (default 1)\n";
+            << "  --agents N   number of agents sharing the coverage (default 1)\n"
+            << "  --sharpness S  Gaussian footprint exp(-(S r / r_a)^2) (default 1)\n"
+            << "  --disk       flat disk footprint of radius r_a instead\n"
+            << "  --unit-gradient a = a_max grad/|grad| (the authors' code) instead of Eq. 6, a = clip(grad u, a_max)\n"
+            << "  --no-transport  keep the raw 3-D velocity after the re-projection (before the trapping fix)\n";
   std::exit(2);
 }
 
@@ -48,8 +54,9 @@ int main(int argc, char** argv) try {
   std::string data = TEC_DATA_DIR, out;
   int steps = 500, agents = 1;
   tec::Index nK = 200;
-  double alpha = 10.0;
+  double alpha = 10.0, sharpness = 1.0;
   unsigned long long seed = 1;
+  bool transport = true, unit = false, disk = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -64,6 +71,10 @@ int main(int argc, char** argv) try {
       else if (a == "--alpha") alpha = std::stod(value());
       else if (a == "--seed") seed = std::stoull(value());
       else if (a == "--agents") agents = std::stoi(value());
+      else if (a == "--sharpness") sharpness = std::stod(value());
+      else if (a == "--disk") disk = true;
+      else if (a == "--unit-gradient") unit = true;
+      else if (a == "--no-transport") transport = false;
       else if (a == "--help" || a == "-h") usage("help");
       else usage("unknown option '" + a + "'");
     } catch (const std::logic_error&) {
@@ -92,15 +103,27 @@ int main(int argc, char** argv) try {
   std::vector<Eigen::Vector3d> starts;
   for (const tec::Index i : tec::random_start_points(bunny.size(), agents, seed)) starts.push_back(bunny.positions.col(i));
   tec::ExplorerOptions<double> opt;  // Table II
+  opt.transport_velocity = transport;
+  opt.limits.drive = unit ? tec::GradientDrive::unit : tec::GradientDrive::raw;
   const Eigen::Matrix3Xd* normals = bunny.has_normals() ? &bunny.normals : nullptr;
-  tec::Explorerd ex(tree, heat, p, tec::GaussianFootprintd(7.5e-3), opt, starts, normals);
-  std::printf("exploring: %d agent(s), %d ticks, nK = %ld, alpha = %g, r_a = 7.5 mm\n", agents, steps,
-              static_cast<long>(nK), alpha);
-  const auto rec = tec::examples::run(ex, steps);
-  std::printf("done: %.1f us per tick; epsilon %.4f -> %.4f, untouched fraction %.4f -> %.4f\n",
-              1e6 * rec.seconds / steps, rec.epsilon.front(), rec.epsilon.back(), rec.untouched.front(),
-              rec.untouched.back());
-  for (const auto& f : tec::examples::write_outputs(out, bunny.positions, ex, rec)) std::printf("  wrote %s\n", f.c_str());
+  std::printf("exploring: %d agent(s), %d ticks, nK = %ld, alpha = %g, r_a = 7.5 mm, %s footprint, %s drive, %s velocity\n",
+              agents, steps, static_cast<long>(nK), alpha,
+              disk ? "disk" : ("Gaussian (sharpness " + std::to_string(sharpness) + ")").c_str(),
+              unit ? "unit-gradient" : "raw-gradient", transport ? "transported" : "raw 3-D");
+  auto go = [&](auto footprint) {
+    tec::Explorer<double, decltype(footprint)> ex(tree, heat, p, footprint, opt, starts, normals);
+    const auto rec = tec::examples::run(ex, steps);
+    std::printf("done: %.1f us per tick; epsilon %.4f -> %.4f, untouched fraction %.4f -> %.4f\n",
+                1e6 * rec.seconds / steps, rec.epsilon.front(), rec.epsilon.back(), rec.untouched.front(),
+                rec.untouched.back());
+    for (const int t : {100, 200, 500, 1000, 2000})
+      if (t <= steps)
+        std::printf("  tick %4d: epsilon %.4f, untouched fraction %.4f\n", t, rec.epsilon[std::size_t(t)],
+                    rec.untouched[std::size_t(t)]);
+    for (const auto& f : tec::examples::write_outputs(out, bunny.positions, ex, rec)) std::printf("  wrote %s\n", f.c_str());
+  };
+  if (disk) go(tec::DiskFootprintd(7.5e-3));
+  else go(tec::GaussianFootprintd(7.5e-3, sharpness));
   return 0;
 } catch (const std::exception& e) {
   std::cerr << "explore_bunny: " << e.what() << "\n";

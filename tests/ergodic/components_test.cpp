@@ -17,7 +17,7 @@ using Vec = Eigen::VectorXd;
 TEST_CASE("footprints: Gaussian (Eq. 30), disk, user kernel") {
   tec::GaussianFootprintd g(0.01);
   CHECK(g.weight(0.0) == 1.0);
-  CHECK(g.weight(1e-4) == Approx(std::exp(-4.0)).epsilon(1e-14));  // r = r_a: e^{-sharpness²}
+  CHECK(g.weight(1e-4) == Approx(std::exp(-1.0)).epsilon(1e-14));  // r = r_a: e^{-sharpness²}, default 1
   CHECK(g.support_radius() == 0.01);
   tec::GaussianFootprintd g3(0.01, 3.0);
   CHECK(g3.weight(1e-4) == Approx(std::exp(-9.0)).epsilon(1e-14));

@@ -13,7 +13,10 @@
 /// 5. diffusion: u ← H u + s with H = Φ diag(e^{−λδt}) Φᵀ M (Eq. 19, the authors'
 ///    accumulating semantics, u₀ = p̂);
 /// 6. gradient: weighted cubic fit of u at the nN neighbours, ∇u at x'_a (Eqs. 32-33);
-/// 7. dynamics: Eq. 6 (second order, a_max, v_max) or first order, from x'_a.
+/// 7. dynamics: Eq. 6 (second order, a_max, v_max) or first order, from x'_a, with the
+///    velocity carried into the new tangent plane (`transport_tangent`, <tec/ergodic/agent.hpp>):
+///    without it the velocity keeps its 3-D direction, becomes normal to the surface at convex
+///    tips and the agent stalls there (the bunny's ear; docs/exploration.md, "Trapping").
 ///
 /// **Coefficient-state form** (`DiffusionMode::incremental`, the default). With
 /// u_t = Φ c_t + s_t for t ≥ 1, H u_t = Φ e ⊙ (c_t + β_t), β_t = Φᵀ M s_t, so
@@ -101,6 +104,12 @@ struct ExplorerOptions {
   AgentModel model = AgentModel::second_order;
   AgentLimits<Scalar> limits{};  ///< v_max = 3 mm, a_max = 3 mm, dt = 1 tick, gain 1
   DiffusionMode mode = DiffusionMode::incremental;
+  /// Keep the agent's velocity on the surface: after the re-projection (Eq. 27) the
+  /// velocity is carried from the previous tangent plane to the new one by the minimal
+  /// rotation n_prev → n (discrete parallel transport; |v| kept). `false` keeps the raw 3-D
+  /// velocity (the behaviour before the trapping fix, see docs/exploration.md: at a convex
+  /// tip the velocity turns into the normal and the agent stalls; kept for comparison only).
+  bool transport_velocity = true;
 
   void validate() const {
     if (n_fit < 3 || n_fit > static_cast<Index>(max_gradient_neighbours))
@@ -195,6 +204,7 @@ class Explorer {
     outputs_.resize(static_cast<std::size_t>(na));
     frames_.resize(static_cast<std::size_t>(na));
     hints_.resize(static_cast<std::size_t>(na));
+    prev_normal_.resize(static_cast<std::size_t>(na), Vector3<Scalar>::Zero());
     fit_nb_.resize(static_cast<std::size_t>(na));
     const Vector3<Scalar> centroid = tree.positions().rowwise().mean();
     for (Index a = 0; a < na; ++a) {
@@ -303,6 +313,7 @@ class Explorer {
       tree_->knn(ag.position, opt_.n_fit, fit_nb_[k]);
       lap(times ? times->neighbours : dummy_);
       frames_[k] = tangent_frame(X, fit_nb_[k].indices, ag.position, hints_[k]);
+      prev_normal_[k] = hints_[k];
       hints_[k] = frames_[k].normal;
       lap(times ? times->fit : dummy_);
       tree_->hybrid(frames_[k].origin, footprint_.support_radius(), opt_.max_coverage, opt_.n_fit, cover_nb_);
@@ -369,6 +380,7 @@ class Explorer {
       update_world(a);
       auto& ag = agents_[k];
       ag.position = frames_[k].origin;  // re-projected onto the surface
+      if (opt_.transport_velocity) ag.velocity = transport_tangent<Scalar>(ag.velocity, prev_normal_[k], frames_[k].normal);
       if (opt_.model == AgentModel::second_order) {
         SecondOrderAgent<Scalar> m;
         m.position = ag.position;
@@ -448,7 +460,7 @@ class Explorer {
   std::vector<SecondOrderAgent<Scalar>> agents_;
   std::vector<AgentOutput<Scalar>> outputs_;
   std::vector<TangentFrame<Scalar>> frames_;
-  std::vector<Vector3<Scalar>> hints_;
+  std::vector<Vector3<Scalar>> hints_, prev_normal_;
   std::vector<Neighbors<Scalar>> fit_nb_;
   Neighbors<Scalar> cover_nb_;
   Isometry pose_;

@@ -6,8 +6,11 @@
 ///
 /// - `GaussianFootprint` (Eq. 30, the paper's and the library's default):
 ///   φ(r) = exp(−ε² r²), ε = `sharpness` / r_a. The paper gives no ε; the default sharpness
-///   2 makes φ(r_a) = e⁻⁴ ≈ 0.018, so the kernel is negligible where the coverage query
-///   (radius r_a) stops.
+///   1 is the authors' convention (their RBF shape parameter is "the inverse of the radius"):
+///   φ(r_a) = e⁻¹, standard deviation r_a/√2 (5.3 mm for r_a = 7.5 mm). A much sharper
+///   kernel traps the agent: with sharpness 2 (σ = 2.65 mm, less than the bunny's point
+///   spacing of 4 mm) the agent circles inside a ring of uncovered target whose diffused
+///   heat peaks at the ring's centre, where the agent is (docs/exploration.md, "Trapping").
 /// - `DiskFootprint`: φ = 1 for r ≤ r_a, 0 outside (a flat tool).
 /// - `FunctionFootprint`: any callable `Scalar(Scalar r2)` plus a support radius.
 ///
@@ -44,7 +47,7 @@ template <RealScalar Scalar>
 class GaussianFootprint {
  public:
   /// Throws InvalidArgument unless radius and sharpness are positive and finite.
-  explicit GaussianFootprint(Scalar radius, Scalar sharpness = Scalar(2)) : radius_(radius) {
+  explicit GaussianFootprint(Scalar radius, Scalar sharpness = Scalar(1)) : radius_(radius) {
     detail::check_radius(radius, "GaussianFootprint");
     detail::check_radius(sharpness, "GaussianFootprint (sharpness)");
     eps2_ = (sharpness / radius) * (sharpness / radius);

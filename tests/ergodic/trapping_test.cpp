@@ -1,0 +1,89 @@
+// Regression tests for the trapping of the agent (docs/exploration.md, "Trapping"):
+// - the velocity is carried from tangent plane to tangent plane (before the fix it kept its
+//   3-D direction, turned into the surface normal at convex tips, and the agent stalled
+//   there with |v| ≈ v_max along the normal);
+// - on the bunny with the X target the agent leaves the ear tip: the untouched fraction
+//   keeps falling (before the fix it froze at 0.81 from tick 250 on, seed 1).
+#include <tec/cloud/cloud.hpp>
+#include <tec/ergodic/ergodic.hpp>
+#include <tec/spectral/spectral.hpp>
+
+#include "ergodic/ergodic_fixture.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+using tec::Index;
+
+TEST_CASE("transport_tangent: minimal rotation between tangent planes, speed kept") {
+  const double th = 0.3;
+  const Eigen::Vector3d nz = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d n2(0.0, -std::sin(th), std::cos(th));  // z rotated by th about x
+  // a tangent vector along y turns with the plane; one along x (the rotation axis) stays
+  const Eigen::Vector3d vy = tec::transport_tangent<double>(Eigen::Vector3d(0, 2, 0), nz, n2);
+  CHECK((vy - 2.0 * Eigen::Vector3d(0, std::cos(th), std::sin(th))).norm() < 1e-14);
+  const Eigen::Vector3d vx = tec::transport_tangent<double>(Eigen::Vector3d(1.5, 0, 0), nz, n2);
+  CHECK((vx - Eigen::Vector3d(1.5, 0, 0)).norm() < 1e-14);
+  // the result is tangent to the new plane and keeps |v| even for a non-tangent input
+  const Eigen::Vector3d w = tec::transport_tangent<double>(Eigen::Vector3d(0.3, 0.4, 0.5), nz, n2);
+  CHECK(std::abs(w.dot(n2)) < 1e-14);
+  CHECK(w.norm() == Approx(Eigen::Vector3d(0.3, 0.4, 0.5).norm()).epsilon(1e-14));
+  // no previous plane (zero normal): projection and rescaling; a normal velocity becomes 0
+  const Eigen::Vector3d p = tec::transport_tangent<double>(Eigen::Vector3d(3, 0, 4), Eigen::Vector3d::Zero(), nz);
+  CHECK((p - Eigen::Vector3d(5, 0, 0)).norm() < 1e-14);
+  CHECK(tec::transport_tangent<double>(Eigen::Vector3d(0, 0, 1), Eigen::Vector3d::Zero(), nz).norm() == 0.0);
+}
+
+TEST_CASE("the explorer keeps the agent's velocity tangent to the surface") {
+  const auto& sc = tec::test::sphere_scene();
+  tec::SpectralHeatIntegratord heat(sc.basis, tec::diffusion_time_step(10.0, sc.h));
+  std::vector<Eigen::Vector3d> starts{sc.X.col(tec::random_start_points(sc.X.cols(), 1, 3)[0])};
+  for (const bool transport : {true, false}) {
+    tec::ExplorerOptions<double> opt;
+    opt.transport_velocity = transport;
+    tec::Explorerd ex(sc.tree, heat, sc.target, tec::GaussianFootprintd(0.0075), opt, starts, &sc.normals);
+    double worst = 0, speed = 0;
+    for (int t = 0; t < 200; ++t) {
+      ex.step();
+      const Eigen::Vector3d v = ex.agent_velocity(0);
+      // v was built in the plane of this tick's frame: v = clip(transported v + a), a tangent
+      worst = std::max(worst, std::abs(v.dot(ex.output(0).normal)));
+      speed = std::max(speed, v.norm());
+    }
+    INFO((transport ? "transported" : "raw 3-D") << " velocity: max |v.n| = " << worst << " m/tick, max |v| = " << speed);
+    CHECK(speed == Approx(3e-3).epsilon(1e-9));  // the agent does move at v_max
+    if (transport) CHECK(worst < 1e-12);
+    else CHECK(worst > 1e-5);  // the old behaviour: |v.n| ≈ |v|·(step / sphere radius) and more
+  }
+}
+
+TEST_CASE("bunny + X (nK = 200, alpha = 10): the agent leaves the ear, coverage keeps growing") {
+  const auto bunny = tec::bunny_cloud<double>(TEC_DATA_DIR, 2996);
+  const Eigen::VectorXd p = tec::spherical_target(bunny, tec::x_mask(256, 256, 40.0, 0.25));
+  const tec::KdTree<double> tree(bunny);
+  const auto basis = tec::compute_eigenbasis(tec::point_cloud_laplacian(bunny.positions, {.n_neighbors = 40}), 200);
+  tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(10.0, tec::point_spacing(tree)));
+  const Eigen::Matrix3Xd* normals = bunny.has_normals() ? &bunny.normals : nullptr;
+  const auto starts = tec::random_start_points(bunny.size(), 3, 1);  // seed 1: the start that trapped
+  double mean_eps = 0;
+  for (const Index s : starts) {
+    std::vector<Eigen::Vector3d> x0{bunny.positions.col(s)};
+    tec::Explorerd ex(tree, heat, p, tec::GaussianFootprintd(7.5e-3), tec::ExplorerOptions<double>{}, x0, normals);
+    double u300 = 1, u1000 = 1;
+    for (int t = 1; t <= 1000; ++t) {
+      ex.step();
+      if (t == 300) u300 = ex.untouched();
+    }
+    u1000 = ex.untouched();
+    mean_eps += ex.metric() / double(starts.size());
+    INFO("start " << s << ": untouched fraction " << u300 << " at tick 300, " << u1000 << " at tick 1000; epsilon "
+                  << ex.metric());
+    CHECK(u1000 < u300 - 0.1);  // the agent keeps finding untouched target
+    CHECK(u1000 < 0.5);
+  }
+  INFO("mean epsilon after 1000 ticks: " << mean_eps);
+  CHECK(mean_eps < 0.6);
+}
