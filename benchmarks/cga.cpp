@@ -4,8 +4,7 @@
 //
 // Each row: median over repeats of (time of one loop over N inputs) / N, in ns per operation,
 // for tec and for the baseline (their runs alternate), and their ratio (tec / baseline: < 1
-// is faster). The loop
-// kind is in the row's name:
+// is faster). The loop kind is in the row's name:
 //   [indep]  N independent (transform_i, x_i) pairs: throughput, each transform used once
 //            (Isometry3d matrices are prebuilt outside the timed loop, motors are not
 //            expanded: this is the motor's worst case);
@@ -14,7 +13,8 @@
 //   [chain]  x ← T x repeated N times: latency of a dependent chain.
 // Then the same loops run once more under callgrind (valgrind re-runs this binary with
 // --count): instructions per operation, repeatable on a loaded machine. Columns: ns and
-// instructions for tec and baseline, both ratios. Writes OUTPUT_DIR/cga.csv and cga.png/svg.
+// instructions for tec and baseline, both ratios. Writes OUTPUT_DIR/cga.csv, cga.png/svg (ns)
+// and cga_instructions.png/svg.
 
 #include "bench_util.hpp"
 
@@ -398,7 +398,13 @@ int main(int argc, char** argv) {
   tec::bench::gnuplot(dir, "cga",
                       "set style data histograms\nset style histogram clustered\nset style fill solid 0.8\n"
                       "set ylabel 'ns per operation (median)'\nset logscale y\nset xtics rotate by -40 scale 0 font ',8'\n"
-                      "set key top left\nset bmargin 14\nset title 'tec/cga vs Eigen baselines'\n"
+                      "set key top left\nset bmargin 14\nset rmargin 16\nset title 'tec/cga vs Eigen baselines'\n"
                       "plot 'cga.csv' using 2:xtic(1) title 'tec', '' using 4 title 'Eigen baseline'");
+  if (callgrind)
+    tec::bench::gnuplot(dir, "cga_instructions",
+                        "set style data histograms\nset style histogram clustered\nset style fill solid 0.8\n"
+                        "set ylabel 'instructions per operation (callgrind)'\nset logscale y\nset xtics rotate by -40 scale 0 font ',8'\n"
+                        "set key top left\nset bmargin 14\nset rmargin 16\nset title 'tec/cga vs Eigen baselines: instructions'\n"
+                        "plot 'cga.csv' using 6:xtic(1) title 'tec', '' using 7 title 'Eigen baseline'");
   return 0;
 }
