@@ -142,6 +142,10 @@ struct LaplacianWorkspace {
     std::int32_t face;
   };
   std::vector<Candidate> candidates;
+  detail::HoleScratch holes;
+  std::vector<std::int32_t> hole_faces;
+  Index filled_triangles = 0;   ///< of the last build (accurate mode): triangles added in sampling voids
+  Index dropped_triangles = 0;  ///< of the last build (accurate mode): overlapping "fin" triangles removed
   detail::TuftedWorkspace<Scalar> tufted;
   detail::TuftedStats stats;  ///< of the last build: unique edges, flips, mollification ε
 };
@@ -180,6 +184,7 @@ template <RealScalar Scalar>
   if (n >= (Index(1) << 31) / (2 * k))
     throw InvalidArgument("point_cloud_laplacian: " + std::to_string(n) + " points exceed the 32-bit index range");
   const bool compat = options.mode == LaplacianMode::compat;
+  constexpr std::int32_t kMaxVoidLoop = 8;  // accurate mode: boundary loops up to 8 edges are sampling voids
   const Index threads = detail::resolve_threads(options.threads);
   const auto kk = static_cast<std::int32_t>(k);
 
@@ -282,6 +287,12 @@ template <RealScalar Scalar>
       ++ws.edge_use[e1];
       ++ws.edge_use[e2];
     }
+    // sampling voids: small boundary loops of a closed-up surface get triangulated
+    ws.hole_faces.clear();
+    ws.filled_triangles = static_cast<Index>(detail::fill_small_holes(
+        points, ws.soup, ws.soup_agreement, ws.tufted.edge_of, ws.edge_use, ws.tufted.bucket, ws.tufted.records,
+        kMaxVoidLoop, ws.holes, ws.hole_faces));
+    ws.dropped_triangles = static_cast<Index>(ws.holes.dropped);
     std::size_t out = 0;
     for (std::size_t f = 0; f < nf; ++f)
       if (ws.soup_agreement[f]) {
@@ -289,6 +300,10 @@ template <RealScalar Scalar>
         ++out;
       }
     ws.soup.resize(3 * out);
+    ws.soup.insert(ws.soup.end(), ws.hole_faces.begin(), ws.hole_faces.end());
+  } else {
+    ws.filled_triangles = 0;
+    ws.dropped_triangles = 0;
   }
   if (ws.soup.empty())
     throw Error("point_cloud_laplacian: no triangle could be built from " + std::to_string(n) +

@@ -12,7 +12,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
+#include <vector>
 
 namespace tec::detail {
 
@@ -214,6 +216,230 @@ std::int32_t local_fan(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, Index 
     pos = accepted;
   }
   return count;
+}
+
+/// Scratch of `fill_small_holes`.
+struct HoleScratch {
+  struct Half {
+    std::uint64_t key;  // (v << 32) | w: boundary edge v-w seen from v
+    std::int32_t face;  // its one kept soup triangle
+    std::uint8_t used;
+  };
+  struct Edge {
+    double length2;
+    std::uint64_t key;  // (min << 32) | max
+  };
+  struct Node {
+    std::int32_t v, parent, depth;
+  };
+  std::vector<Half> half;        // sorted by key
+  std::vector<Edge> edges;       // processing order: shortest first
+  std::vector<Node> nodes;       // breadth-first search tree
+  std::vector<std::int32_t> loop;
+  std::vector<std::int32_t> holes;   // found loops: length, then the vertices
+  std::vector<std::int32_t> parent;  // union-find over points (component sizes)
+  std::vector<std::int32_t> size;
+  std::size_t dropped = 0;  // of the last call: fin triangles removed
+};
+
+inline std::int32_t find_root(std::vector<std::int32_t>& parent, std::int32_t v) {
+  while (parent[v] != v) {
+    parent[v] = parent[parent[v]];
+    v = parent[v];
+  }
+  return v;
+}
+
+/// Accurate mode, soup repair: finds the short cycles (at most `max_len` edges) of boundary
+/// edges (edges used by exactly one kept triangle; `keep`, `edge_of`, `edge_use` from the
+/// selection) in the soup `faces`, and appends a triangulation of each to `out` (3 indices
+/// per triangle). First, kept triangles whose three edges are all boundary edges (in a
+/// component of more than 3 points) are dropped (keep[f] = 0): such a "fin" lies over other
+/// triangles (it spans a vertex that the surface already triangulates around). Such cycles are sampling voids, not surface holes: points whose common
+/// triangles no fan finds because they are not among each other's k nearest neighbours (a
+/// large empty circle in a random sample), or two fans' overlapping triangles around one.
+/// Left open, each is a tiny Neumann hole that the tufted cover closes with a fold, which
+/// lowers the spectrum (random sphere, 3000 points: one 3-edge void costs 0.7% on the 16th
+/// eigenvalue). Cycles are searched breadth-first from each unused boundary edge, shortest
+/// edges first (a geometric order), so pinch vertices (more than two boundary edges) are
+/// handled; an edge belongs to at most one cycle. Not filled: cycles in a component of
+/// fewer than 4 × length points (isolated patches) and cycles along which a kept triangle
+/// has all three vertices on the cycle (a patch hanging at a vertex, not a hole). A cycle
+/// is triangulated by clipping, each time, the ear with the shortest new edge; the
+/// intrinsic Delaunay flips then fix the diagonals. O(b log b + n) for b boundary edges.
+template <class Scalar>
+std::size_t fill_small_holes(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const std::vector<std::int32_t>& faces,
+                             std::vector<std::uint8_t>& keep, const std::vector<std::int32_t>& edge_of,
+                             const std::vector<std::uint8_t>& edge_use, const std::vector<std::int32_t>& bucket,
+                             const std::vector<std::uint64_t>& records, std::int32_t max_len, HoleScratch& s,
+                             std::vector<std::int32_t>& out) {
+  // is a-b an edge of a kept triangle? (bucket/records: the soup's unique edges, unique_edges)
+  auto in_use = [&](std::int32_t a, std::int32_t b) {
+    const auto lo = std::min(a, b), hi = std::max(a, b);
+    const auto* first = records.data() + bucket[static_cast<std::size_t>(lo)];
+    const auto* last = records.data() + bucket[static_cast<std::size_t>(lo) + 1];
+    const auto* it = std::lower_bound(first, last, static_cast<std::uint64_t>(hi) << 32);
+    return it != last && static_cast<std::int32_t>(*it >> 32) == hi &&
+           edge_use[static_cast<std::size_t>(edge_of[*it & 0xffffffffu])] > 0;
+  };
+  const std::size_t nf = keep.size();
+  s.half.clear();
+  s.edges.clear();
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (!keep[f]) continue;
+    for (int c = 0; c < 3; ++c)
+      if (edge_use[static_cast<std::size_t>(edge_of[3 * f + c])] == 1) {
+        const auto a = static_cast<std::uint64_t>(faces[3 * f + c]), b = static_cast<std::uint64_t>(faces[3 * f + (c + 1) % 3]);
+        s.half.push_back({a << 32 | b, static_cast<std::int32_t>(f), 0});
+        s.half.push_back({b << 32 | a, static_cast<std::int32_t>(f), 0});
+        s.edges.push_back({static_cast<double>((P.col(static_cast<Index>(a)) - P.col(static_cast<Index>(b))).squaredNorm()),
+                           std::min(a, b) << 32 | std::max(a, b)});
+      }
+  }
+  s.dropped = 0;
+  if (s.half.empty()) return 0;
+  // component sizes (points), to leave isolated small patches alone
+  const auto n = static_cast<std::int32_t>(P.cols());
+  s.parent.resize(static_cast<std::size_t>(n));
+  s.size.assign(static_cast<std::size_t>(n), 1);
+  for (std::int32_t v = 0; v < n; ++v) s.parent[v] = v;
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (!keep[f]) continue;
+    for (int c = 1; c < 3; ++c) {
+      auto x = find_root(s.parent, faces[3 * f]), y = find_root(s.parent, faces[3 * f + c]);
+      if (x == y) continue;
+      if (s.size[x] < s.size[y]) std::swap(x, y);
+      s.parent[y] = x;
+      s.size[x] += s.size[y];
+    }
+  }
+  // a kept triangle whose three edges are all boundary edges, in a larger component, lies
+  // over other triangles (a fin spanning a vertex): dropped, its edges no longer count
+  std::size_t& dropped = s.dropped;
+  for (const auto& h : s.half) {
+    const auto f = static_cast<std::size_t>(h.face);
+    if (!keep[f] || s.size[find_root(s.parent, faces[3 * f])] <= 3) continue;
+    bool fin = true;
+    for (int c = 0; c < 3; ++c) fin = fin && edge_use[static_cast<std::size_t>(edge_of[3 * f + c])] == 1;
+    if (fin) {
+      keep[f] = 0;
+      ++dropped;
+    }
+  }
+  if (dropped) {
+    std::size_t o = 0;
+    for (std::size_t q = 0; q < s.half.size(); ++q)
+      if (keep[static_cast<std::size_t>(s.half[q].face)]) {
+        s.half[o++] = s.half[q];
+      }
+    s.half.resize(o);
+    s.edges.clear();
+    for (std::size_t q = 0; q < s.half.size(); q += 2) {
+      const auto a = s.half[q].key >> 32, b = s.half[q].key & 0xffffffffu;
+      s.edges.push_back({static_cast<double>((P.col(static_cast<Index>(a)) - P.col(static_cast<Index>(b))).squaredNorm()),
+                         std::min(a, b) << 32 | std::max(a, b)});
+    }
+  }
+  std::sort(s.half.begin(), s.half.end(), [](const auto& x, const auto& y) { return x.key < y.key; });
+  std::sort(s.edges.begin(), s.edges.end(), [](const auto& x, const auto& y) {
+    return x.length2 != y.length2 ? x.length2 < y.length2 : x.key < y.key;
+  });
+  auto find = [&](std::uint64_t key) -> HoleScratch::Half* {
+    const auto it = std::lower_bound(s.half.begin(), s.half.end(), key, [](const auto& h, std::uint64_t k) { return h.key < k; });
+    return it != s.half.end() && it->key == key ? &*it : nullptr;
+  };
+  auto first_of = [&](std::int32_t v) {
+    return static_cast<std::size_t>(
+        std::lower_bound(s.half.begin(), s.half.end(), static_cast<std::uint64_t>(v) << 32,
+                         [](const auto& h, std::uint64_t k) { return h.key < k; }) - s.half.begin());
+  };
+  auto mark = [&](std::int32_t a, std::int32_t b) {
+    find(static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint32_t>(b))->used = 1;
+    find(static_cast<std::uint64_t>(b) << 32 | static_cast<std::uint32_t>(a))->used = 1;
+  };
+  s.holes.clear();
+  for (const auto& e : s.edges) {
+    const auto u = static_cast<std::int32_t>(e.key >> 32), v = static_cast<std::int32_t>(e.key & 0xffffffffu);
+    if (find(e.key)->used) continue;
+    // breadth-first from v back to u over unused boundary edges, not using u-v itself
+    s.nodes.assign(1, {v, -1, 0});
+    std::int32_t found = -1;
+    for (std::size_t q = 0; q < s.nodes.size() && found < 0; ++q) {
+      const auto node = s.nodes[q];
+      if (node.depth >= max_len - 1) break;
+      for (std::size_t r = first_of(node.v); r < s.half.size() && static_cast<std::int32_t>(s.half[r].key >> 32) == node.v; ++r) {
+        if (s.half[r].used) continue;
+        const auto w = static_cast<std::int32_t>(s.half[r].key & 0xffffffffu);
+        if (node.v == v && w == u) continue;
+        bool seen = false;
+        for (const auto& x : s.nodes) seen = seen || x.v == w;
+        if (w == u) {
+          if (node.depth + 1 >= 2) {
+            s.nodes.push_back({w, static_cast<std::int32_t>(q), node.depth + 1});
+            found = static_cast<std::int32_t>(s.nodes.size() - 1);
+            break;
+          }
+          continue;
+        }
+        if (!seen) s.nodes.push_back({w, static_cast<std::int32_t>(q), node.depth + 1});
+      }
+    }
+    if (found < 0) continue;
+    s.loop.clear();
+    for (std::int32_t x = found; x >= 0; x = s.nodes[static_cast<std::size_t>(x)].parent) s.loop.push_back(s.nodes[static_cast<std::size_t>(x)].v);
+    // s.loop = u, ..., v; the cycle closes with the edge v-u
+    const std::size_t m = s.loop.size();
+    bool hanging = false;
+    for (std::size_t q = 0; q < m && !hanging; ++q) {
+      const std::int32_t a = s.loop[q], b = s.loop[(q + 1) % m];
+      const auto* h = find(static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint32_t>(b));
+      const auto* t = faces.data() + 3 * static_cast<std::size_t>(h->face);
+      const std::int32_t third = t[0] != a && t[0] != b ? t[0] : (t[1] != a && t[1] != b ? t[1] : t[2]);
+      hanging = std::find(s.loop.begin(), s.loop.end(), third) != s.loop.end();
+    }
+    if (hanging) continue;
+    for (std::size_t q = 0; q < m; ++q) mark(s.loop[q], s.loop[(q + 1) % m]);
+    s.holes.push_back(static_cast<std::int32_t>(m));
+    s.holes.insert(s.holes.end(), s.loop.begin(), s.loop.end());
+  }
+  std::size_t added = 0;
+  for (std::size_t h = 0; h < s.holes.size();) {
+    const auto len = s.holes[h];
+    s.loop.assign(s.holes.begin() + static_cast<std::ptrdiff_t>(h) + 1,
+                  s.holes.begin() + static_cast<std::ptrdiff_t>(h) + 1 + len);
+    h += static_cast<std::size_t>(len) + 1;
+    if (s.size[find_root(s.parent, s.loop[0])] < 4 * len) continue;
+    const std::size_t mark_out = out.size();
+    bool ok = true;
+    while (ok && s.loop.size() > 3) {
+      const std::size_t m = s.loop.size();
+      std::size_t best = m;
+      Scalar best_len = std::numeric_limits<Scalar>::infinity();
+      for (std::size_t q = 0; q < m; ++q) {
+        const auto a = s.loop[(q + m - 1) % m], b = s.loop[(q + 1) % m];
+        const Scalar d = (P.col(a) - P.col(b)).squaredNorm();
+        if (d < best_len && !in_use(a, b)) {  // a new edge only: no edge used three times
+          best_len = d;
+          best = q;
+        }
+      }
+      if (best == m) {
+        ok = false;
+        break;
+      }
+      out.push_back(s.loop[(best + m - 1) % m]);
+      out.push_back(s.loop[best]);
+      out.push_back(s.loop[(best + 1) % m]);
+      s.loop.erase(s.loop.begin() + static_cast<std::ptrdiff_t>(best));
+    }
+    if (!ok) {
+      out.resize(mark_out);
+      continue;
+    }
+    out.insert(out.end(), s.loop.begin(), s.loop.end());
+    added += (out.size() - mark_out) / 3;
+  }
+  return added;
 }
 
 }  // namespace tec::detail
