@@ -252,7 +252,16 @@ class LineImpedanceController {
   /// measured wrench is still transformed, checked against the force ceiling and reported).
   /// A pipeline turns it off while it approaches a surface in free air, where a force loop
   /// would only wind up.
-  void set_force_loop(bool on) noexcept { force_loop_enabled_ = on; }
+  /// Switching it on is bumpless: the PID's integral starts at the feed-forward wrench of the
+  /// moment (on the PID's axes), so the push an approach had does not drop when the caller then
+  /// clears the feed-forward.
+  void set_force_loop(bool on) noexcept {
+    if (on && !force_loop_enabled_) {
+      pid_.reset();
+      pid_.preload(feedforward_);
+    }
+    force_loop_enabled_ = on;
+  }
   [[nodiscard]] bool force_loop() const noexcept { return force_loop_enabled_; }
   /// A constant task wrench W_ff (tool frame [τ; f]) added to Eq. 47's bracket, outside the
   /// PID: e.g. f_z = D_V,z · v to approach a surface at speed v along the tool axis against

@@ -40,6 +40,19 @@ enum class Fault : std::uint8_t {
   joint_velocity       ///< a joint faster than its limit
 };
 
+[[nodiscard]] inline const char* to_string(Fault f) noexcept {
+  switch (f) {
+    case Fault::none: return "none";
+    case Fault::non_finite_state: return "non-finite joint state";
+    case Fault::non_finite_target: return "non-finite target line";
+    case Fault::non_finite_offset: return "non-finite torque offset";
+    case Fault::non_finite_command: return "non-finite command";
+    case Fault::contact_force: return "contact force above the ceiling";
+    case Fault::joint_velocity: return "joint velocity above its limit";
+  }
+  return "?";
+}
+
 enum class WrenchIssue : std::uint8_t { none, invalid, non_finite, stale };
 
 /// What one tick did.

@@ -69,6 +69,11 @@ class WrenchPid {
     previous_error_.setZero();
     has_previous_ = false;
   }
+  /// Start the integral at `integral` (on the selected axes, clamped): bumpless transfer
+  /// from another law that was pushing with that wrench.
+  void preload(const Vector6& integral) noexcept {
+    integral_ = gains_.axes.cwiseProduct(integral).cwiseMax(-gains_.integral_limit).cwiseMin(gains_.integral_limit);
+  }
   [[nodiscard]] const Vector6& integral() const noexcept { return integral_; }
   [[nodiscard]] const Vector6& filtered_derivative() const noexcept { return derivative_; }
   [[nodiscard]] const WrenchPidGains<Scalar>& gains() const noexcept { return gains_; }

@@ -23,10 +23,17 @@
 /// agent) runs every `explore_period_ticks` ticks (default 100 at 1 kHz: 10 Hz). The agent's
 /// limits are Table II's read per exploration step: v_max = `agent_speed` · period, so the
 /// default 0.03 m/s moves the agent ≤ 3 mm per step, one voxel, as in the kinematic study, and
-/// δt = α h² per step keeps the study's diffusion per agent displacement. With `follow_robot`
-/// (default) the agent is re-seeded from the tool point before each step ("the actual agent
-/// position from the robot control node", §V-A2), so the exploration never runs away from a
-/// robot that lags. Between two steps the target line moves from L_k to L_{k+1} by the screw
+/// δt = α h² per step keeps the study's diffusion per agent displacement. The robot tracks the
+/// normal line through the agent's *new* position. With `follow_robot` (default) the agent is
+/// re-seeded at the tool point when the tool is more than `follow_distance` off the line
+/// ("the actual agent position from the robot control node", §V-A2), so the exploration never
+/// runs away from a robot that is stuck or pushed off. `velocity_feedforward` adds D_V ⊙ v_line
+/// (lateral) to the law, so Eq. 46's damping of the absolute tool twist does not make the tool
+/// trail the moving line by D v / K (a tracking error, not part of the method), and
+/// `friction_compensation` μ̂ adds μ̂ · f_z along the motion, so Coulomb friction μ f_z does not
+/// hold the tool (μ − μ̂) f_z / K behind the line (0.4 · 5 N / 750 N/m = 2.7 mm uncompensated;
+/// μ̂ = 0.3 is deliberately below the simulated 0.4: a real μ is never known exactly). Between two
+/// steps the target line moves from L_k to L_{k+1} by the screw
 /// motion X = motor_between_lines(L_k, L_{k+1}) (Eq. 36): L(s) = exp(s log X) L_k, s = 0…1,
 /// which keeps the line law's error small and smooth.
 ///
@@ -133,7 +140,10 @@ struct CleaningOptions {
   Scalar agent_speed{0.03};                ///< m/s
   Scalar agent_acceleration{0.3};          ///< m/s²
   Scalar agent_radius{0.015};              ///< footprint radius r_a (m)
-  bool follow_robot = true;                ///< re-seed the agent from the tool point each step
+  bool follow_robot = true;                ///< re-seed the agent at the tool when it lags ...
+  Scalar follow_distance{0.005};           ///< ... farther than this from the target line (m)
+  bool velocity_feedforward = true;        ///< feed the line's lateral velocity through D_V
+  Scalar friction_compensation{0.3};       ///< μ̂: feed μ̂ · f_z forward along the motion (0 = off)
   Scalar clean_fraction{0.03};             ///< clean when target points ≤ this × the first count
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
   Preprocessing preprocessing = Preprocessing::synchronous;
@@ -182,8 +192,8 @@ struct CleaningReport {
   Outcome outcome = Outcome::running;
   std::string message;                 ///< why it failed, or a summary
   Index initial_target_points = 0, target_points = 0;
-  int measurements = 0, contacts = 0, contact_losses = 0;
-  std::uint64_t ticks = 0, wrench_issue_ticks = 0, exploration_steps = 0;
+  int measurements = 0, contacts = 0, contact_losses = 0, reseeds = 0;
+  std::uint64_t ticks = 0, wrench_issue_ticks = 0, dropped_samples = 0, exploration_steps = 0;
   double acquisition_seconds = 0, laplacian_seconds = 0, eigen_seconds = 0;
   Index model_points = 0;
   std::vector<TickSample<Scalar>> ticks_log;
@@ -192,6 +202,32 @@ struct CleaningReport {
   std::vector<float> explore_tick_us;   ///< law time of every explore-stage tick
   std::vector<std::pair<double, Index>> target_history;  ///< (time, target points) per measurement
 };
+
+/// The joint pose of a picture: a wrist camera (`tool_T_camera`, optical axis +z) straight
+/// above `look_at` at `height`, looking down (world −z), the tool x axis along world +x.
+/// Throws Error when the arm cannot reach it (the message gives the IK residual).
+template <RealScalar Scalar, int Dof>
+[[nodiscard]] Eigen::Matrix<Scalar, Dof, 1> picture_pose(const robot::SerialChain<Scalar, Dof>& chain,
+                                                         const Eigen::Transform<Scalar, 3, Eigen::Isometry>& tool_T_camera,
+                                                         const Vector3<Scalar>& look_at, Scalar height,
+                                                         const Eigen::Matrix<Scalar, Dof, 1>& seed) {
+  Eigen::Transform<Scalar, 3, Eigen::Isometry> tool = Eigen::Transform<Scalar, 3, Eigen::Isometry>::Identity();
+  // Tool z down; the camera is then rotated with the tool, so aim the camera's axis: solve for
+  // the tool rotation that makes camera z = −world z with tool x as close to world x as possible.
+  const Eigen::Matrix<Scalar, 3, 3> r_tc = tool_T_camera.linear();
+  Eigen::Matrix<Scalar, 3, 3> r_wc;  // camera: z down, x along world x
+  r_wc.col(2) = -Vector3<Scalar>::UnitZ();
+  r_wc.col(0) = Vector3<Scalar>::UnitX();
+  r_wc.col(1) = r_wc.col(2).cross(r_wc.col(0));
+  tool.linear() = r_wc * r_tc.transpose();
+  tool.translation() = look_at + Vector3<Scalar>(0, 0, height) - tool.linear() * tool_T_camera.translation();
+  const auto ik = robot::inverse_kinematics(chain, cga::Motor<Scalar>::from_isometry(tool), seed);
+  if (!ik.converged)
+    throw Error("picture_pose: the arm cannot put the camera " + std::to_string(double(height)) + " m above (" +
+                std::to_string(double(look_at.x())) + ", " + std::to_string(double(look_at.y())) + ", " +
+                std::to_string(double(look_at.z())) + ") (IK residual " + std::to_string(double(ik.linear_error)) + " m)");
+  return ik.q;
+}
 
 template <int Dof, hw::WrenchSensor Sensor, hw::PointCloudCamera Camera, ColorRule Rule = rules::PureRed>
   requires std::same_as<typename Sensor::Scalar, typename Camera::Scalar>
@@ -322,15 +358,16 @@ class CleaningTask {
     report_.message = std::move(why);
     enter(Stage::failed, "failed");
   }
+  // A dropped sample leaves the last one in place: its age grows, and the controller's
+  // staleness check (max_wrench_age) switches the force loop off only if the gap is long.
   void read_wrench(double time) noexcept {
     hw::WrenchSample<Scalar> w;
-    wrench_ = control::MeasuredWrench<Scalar>{};
-    if (sensor_->read(w)) {
-      wrench_.wrench = w.wrench;
-      wrench_.frame = w.frame == hw::WrenchFrame::world ? control::WrenchFrame::world : control::WrenchFrame::tool;
-      wrench_.age = Scalar(time - w.stamp);
-      wrench_.valid = w.valid;
-    }
+    if (sensor_->read(w)) last_sample_ = w;
+    else ++report_.dropped_samples;
+    wrench_.wrench = last_sample_.wrench;
+    wrench_.frame = last_sample_.frame == hw::WrenchFrame::world ? control::WrenchFrame::world : control::WrenchFrame::tool;
+    wrench_.age = Scalar(time - last_sample_.stamp);
+    wrench_.valid = last_sample_.valid;
   }
   // ---- joint-space stages ----
   void hold(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) noexcept {
@@ -343,7 +380,7 @@ class CleaningTask {
   }
   void tick_joint_move(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
     const auto st = joint_.step(s.q, s.dq, Scalar(s.period), c.tau, s.tau_offset);
-    if (st.safe_stop) return fail(std::string("joint move: safe stop (fault ") + std::to_string(int(st.fault)) + ")");
+    if (st.safe_stop) return fail(std::string("joint move: safe stop (") + control::to_string(st.fault) + ")");
     if (!joint_.arrived()) {
       settled_since_ = -1;
       return;
@@ -355,12 +392,12 @@ class CleaningTask {
       capture_started_ = false;
       enter(Stage::capture);
     } else {  // hover reached: hand over to the line law
-      start_line_stage(s, Stage::approach);
+      start_line_stage(s, c, Stage::approach);
     }
   }
-  void start_line_stage(const hw::RobotState<Scalar, Dof>& s, Stage st) {
+  void start_line_stage(const hw::RobotState<Scalar, Dof>& s, const hw::TorqueCommand<Scalar, Dof>& c, Stage st) {
     robot::update_kinematics(chain_, data_, s.q);
-    line_.reset(tau_last_);
+    line_.reset(c.tau);
     line_.set_force_loop(false);
     Vector6 ff = Vector6::Zero();
     ff(5) = line_.gains().damping(5) * (st == Stage::retract ? -opt_.retract_speed : opt_.approach_speed);
@@ -405,7 +442,7 @@ class CleaningTask {
       enter(Stage::done, clean ? "clean" : "time_limit");
       return;
     }
-    plan_hover(s);
+    plan_hover(s, c);
   }
   // Runs in the tick (synchronous) or on the worker (background): touches no robot state.
   void process_frame() {
@@ -460,7 +497,7 @@ class CleaningTask {
     explorer_->set_object_pose(object_pose_);
   }
   // Hover above the agent, tool +z into the surface, keeping the tool's x axis as it is.
-  void plan_hover(const hw::RobotState<Scalar, Dof>& s) {
+  void plan_hover(const hw::RobotState<Scalar, Dof>& s, const hw::TorqueCommand<Scalar, Dof>& c) {
     const auto& out = explorer_->output(0);
     Vector3<Scalar> x0 = out.ok ? out.position_world : Vector3<Scalar>(object_pose_ * explorer_->agent_position(0));
     Vector3<Scalar> n = out.ok ? out.normal_world : Vector3<Scalar>::UnitZ();
@@ -490,7 +527,7 @@ class CleaningTask {
                   std::to_string(double(ik.linear_error)) + " m, " + std::to_string(double(ik.angular_error)) + " rad)");
     line_from_ = line_now_ = Line(x0, n);
     xi_ = cga::Twist<Scalar>();
-    joint_.reset(tau_last_);
+    joint_.reset(c.tau);  // this tick's command: the rate limit continues from it
     joint_.start(clamp_to_limits(s.q), ik.q);
     holding_ = false;
     enter(Stage::move_to_hover);
@@ -509,11 +546,11 @@ class CleaningTask {
   Scalar travelled() const noexcept { return (line_.data().world_M_tool.translation() - stage_origin_).norm(); }
   void tick_approach(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
     const auto st = line_step(s, c);
-    if (st.safe_stop) return fail(std::string("approach: safe stop (fault ") + std::to_string(int(st.fault)) + ")");
+    if (st.safe_stop) return fail(std::string("approach: safe stop (") + control::to_string(st.fault) + ")");
     if (st.wrench_issue == control::WrenchIssue::none && force_ >= opt_.contact_threshold) {
       ++report_.contacts;
+      line_.set_force_loop(true);  // bumpless: the PID integral takes over the approach push
       line_.set_feedforward_wrench(Vector6::Zero());
-      line_.set_force_loop(true);
       ramp_from_ = std::max(Scalar(0), force_);
       ramp_start_ = now_;
       ticks_since_step_ = 0;
@@ -533,8 +570,25 @@ class CleaningTask {
     if (ticks_since_step_ >= opt_.explore_period_ticks) exploration_step();
     ++ticks_since_step_;
     line_now_ = interpolated_line();
+    // D_V damps the tool's absolute twist (Eq. 46), which would make the tool lag a moving
+    // line by D v / K; feeding the line's velocity forward through the same damping turns it
+    // into damping of the velocity error (lateral axes only: z belongs to the force loop).
+    if (opt_.velocity_feedforward) {
+      const Vector3<Scalar> v_tool = line_.data().world_M_tool.rotation_matrix().transpose() * line_velocity_;
+      Vector6 ff = Vector6::Zero();
+      ff(3) = line_.gains().damping(3) * v_tool.x();
+      ff(4) = line_.gains().damping(4) * v_tool.y();
+      // Coulomb friction μ̂ f_n against the motion, fed forward along it.
+      const Scalar speed = std::hypot(v_tool.x(), v_tool.y());
+      if (opt_.friction_compensation > Scalar(0) && speed > Scalar(1e-4)) {
+        const Scalar push = opt_.friction_compensation * std::max(Scalar(0), force_);
+        ff(3) += push * v_tool.x() / speed;
+        ff(4) += push * v_tool.y() / speed;
+      }
+      line_.set_feedforward_wrench(ff);
+    }
     const auto st = line_step(s, c);
-    if (st.safe_stop) return fail(std::string("explore: safe stop (fault ") + std::to_string(int(st.fault)) + ")");
+    if (st.safe_stop) return fail(std::string("explore: safe stop (") + control::to_string(st.fault) + ")");
     // Contact lost?
     if (st.wrench_issue == control::WrenchIssue::none && force_ < opt_.contact_lost_threshold) {
       if (below_since_ < 0) below_since_ = now_;
@@ -561,21 +615,38 @@ class CleaningTask {
     const bool out_of_time = now_ - start_time_ >= opt_.time_limit;
     if (remeasure || out_of_time) {
       steps_since_measure_ = 0;
-      start_line_stage(s, Stage::retract);
+      start_line_stage(s, c, Stage::retract);
     }
   }
   void exploration_step() noexcept {
     const auto t0 = std::chrono::steady_clock::now();
     const Vector3<Scalar> tool = line_.data().world_M_tool.translation();
-    if (opt_.follow_robot) explorer_->set_agent_position_world(0, tool);
+    // Re-seed the agent where the robot is when the robot has fallen behind (stuck on
+    // friction, pushed off): the coverage then follows the sponge, not a runaway agent.
+    const Scalar lag = line_.last_line_error().template tail<3>().norm();
+    if (opt_.follow_robot && lag > opt_.follow_distance) {
+      explorer_->set_agent_position_world(0, tool);
+      ++report_.reseeds;
+    }
+    const Vector3<Scalar> before = object_pose_ * explorer_->agent_position(0);
     explorer_->step();
     const float us = std::chrono::duration<float, std::micro>(std::chrono::steady_clock::now() - t0).count();
     const auto& out = explorer_->output(0);
     line_from_ = line_now_;
     if (out.ok) {
-      const Line next = out.normal_line_world;
+      // The step's outputs (x'_a, L_a⊥) are at the position it started from (where the robot
+      // is); the robot must go where the agent went: the normal line through the agent's new
+      // position (it moved ≤ v_max in the tangent plane, so the normal there is the same).
+      const Vector3<Scalar> after = object_pose_ * explorer_->agent_position(0);
+      const Line next(after, out.normal_world);
       xi_ = cga::log(cga::motor_between_lines(line_from_, next));
       if (!xi_.vector6().allFinite()) xi_ = cga::Twist<Scalar>();
+      // The line's lateral velocity over the coming period (for the damping feed-forward).
+      Vector3<Scalar> v = (after - before) / (Scalar(opt_.explore_period_ticks) * Scalar(0.001));
+      v -= v.dot(out.normal_world) * out.normal_world;
+      line_velocity_ = v.allFinite() ? v : Vector3<Scalar>::Zero();
+    } else {
+      line_velocity_.setZero();
     }
     ticks_since_step_ = 0;
     ++steps_since_measure_;
@@ -592,9 +663,9 @@ class CleaningTask {
   }
   void tick_retract(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
     const auto st = line_step(s, c);
-    if (st.safe_stop) return fail(std::string("retract: safe stop (fault ") + std::to_string(int(st.fault)) + ")");
+    if (st.safe_stop) return fail(std::string("retract: safe stop (") + control::to_string(st.fault) + ")");
     if (travelled() >= opt_.retract_distance) {
-      joint_.reset(tau_last_);
+      joint_.reset(c.tau);
       joint_.start(clamp_to_limits(s.q), opt_.picture_q);
       holding_ = false;
       enter(Stage::move_to_picture);
@@ -620,6 +691,7 @@ class CleaningTask {
   std::string process_error_;
   bool capture_started_ = false;
   control::MeasuredWrench<Scalar> wrench_{};
+  hw::WrenchSample<Scalar> last_sample_{};
   Scalar force_{0};
   Stage stage_ = Stage::move_to_picture;
   bool first_tick_ = true, holding_ = false;
@@ -628,6 +700,7 @@ class CleaningTask {
   Vector3<Scalar> stage_origin_ = Vector3<Scalar>::Zero();
   Line line_from_, line_now_;
   cga::Twist<Scalar> xi_{};
+  Vector3<Scalar> line_velocity_ = Vector3<Scalar>::Zero();
   int ticks_since_step_ = 0, steps_since_measure_ = 0;
   Vector tau_last_, zero_;
   CleaningReport<Scalar> report_;

@@ -1,0 +1,288 @@
+// tec-clean: the whole tactile pipeline on the simulated Panda (MuJoCo): the wrist camera sees
+// dirt on a plate (bowl, cup), the surface is acquired and pre-processed (L, M, Φ), the arm
+// presses its sponge on the surface and explores it with the line-tracking impedance law,
+// re-measures the dirt about every 200 exploration steps, and stops when it is clean.
+// Writes CSVs, gnuplot pictures and PLY snapshots of the dirt into the output folder, and
+// prints the goals of the closed-loop issue with the measured values.
+#include <bench_util.hpp>
+
+#include <tec/cloud/ply.hpp>
+#include <tec/pipeline/pipeline.hpp>
+#include <tec/robot/robot.hpp>
+#include <tec/sim/world.hpp>
+#include <tec/hw/run.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+namespace {
+
+const char* usage =
+    "usage: tec-clean [options]\n"
+    "  --object plate|bowl|cup   what to clean (default plate)\n"
+    "  --out DIR                 output folder (default out/clean)\n"
+    "  --force N                 desired contact force along the tool axis (default 5)\n"
+    "  --time-limit S            simulated seconds before it stops (default 240)\n"
+    "  --n-eigen K               eigenfunctions nK (default 100)\n"
+    "  --alpha A                 diffusion time step dt = alpha h^2 (default 10)\n"
+    "  --remeasure-steps N       exploration steps between re-measurements (default 200)\n"
+    "  --agent-speed V           agent speed on the surface, m/s (default 0.03)\n"
+    "  --agent-radius R          footprint radius r_a, m (default 0.015)\n"
+    "  --sensor-noise SIGMA      F/T force noise, N (default 0)\n"
+    "  --force-pid KP,KI,KD      wrench PID gains on f_z (default the paper's 0.5,5,0.5)\n"
+    "  --friction-comp MU        friction feed-forward coefficient (default 0.3; 0 = off)\n"
+    "  --move-object-at T        move the object rigidly by 3 cm / 10 deg at time T (robustness)\n"
+    "  --background              pre-process on a worker thread (as a real robot must)\n"
+    "  --quiet                   no progress line\n";
+
+struct Args {
+  std::string object = "plate", out = "out/clean";
+  double force = 5, time_limit = 240, alpha = 10, agent_speed = 0.03, agent_radius = 0.015, sensor_noise = 0, move_at = -1;
+  int n_eigen = 100, remeasure = 200;
+  double kp = 0.5, ki = 5, kd = 0.5, friction = 0.3;
+  bool quiet = false, background = false;
+};
+
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw tec::InvalidArgument("option " + k + " needs a value");
+      return argv[++i];
+    };
+    if (k == "--help" || k == "-h") {
+      std::cout << usage;
+      std::exit(0);
+    } else if (k == "--object") a.object = value();
+    else if (k == "--out") a.out = value();
+    else if (k == "--force") a.force = std::stod(value());
+    else if (k == "--time-limit") a.time_limit = std::stod(value());
+    else if (k == "--n-eigen") a.n_eigen = std::stoi(value());
+    else if (k == "--alpha") a.alpha = std::stod(value());
+    else if (k == "--remeasure-steps") a.remeasure = std::stoi(value());
+    else if (k == "--agent-speed") a.agent_speed = std::stod(value());
+    else if (k == "--agent-radius") a.agent_radius = std::stod(value());
+    else if (k == "--sensor-noise") a.sensor_noise = std::stod(value());
+    else if (k == "--move-object-at") a.move_at = std::stod(value());
+    else if (k == "--background") a.background = true;
+    else if (k == "--friction-comp") a.friction = std::stod(value());
+    else if (k == "--force-pid") {
+      const std::string v = value();
+      if (std::sscanf(v.c_str(), "%lf,%lf,%lf", &a.kp, &a.ki, &a.kd) != 3) throw tec::InvalidArgument("--force-pid wants KP,KI,KD");
+    }
+    else if (k == "--quiet") a.quiet = true;
+    else throw tec::InvalidArgument("unknown option " + k + " (see --help)");
+  }
+  if (a.object != "plate" && a.object != "bowl" && a.object != "cup") throw tec::InvalidArgument("--object must be plate, bowl or cup");
+  return a;
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(std::min<double>(double(v.size() - 1), q * double(v.size() - 1) + 0.5))];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  const Args args = parse(argc, argv);
+  namespace fs = std::filesystem;
+  const fs::path out(args.out);
+  fs::create_directories(out);
+
+  tec::sim::CleaningWorldOptions wopt;
+  wopt.scene.object = args.object == "plate" ? tec::sim::ObjectKind::plate : args.object == "bowl" ? tec::sim::ObjectKind::bowl : tec::sim::ObjectKind::cup;
+  wopt.sensor.noise.force_sigma = args.sensor_noise;
+  tec::sim::CleaningWorld world(wopt);
+  auto& robot = world.robot();
+  const auto chain = tec::robot::panda<double>(robot.flange_M_tool());
+  const Eigen::Isometry3d object_pose = world.scene().object_pose();
+
+  // Picture pose: tool pointing down, the wrist camera 0.42 m above the object's centre.
+  tec::pipeline::CleaningOptions<double, 7> opt;
+  opt.picture_q = tec::pipeline::picture_pose(chain, world.tool_T_camera(), Eigen::Vector3d(object_pose.translation()), 0.42,
+                                              tec::robot::panda_ready_pose<double>());
+  opt.desired_force = args.force;
+  opt.line_gains.pid.kp = args.kp;
+  opt.line_gains.pid.ki = args.ki;
+  opt.line_gains.pid.kd = args.kd;
+  opt.friction_compensation = args.friction;
+  opt.time_limit = args.time_limit;
+  opt.remeasure_steps = args.remeasure;
+  opt.agent_speed = args.agent_speed;
+  opt.agent_radius = args.agent_radius;
+  opt.model.n_eigen = args.n_eigen;
+  opt.model.alpha = args.alpha;
+  opt.preprocessing = args.background ? tec::pipeline::Preprocessing::background : tec::pipeline::Preprocessing::synchronous;
+  opt.acquisition.workspace = Eigen::AlignedBox3d(object_pose.translation() + Eigen::Vector3d(-0.2, -0.2, -0.01),
+                                                  object_pose.translation() + Eigen::Vector3d(0.2, 0.2, 0.15));
+  tec::pipeline::CleaningTask<7, tec::sim::MujocoWrenchSensor, tec::sim::RayCastCamera<double>> task(chain, world.sensor(), world.camera(), opt);
+
+  // PLY of the dirt before.
+  tec::write_ply(out / "dirt_before.ply", world.dirt().world_cloud(world.scene().data()));
+
+  // Ground-truth log (every physics step, decimated), torque-rate and limit checks.
+  tec::bench::Csv truth_csv(out / "truth.csv", {"time", "stage", "dirt_remaining", "true_normal_force", "true_angle_deg", "measured_force"});
+  std::vector<double> true_angle_explore, true_force_explore;
+  double max_true_force = 0, last_print = -1, max_rate = 0, contact_since = -1;
+  std::uint64_t nan_commands = 0, limit_hits = 0, ticks = 0;
+  Eigen::Matrix<double, 7, 1> tau_prev = Eigen::Matrix<double, 7, 1>::Zero();
+  bool have_prev = false, moved = false;
+  int snapshot = 0;
+  int last_measurements = 0;
+  world.set_observer([&] {
+    const auto& t = world.truth();
+    const tec::pipeline::Stage st = task.stage();
+    max_true_force = std::max(max_true_force, t.normal_force);
+    double angle = std::nan("");
+    if (t.contact) {
+      const Eigen::Vector3d z = robot.world_T_tool().linear().col(2);
+      angle = std::acos(std::clamp(-z.dot(t.normal), -1.0, 1.0)) * 180.0 / M_PI;
+    }
+    const bool exploring = st == tec::pipeline::Stage::explore;
+    if (exploring && contact_since < 0) contact_since = t.time;
+    if (!exploring) contact_since = -1;
+    if (exploring && t.time - contact_since >= 0.5) {
+      true_force_explore.push_back(t.normal_force);
+      if (t.contact) true_angle_explore.push_back(angle);
+    }
+    if (robot.steps() % 10 == 0)
+      truth_csv.row(t.time, int(st), world.dirt().remaining_fraction(), t.normal_force, angle, task.report().ticks_log.empty() ? 0.0 : task.report().ticks_log.back().force);
+    if (args.move_at > 0 && !moved && t.time >= args.move_at) {
+      moved = true;
+      Eigen::Isometry3d p = object_pose;
+      p.translate(Eigen::Vector3d(0.03, -0.01, 0));
+      p.rotate(Eigen::AngleAxisd(10 * M_PI / 180, Eigen::Vector3d::UnitZ()));
+      world.scene().set_object_pose(p);
+      // A tracker would report this; the pipeline reuses L, M, Φ and only moves the frame.
+      task.set_object_pose(p * object_pose.inverse());
+    }
+    if (!args.quiet && t.time - last_print >= 1.0) {
+      last_print = t.time;
+      std::fprintf(stderr, "\r  t %6.1f s  %-16s dirt left %5.1f %%  force %5.2f N  measurements %d   ", t.time, tec::pipeline::to_string(st),
+                   100 * world.dirt().remaining_fraction(), t.normal_force, task.report().measurements);
+    }
+    if (task.report().measurements != last_measurements) {
+      last_measurements = task.report().measurements;
+      tec::write_ply(out / ("dirt_during_" + std::to_string(snapshot++) + ".ply"), world.dirt().world_cloud(world.scene().data()));
+    }
+  });
+  auto law = [&](const tec::hw::RobotState<double, 7>& s, tec::hw::TorqueCommand<double, 7>& c) {
+    task(s, c);
+    ++ticks;
+    if (!c.tau.allFinite()) ++nan_commands;
+    if (have_prev) max_rate = std::max(max_rate, (c.tau - tau_prev).cwiseAbs().maxCoeff() / 0.001);
+    tau_prev = c.tau;
+    have_prev = true;
+    for (int i = 0; i < 7; ++i)
+      if (s.q(i) <= chain.limits().q_min(i) || s.q(i) >= chain.limits().q_max(i)) ++limit_hits;
+  };
+  const auto wall0 = std::chrono::steady_clock::now();
+  tec::hw::RunOptions ro;
+  ro.max_ticks = static_cast<std::uint64_t>((args.time_limit + 60) * 1000);
+  const auto result = tec::hw::run(robot, law, ro);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (!args.quiet) std::fprintf(stderr, "\n");
+  tec::write_ply(out / "dirt_after.ply", world.dirt().world_cloud(world.scene().data()));
+
+  const auto& rep = task.report();
+  // CSVs from the pipeline's own log.
+  {
+    tec::bench::Csv c(out / "control.csv", {"time", "stage", "force", "desired_force", "angle_error_deg", "line_distance_mm", "compute_us"});
+    for (const auto& t : rep.ticks_log)
+      c.row(t.time, int(t.stage), t.force, t.desired_force, t.angle_error * 180 / M_PI, t.line_distance * 1000, t.compute_us);
+    tec::bench::Csv e(out / "exploration.csv", {"time", "agent_x", "agent_y", "agent_z", "tool_x", "tool_y", "tool_z", "epsilon", "step_us"});
+    for (const auto& s : rep.steps_log)
+      e.row(s.time, s.agent.x(), s.agent.y(), s.agent.z(), s.tool.x(), s.tool.y(), s.tool.z(), s.metric, s.step_us);
+    tec::bench::Csv m(out / "measurements.csv", {"time", "target_points"});
+    for (const auto& [t, n] : rep.target_history) m.row(t, n);
+    tec::bench::Csv ev(out / "events.csv", {"time", "stage", "event"});
+    for (const auto& x : rep.events) ev.row(x.time, tec::pipeline::to_string(x.stage), x.what);
+  }
+  if (task.model()) {
+    tec::PointCloudd model = task.model()->cloud();
+    tec::paint_target(model, task.target());
+    tec::write_ply(out / "model_final_target.ply", model);
+  }
+  // Goals.
+  std::vector<double> ferr, fabs_explore, angle_cmd, dist, tick_us, step_tick_us;
+  double settle_from = -1;
+  for (std::size_t i = 0; i < rep.ticks_log.size(); ++i) {
+    const auto& t = rep.ticks_log[i];
+    if (t.stage != tec::pipeline::Stage::explore) {
+      settle_from = -1;
+      continue;
+    }
+    if (settle_from < 0) settle_from = t.time;
+    if (t.time - settle_from < 0.5) continue;
+    ferr.push_back(t.force - t.desired_force);
+    fabs_explore.push_back(t.force);
+    angle_cmd.push_back(t.angle_error * 180 / M_PI);
+    dist.push_back(t.line_distance * 1000);
+  }
+  double rms = 0;
+  for (double e : ferr) rms += e * e;
+  rms = ferr.empty() ? std::nan("") : std::sqrt(rms / double(ferr.size()));
+  double true_rms = 0;
+  for (double f : true_force_explore) true_rms += (f - args.force) * (f - args.force);
+  true_rms = true_force_explore.empty() ? std::nan("") : std::sqrt(true_rms / double(true_force_explore.size()));
+  for (float u : rep.explore_tick_us) tick_us.push_back(u);
+  for (const auto& s : rep.steps_log) step_tick_us.push_back(s.step_us);
+  // Time at which 95 % of the dirt was gone.
+  std::vector<double> times = world.dirt().removal_times();
+  std::sort(times.begin(), times.end());
+  const std::size_t n95 = static_cast<std::size_t>(std::ceil(0.95 * double(times.size())));
+  const double t95 = n95 > 0 && n95 <= times.size() && std::isfinite(times[n95 - 1]) && times[n95 - 1] >= 0 ? times[n95 - 1] : std::nan("");
+  const double removed = 100.0 * (1.0 - world.dirt().remaining_fraction());
+
+  tec::bench::gnuplot(out, "force",
+                      "set xlabel 'time (s)'\nset ylabel 'force along the tool axis (N)'\nset key top left\n"
+                      "plot 'control.csv' u 1:($2==4?$3:1/0) w l lw 1 t 'measured (F/T sensor, explore stage)', '' u 1:4 w l lw 2 t 'desired',"
+                      " 'truth.csv' u 1:($2==4?$4:1/0) w l lw 1 lc rgb '#888888' t 'true pad-object normal force'\n");
+  tec::bench::gnuplot(out, "dirt",
+                      "set xlabel 'time (s)'\nset ylabel 'dirt left (%)'\nset y2label 'target points seen'\nset ytics nomirror\nset y2tics\n"
+                      "plot 'truth.csv' u 1:(100*$3) w l lw 2 t 'dirt left (ground truth)', 'measurements.csv' u 1:2 axes x1y2 w lp pt 7 t 're-measured target points'\n");
+  tec::bench::gnuplot(out, "tracking",
+                      "set multiplot layout 2,1\nset xlabel 'time (s)'\nset ylabel 'angle (deg)'\n"
+                      "plot 'truth.csv' u 1:($2==4?$5:1/0) w l t 'tool axis vs true surface normal', 'control.csv' u 1:($2==4?$5:1/0) w l t 'tool axis vs target line'\n"
+                      "set ylabel 'distance (mm)'\nplot 'control.csv' u 1:($2==4?$6:1/0) w l t 'tool point off the target line'\nunset multiplot\n");
+  tec::bench::gnuplot(out, "epsilon",
+                      "set xlabel 'time (s)'\nset ylabel 'epsilon (Eq. 48, against the current target)'\nplot 'exploration.csv' u 1:8 w l lw 2 t 'epsilon'\n");
+  tec::bench::gnuplot(out, "path",
+                      "set size ratio -1\nset xlabel 'x (m)'\nset ylabel 'y (m)'\n"
+                      "plot 'exploration.csv' u 5:6 w l t 'tool path', 'exploration.csv' u 2:3 w p pt 7 ps 0.3 t 'agent'\n");
+
+  std::printf("tec-clean: %s, desired force %.1f N, outcome %s (%s)\n", args.object.c_str(), args.force, tec::pipeline::to_string(rep.outcome),
+              rep.message.c_str());
+  std::printf("  model: %ld points, Laplacian %.1f ms, eigenbasis (nK = %d) %.1f ms, acquisition %.1f ms\n", long(rep.model_points),
+              1e3 * rep.laplacian_seconds, args.n_eigen, 1e3 * rep.eigen_seconds, 1e3 * rep.acquisition_seconds);
+  std::printf("  simulated %.1f s in %.1f s wall (%.1fx real time), %lu ticks, %d measurements, %d contacts, %d contact losses, %lu exploration steps\n",
+              world.scene().data()->time, wall, world.scene().data()->time / wall, (unsigned long)result.ticks, rep.measurements,
+              rep.contacts, rep.contact_losses, (unsigned long)rep.exploration_steps);
+  std::printf("  agent re-seeded at the tool %d times\n", rep.reseeds);
+  std::printf("  goal                                   measured        target\n");
+  std::printf("  force RMS error after 0.5 s (sensor)   %6.3f N        <= %.2f N (10 %%)\n", rms, 0.1 * args.force);
+  std::printf("  force RMS error (true contact force)   %6.3f N\n", true_rms);
+  std::printf("  max true contact force                 %6.2f N        < %.0f N ceiling\n", max_true_force, 30.0);
+  std::printf("  median angle tool axis / true normal   %6.2f deg      <= 3 deg\n", percentile(true_angle_explore, 0.5));
+  std::printf("  median angle tool axis / target line   %6.2f deg\n", percentile(angle_cmd, 0.5));
+  std::printf("  median distance off the line           %6.3f mm       <= 2 mm\n", percentile(dist, 0.5));
+  std::printf("  dirt removed                           %6.1f %%        >= 95 %% (95 %% reached at t = %.1f s)\n", removed, t95);
+  std::printf("  max torque rate                        %6.0f Nm/s     <= 1000 Nm/s\n", max_rate);
+  std::printf("  non-finite commands / joint-limit hits %lu / %lu         0 / 0\n", (unsigned long)nan_commands, (unsigned long)limit_hits);
+  std::printf("  law per tick in explore (median, p99)  %6.1f / %.1f us  <= 1000 us\n", percentile(tick_us, 0.5), percentile(tick_us, 0.99));
+  std::printf("  exploration step (median)              %6.1f us\n", percentile(step_tick_us, 0.5));
+  std::printf("  wrench samples dropped / not usable    %lu / %lu ticks\n", (unsigned long)rep.dropped_samples, (unsigned long)rep.wrench_issue_ticks);
+  std::printf("  outputs in %s\n", out.string().c_str());
+  return rep.outcome == tec::pipeline::Outcome::failed ? 1 : 0;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "tec-clean: %s\n", e.what());
+  return 2;
+}

@@ -1,0 +1,165 @@
+#pragma once
+/// \file
+/// The simulated cleaning world (opt-in: needs `tec::sim`): one object that owns and wires
+/// what the closed loop needs on MuJoCo — the scene (Panda with sponge and F/T sensor, table,
+/// plate/bowl/cup, scene.hpp), the robot and wrench-sensor adapters (mujoco_robot.hpp), the
+/// wrist RGB-D camera (camera.hpp, on site "wrist_camera", the robot itself invisible to it)
+/// and the dirt on the object's cleanable surface (dirt.hpp) that the camera sees and the
+/// pad removes. After every physics step it updates the dirt and records the ground truth
+/// that no real robot has: the pad–object normal force and the force-weighted contact normal,
+/// so a demo or a test can score the controller against the true surface.
+///
+/// The dirt is the procedural object's target (cloud/shapes.hpp: the `Dirt` blob or band of
+/// the object's parameters), sampled at `dirt_spacing` in the object frame.
+///
+/// \code
+/// tec::sim::CleaningWorld world;                                     // plate, defaults
+/// auto chain = tec::robot::panda<double>(world.robot().flange_M_tool());
+/// tec::pipeline::CleaningTask<7, tec::sim::MujocoWrenchSensor, tec::sim::RayCastCamera<double>> task(
+///     chain, world.sensor(), world.camera(), options);
+/// tec::hw::run(world.robot(), task);
+/// std::printf("%.1f %% of the dirt left\n", 100 * world.dirt().remaining_fraction());
+/// \endcode
+
+#include <tec/cloud/shapes.hpp>
+#include <tec/sim/camera.hpp>
+#include <tec/sim/dirt.hpp>
+#include <tec/sim/mujoco_model.hpp>
+#include <tec/sim/mujoco_robot.hpp>
+#include <tec/sim/scene.hpp>
+
+#include <mujoco/mujoco.h>
+
+#include <Eigen/Geometry>
+
+#include <functional>
+#include <memory>
+#include <utility>
+
+namespace tec::sim {
+
+struct CleaningWorldOptions {
+  SceneOptions scene{};
+  /// RealSense-like noise and drop-out, 320 × 240 at a 58° vertical field of view.
+  CameraOptions<double> camera = [] {
+    CameraOptions<double> c = CameraOptions<double>::realsense_like();
+    c.intrinsics = PinholeIntrinsics<double>::from_fovy(320, 240, 58.0);
+    return c;
+  }();
+  WrenchSensorOptions sensor{};
+  double dirt_spacing = 0.002;  ///< m between dirt particles
+  double wipe_radius = 0.012;   ///< m: the pad's cleaning disk (the 15 mm sphere's flattened patch)
+  double wipe_tolerance = 0.003;
+  double min_wipe_force = 1.0;  ///< N: below it the pad removes nothing
+};
+
+/// Ground truth of the last physics step (pad against the object).
+struct ContactTruth {
+  double time = 0;
+  double normal_force = 0;                              ///< N, Σ over pad–object contacts
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();     ///< unit, force-weighted, out of the object
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();      ///< force-weighted contact point (world)
+  bool contact = false;
+};
+
+class CleaningWorld {
+ public:
+  explicit CleaningWorld(const CleaningWorldOptions& options = {})
+      : options_(options), scene_(std::make_unique<Scene>(options.scene)), robot_(std::make_unique<MujocoRobot>(scene_->sim())),
+        sensor_(std::make_unique<MujocoWrenchSensor>(*robot_, options.sensor)) {
+    const mjModel* m = scene_->model();
+    mjData* d = scene_->data();
+    pad_geom_ = scene_->sim().id(mjOBJ_GEOM, names::pad_geom);
+    CameraOptions<double> co = options.camera;
+    co.exclude_subtrees.push_back(scene_->sim().id(mjOBJ_BODY, names::links[0]));  // the robot does not see itself
+    camera_ = std::make_unique<RayCastCamera<double>>(m, d, co);
+    camera_->attach_to_site(scene_->sim().id(mjOBJ_SITE, names::wrist_camera));
+    if (scene_->object_body() >= 0) {
+      PadGeometry<double> pad;
+      pad.geom = pad_geom_;
+      pad.site = scene_->sim().id(mjOBJ_SITE, names::pad_site);
+      pad.radius = options.wipe_radius;
+      pad.tolerance = options.wipe_tolerance;
+      DirtOptions<double> dopt;
+      dopt.min_normal_force = options.min_wipe_force;
+      dirt_ = std::make_unique<DirtModel<double>>(DirtModel<double>::from_cloud(m, scene_->object_body(), object_frame_cloud(), pad, dopt));
+      camera_->set_color_hook(dirt_->color_hook());
+    }
+    robot_->set_after_step([this] { after_step(); });
+  }
+  CleaningWorld(const CleaningWorld&) = delete;
+  CleaningWorld& operator=(const CleaningWorld&) = delete;
+
+  [[nodiscard]] Scene& scene() noexcept { return *scene_; }
+  [[nodiscard]] MujocoRobot& robot() noexcept { return *robot_; }
+  [[nodiscard]] MujocoWrenchSensor& sensor() noexcept { return *sensor_; }
+  [[nodiscard]] RayCastCamera<double>& camera() noexcept { return *camera_; }
+  [[nodiscard]] DirtModel<double>& dirt() noexcept { return *dirt_; }
+  [[nodiscard]] const DirtModel<double>& dirt() const noexcept { return *dirt_; }
+  [[nodiscard]] const ContactTruth& truth() const noexcept { return truth_; }
+  [[nodiscard]] const CleaningWorldOptions& options() const noexcept { return options_; }
+  /// The wrist camera's pose in the tool frame (tool_T_camera), from the model.
+  [[nodiscard]] Eigen::Isometry3d tool_T_camera() const {
+    const int site = scene_->sim().id(mjOBJ_SITE, names::wrist_camera);
+    return robot_->world_T_tool().inverse() * detail::site_pose(scene_->data(), site);
+  }
+  /// Called after every physics step, after the dirt update (e.g. a demo's logger, or a
+  /// test moving the object mid-run). Set-up only.
+  void set_observer(std::function<void()> f) { observer_ = std::move(f); }
+  /// The object's cloud in the object frame, with field "target" (the dirt).
+  [[nodiscard]] PointCloud<double> object_frame_cloud(double spacing = 0) const {
+    const double s = spacing > 0 ? spacing : options_.dirt_spacing;
+    switch (scene_->object()) {
+      case ObjectKind::plate: return plate_cloud(scene_->options().plate, s);
+      case ObjectKind::bowl: return bowl_cloud(scene_->options().bowl, s);
+      case ObjectKind::cup: return cup_cloud(scene_->options().cup, s);
+      case ObjectKind::none: break;
+    }
+    return {};
+  }
+
+ private:
+  void after_step() noexcept {
+    const mjModel* m = scene_->model();
+    const mjData* d = scene_->data();
+    if (dirt_) dirt_->update(m, d);
+    ContactTruth t;
+    t.time = d->time;
+    mjtNum f[6];
+    for (int i = 0; i < d->ncon; ++i) {
+      const mjContact& c = d->contact[i];
+      if (c.efc_address < 0) continue;
+      const bool pad1 = c.geom1 == pad_geom_, pad2 = c.geom2 == pad_geom_;
+      if (pad1 == pad2) continue;
+      const int other = pad1 ? c.geom2 : c.geom1;
+      if (!dirt_ || !dirt_->is_object_geom(other)) continue;
+      mj_contactForce(m, d, i, f);
+      if (f[0] <= 0) continue;
+      // frame[0..2] points from geom1 to geom2: out of the object when the pad is geom2.
+      Eigen::Vector3d n(c.frame[0], c.frame[1], c.frame[2]);
+      if (pad1) n = -n;
+      t.normal += f[0] * n;
+      t.point += f[0] * Eigen::Vector3d(c.pos[0], c.pos[1], c.pos[2]);
+      t.normal_force += f[0];
+    }
+    if (t.normal_force > 0) {
+      t.contact = true;
+      t.point /= t.normal_force;
+      t.normal.normalize();
+    }
+    truth_ = t;
+    if (observer_) observer_();
+  }
+
+  CleaningWorldOptions options_;
+  std::unique_ptr<Scene> scene_;
+  std::unique_ptr<MujocoRobot> robot_;
+  std::unique_ptr<MujocoWrenchSensor> sensor_;
+  std::unique_ptr<RayCastCamera<double>> camera_;
+  std::unique_ptr<DirtModel<double>> dirt_;
+  std::function<void()> observer_;
+  ContactTruth truth_{};
+  int pad_geom_ = -1;
+};
+
+}  // namespace tec::sim

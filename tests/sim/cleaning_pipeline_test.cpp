@@ -1,0 +1,254 @@
+// The whole pipeline on the MuJoCo Panda (short scenes): camera → target → L, M, Φ →
+// contact → exploration with the line law → re-measurement, and the robustness cases of the
+// closed-loop issue. Each case ends with the robot safe and the report saying what happened.
+#include <tec/hw/run.hpp>
+#include <tec/pipeline/pipeline.hpp>
+#include <tec/robot/robot.hpp>
+#include <tec/sim/world.hpp>
+
+#include <support/allocation_counter.hpp>
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <functional>
+
+using namespace tec;
+using Task = pipeline::CleaningTask<7, sim::MujocoWrenchSensor, sim::RayCastCamera<double>>;
+
+namespace {
+
+// A small, quick scene: a 2 cm dirt blob on the plate, a coarse model (5 mm voxels, nK = 40).
+sim::CleaningWorldOptions small_plate() {
+  sim::CleaningWorldOptions w;
+  w.scene.object = sim::ObjectKind::plate;
+  w.scene.plate.dirt = Dirt<double>::blob(Eigen::Vector3d(0.02, 0.01, 0.004), 0.02);
+  w.camera.intrinsics = sim::PinholeIntrinsics<double>::from_fovy(200, 150, 58.0);
+  return w;
+}
+
+pipeline::CleaningOptions<double, 7> quick_options(sim::CleaningWorld& world, const robot::SerialChain<double, 7>& chain) {
+  pipeline::CleaningOptions<double, 7> o;
+  const Eigen::Vector3d at = world.scene().object_pose().translation();
+  o.picture_q = pipeline::picture_pose(chain, world.tool_T_camera(), at, 0.40, robot::panda_ready_pose<double>());
+  o.acquisition.workspace = Eigen::AlignedBox3d(at + Eigen::Vector3d(-0.2, -0.2, -0.01), at + Eigen::Vector3d(0.2, 0.2, 0.15));
+  o.acquisition.voxel = 0.005;
+  o.acquisition.min_points = 100;
+  o.model.n_eigen = 40;
+  o.remeasure_steps = 80;
+  o.time_limit = 40;
+  return o;
+}
+
+struct Run {
+  double max_rate = 0, max_true_force = 0;
+  std::uint64_t non_finite = 0, limit_hits = 0;
+  hw::RunResult result;
+};
+
+// Runs the task (with `each_tick` called after every tick) until it finishes or `max_seconds`.
+Run run(sim::CleaningWorld& world, Task& task, const robot::SerialChain<double, 7>& chain, double max_seconds,
+        const std::function<void(const hw::RobotState<double, 7>&)>& each_tick = {}) {
+  Run r;
+  Eigen::Matrix<double, 7, 1> prev = Eigen::Matrix<double, 7, 1>::Zero();
+  bool have = false;
+  auto law = [&](const hw::RobotState<double, 7>& s, hw::TorqueCommand<double, 7>& c) {
+    task(s, c);
+    if (!c.tau.allFinite()) ++r.non_finite;
+    if (have) r.max_rate = std::max(r.max_rate, (c.tau - prev).cwiseAbs().maxCoeff() / 0.001);
+    prev = c.tau;
+    have = true;
+    for (int i = 0; i < 7; ++i)
+      if (s.q(i) <= chain.limits().q_min(i) || s.q(i) >= chain.limits().q_max(i)) ++r.limit_hits;
+    r.max_true_force = std::max(r.max_true_force, world.truth().normal_force);
+    if (each_tick) each_tick(s);
+  };
+  hw::RunOptions ro;
+  ro.max_ticks = static_cast<std::uint64_t>(max_seconds * 1000);
+  r.result = hw::run(world.robot(), law, ro);
+  return r;
+}
+
+void check_safe(const Run& r) {
+  CHECK(r.non_finite == 0);
+  CHECK(r.limit_hits == 0);
+  CHECK(r.max_rate <= 1000.0 + 1e-6);
+  CHECK(r.max_true_force < 30.0);
+}
+
+double force_rms_after(const Task& task, double settle, double desired) {
+  double sum = 0;
+  int n = 0;
+  double since = -1;
+  for (const auto& t : task.report().ticks_log) {
+    if (t.stage != pipeline::Stage::explore) {
+      since = -1;
+      continue;
+    }
+    if (since < 0) since = t.time;
+    if (t.time - since < settle) continue;
+    sum += (t.force - desired) * (t.force - desired);
+    ++n;
+  }
+  return n ? std::sqrt(sum / n) : std::nan("");
+}
+
+}  // namespace
+
+TEST_CASE("The simulated Panda cleans a small dirt patch off the plate and says it is clean") {
+  sim::CleaningWorld world(small_plate());
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  Task task(chain, world.sensor(), world.camera(), opt);
+  const Run r = run(world, task, chain, 60);
+  const auto& rep = task.report();
+  INFO("outcome " << pipeline::to_string(rep.outcome) << ": " << rep.message << "; dirt left " << world.dirt().remaining_fraction()
+                  << ", measurements " << rep.measurements << ", steps " << rep.exploration_steps);
+  CHECK(rep.outcome == pipeline::Outcome::clean);
+  CHECK(r.result.reason == hw::StopReason::law_finished);
+  CHECK(world.dirt().remaining_fraction() < 0.1);
+  CHECK(rep.measurements >= 2);  // the first picture and at least one re-measurement
+  CHECK(force_rms_after(task, 0.5, opt.desired_force) < 0.2 * opt.desired_force);
+  check_safe(r);
+}
+
+TEST_CASE("Explore ticks do not allocate (exploration step, line law, logging, MuJoCo step, dirt update)") {
+  sim::CleaningWorld world(small_plate());
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  opt.remeasure_steps = 0;
+  Task task(chain, world.sensor(), world.camera(), opt);
+  long explore_ticks = 0, allocating = 0, before = -1;
+  run(world, task, chain, 16, [&](const hw::RobotState<double, 7>&) {
+    const long now = tec::test::allocation_count();
+    if (task.stage() == pipeline::Stage::explore && before >= 0 && task.report().exploration_steps > 2) {
+      ++explore_ticks;
+      if (now != before) ++allocating;
+    }
+    before = now;
+  });
+  INFO("explore ticks observed " << explore_ticks);
+  REQUIRE(explore_ticks > 2000);
+  CHECK(allocating == 0);
+}
+
+TEST_CASE("Force-sensor noise, bias and dropped samples: the force loop keeps the contact and the run reports the drops") {
+  auto w = small_plate();
+  w.sensor.noise.force_sigma = 0.3;
+  w.sensor.noise.bias(5) = 0.4;  // the sensor reads 0.4 N too much along z
+  w.sensor.noise.drop_probability = 0.05;
+  sim::CleaningWorld world(w);
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  opt.remeasure_steps = 0;
+  Task task(chain, world.sensor(), world.camera(), opt);
+  std::vector<double> true_force;
+  const Run r = run(world, task, chain, 18, [&](const hw::RobotState<double, 7>&) {
+    if (task.stage() == pipeline::Stage::explore) true_force.push_back(world.truth().normal_force);
+  });
+  const auto& rep = task.report();
+  INFO(rep.message);
+  REQUIRE(true_force.size() > 3000);
+  double mean = 0;
+  for (std::size_t i = 1000; i < true_force.size(); ++i) mean += true_force[i];
+  mean /= double(true_force.size() - 1000);
+  CHECK(rep.dropped_samples > 300);                 // ~5 % of the ticks
+  CHECK(rep.contact_losses == 0);
+  CHECK(mean == Approx(opt.desired_force - 0.4).margin(0.4));  // the bias is what the loop cannot see
+  CHECK(rep.outcome != pipeline::Outcome::failed);
+  check_safe(r);
+}
+
+TEST_CASE("Depth noise and missing points in the camera cloud: acquisition still finds the dirt and the loop makes contact") {
+  auto w = small_plate();
+  w.camera.depth_sigma = 0.0015;
+  w.camera.dropout = 0.3;
+  sim::CleaningWorld world(w);
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  opt.remeasure_steps = 0;
+  Task task(chain, world.sensor(), world.camera(), opt);
+  const Run r = run(world, task, chain, 16);
+  const auto& rep = task.report();
+  INFO(rep.message);
+  CHECK(rep.contacts >= 1);
+  CHECK(rep.initial_target_points > 5);
+  CHECK(rep.outcome != pipeline::Outcome::failed);
+  CHECK(world.dirt().remaining_fraction() < 0.95);  // it wiped something
+  check_safe(r);
+}
+
+TEST_CASE("The object moved rigidly mid-run: the basis is reused, the frame follows, cleaning goes on") {
+  sim::CleaningWorld world(small_plate());
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  Task task(chain, world.sensor(), world.camera(), opt);
+  const Eigen::Isometry3d start = world.scene().object_pose();
+  const Eigen::Isometry3d moved = Eigen::Translation3d(0.015, -0.01, 0) * start * Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ());
+  const void* basis_before = nullptr;
+  bool done_move = false;
+  const Run r = run(world, task, chain, 70, [&](const hw::RobotState<double, 7>&) {
+    if (!done_move && task.stage() == pipeline::Stage::explore && task.report().exploration_steps > 30) {
+      done_move = true;
+      basis_before = task.model();
+      world.scene().set_object_pose(moved);
+      task.set_object_pose(moved * start.inverse());  // what a tracker would report
+    }
+  });
+  const auto& rep = task.report();
+  INFO(pipeline::to_string(rep.outcome) << ": " << rep.message << ", dirt left " << world.dirt().remaining_fraction());
+  REQUIRE(done_move);
+  CHECK(task.model() == basis_before);  // the same model object: nothing recomputed
+  CHECK(rep.outcome == pipeline::Outcome::clean);
+  CHECK(world.dirt().remaining_fraction() < 0.15);
+  check_safe(r);
+}
+
+TEST_CASE("Contact lost and regained: the table drops away under the tool, the task approaches again and goes on") {
+  sim::CleaningWorld world(small_plate());
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  opt.remeasure_steps = 0;
+  opt.max_approach_distance = 0.08;
+  Task task(chain, world.sensor(), world.camera(), opt);
+  const Eigen::Isometry3d start = world.scene().object_pose();
+  bool dropped = false;
+  double regained_at = -1;
+  const Run r = run(world, task, chain, 22, [&](const hw::RobotState<double, 7>& s) {
+    if (!dropped && task.stage() == pipeline::Stage::explore && task.report().exploration_steps > 20) {
+      dropped = true;
+      world.scene().set_object_pose(Eigen::Translation3d(0, 0, -0.015) * start);  // 15 mm down
+      task.set_object_pose(Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.015)));
+    }
+    if (dropped && regained_at < 0 && task.report().contacts >= 2) regained_at = s.time;
+  });
+  const auto& rep = task.report();
+  INFO(rep.message);
+  REQUIRE(dropped);
+  CHECK(rep.contact_losses >= 1);
+  CHECK(rep.contacts >= 2);
+  CHECK(regained_at > 0);
+  CHECK(rep.outcome != pipeline::Outcome::failed);
+  check_safe(r);
+}
+
+TEST_CASE("No surface where the camera saw one: the approach gives up with a clear message and the arm holds") {
+  sim::CleaningWorld world(small_plate());
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  opt.max_approach_distance = 0.06;
+  Task task(chain, world.sensor(), world.camera(), opt);
+  const Eigen::Isometry3d start = world.scene().object_pose();
+  bool removed = false;
+  const Run r = run(world, task, chain, 20, [&](const hw::RobotState<double, 7>&) {
+    if (!removed && task.stage() == pipeline::Stage::move_to_hover) {
+      removed = true;  // the plate is taken away after the picture
+      world.scene().set_object_pose(Eigen::Translation3d(0, 0.6, 0) * start);
+    }
+  });
+  const auto& rep = task.report();
+  CHECK(rep.outcome == pipeline::Outcome::failed);
+  CHECK_THAT(rep.message, Catch::Contains("no contact"));
+  CHECK(r.result.reason == hw::StopReason::law_finished);
+  check_safe(r);
+}
