@@ -107,25 +107,26 @@ int main(int argc, char** argv) {
   bench::Csv csv(dir / "fig5_diffusion.csv",
                  {"n_points", "n_eigen", "method", "threads", "phi_bytes_per_entry", "median_us", "cpu_us", "min_bytes",
                   "achieved_GBps", "stream_GBps", "bw_fraction", "bound_us", "ratio_to_bound", "reference_us",
-                  "ratio_to_reference", "stream1_GBps", "stream2_GBps", "p10_us"});
+                  "ratio_to_reference", "stream1_GBps", "stream2_GBps", "p10_us", "worker_share"});
   struct Row {
     long n, k;
     std::string method;
     int threads;
-    double us, cpu, fraction, ref, s1, s2, p10;
+    double us, cpu, fraction, ref, s1, s2, p10, share;
   };
   std::vector<Row> rows;
   const std::size_t total = sizes.size() * (1 + 6 * eigen.size());
   std::size_t done = 0;
   auto record = [&](long n, long k, const std::string& method, int threads, int entry_bytes, PerCall t, double bytes,
-                    double ref) {
+                    double ref, double share = 0) {
     const double us = t.wall_us, stream = threads == 2 ? t.stream2_Bps : t.stream1_Bps;
     const double achieved = bytes / (us * 1e-6);
     const double bound_us = bytes / stream * 1e6;
     csv.row(n, k, method, threads, entry_bytes, us, t.cpu_us, static_cast<long long>(bytes), achieved / 1e9,
             stream / 1e9, achieved / stream, bound_us, us / bound_us, ref, ref > 0 ? us / ref : -1,
-            t.stream1_Bps / 1e9, t.stream2_Bps / 1e9, t.p10_us);
-    rows.push_back({n, k, method, threads, us, t.cpu_us, achieved / stream, ref, t.stream1_Bps, t.stream2_Bps, t.p10_us});
+            t.stream1_Bps / 1e9, t.stream2_Bps / 1e9, t.p10_us, share);
+    rows.push_back(
+        {n, k, method, threads, us, t.cpu_us, achieved / stream, ref, t.stream1_Bps, t.stream2_Bps, t.p10_us, share});
   };
 
   for (const long n : sizes) {
@@ -165,8 +166,14 @@ int main(int argc, char** argv) {
         tec::SpectralHeatIntegratord heat(basis, dt, options);
         const int entry = v.storage == tec::PhiStorage::float32 ? 4 : 8;
         Vec u = u0;
-        const PerCall us = per_call_us([&] { heat.step(u); }, 10, entry == 4 ? probe4 : probe8);
-        record(n, k, v.method, heat.threads(), entry, us, heat.step_bytes(), numpy_reference(n, k));
+        double worker_blocks = 0, steps = 0;  // share of the blocks the worker computed
+        const PerCall us = per_call_us([&] {
+          heat.step(u);
+          worker_blocks += static_cast<double>(heat.last_worker_blocks());
+          steps += 1;
+        }, 10, entry == 4 ? probe4 : probe8);
+        record(n, k, v.method, heat.threads(), entry, us, heat.step_bytes(), numpy_reference(n, k),
+               worker_blocks / (steps * 2.0 * static_cast<double>(heat.blocks())));
         bench::progress(++done, total, "bunny " + std::to_string(n) + ": nK " + std::to_string(k) + " " + v.method +
                                            " " + std::to_string(v.threads) + "t");
       }
@@ -214,11 +221,12 @@ int main(int argc, char** argv) {
             << "bw = achieved / streaming read measured in this run with the same thread count on a buffer the size "
                "of one pass's data;\n"
             << "stream1/stream2 = that probe's 1- and 2-thread bandwidths, GB/s; p10 = best-decile wall time "
-               "(least disturbed by other processes); goal = median <= ref/2\n\n"
+               "(least disturbed by other processes); wrk = share of the blocks the worker thread computed "
+               "(0.5 = an even split); goal = median <= ref/2\n\n"
             << std::left << std::setw(9) << "n_points" << std::setw(5) << "nK" << std::setw(20) << "method"
             << std::setw(4) << "thr" << std::right << std::setw(11) << "median us" << std::setw(10) << "p10 us" << std::setw(10) << "cpu us"
             << std::setw(7) << "bw" << std::setw(9) << "stream1" << std::setw(9) << "stream2" << std::setw(8)
-            << "ref us" << std::setw(8) << "x ref" << std::setw(7) << "goal" << "\n";
+            << "ref us" << std::setw(8) << "x ref" << std::setw(6) << "wrk" << std::setw(7) << "goal" << "\n";
   for (const auto& r : rows) {
     const bool two_pass = r.method.rfind("two_pass", 0) == 0;
     const std::string goal = (r.ref > 0 && two_pass) ? (r.us <= 0.5 * r.ref ? "met" : "no") : "-";
@@ -228,7 +236,8 @@ int main(int argc, char** argv) {
               << bench::format_fixed(r.cpu, 2) << std::setw(7) << bench::format_fixed(r.fraction, 2) << std::setw(9)
               << bench::format_fixed(r.s1 / 1e9, 1) << std::setw(9) << bench::format_fixed(r.s2 / 1e9, 1)
               << std::setw(8) << bench::format_fixed(r.ref, 0) << std::setw(8)
-              << (r.ref > 0 ? bench::format_fixed(r.us / r.ref, 3) : "-") << std::setw(7) << goal << "\n";
+              << (r.ref > 0 ? bench::format_fixed(r.us / r.ref, 3) : "-") << std::setw(6)
+              << (r.threads > 1 ? bench::format_fixed(r.share, 2) : "-") << std::setw(7) << goal << "\n";
   }
   }
 
