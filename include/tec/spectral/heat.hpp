@@ -123,12 +123,17 @@ enum class PhiStorage { scalar, float32 };
 /// its blocks' partial projections Σ_i (M_i u_i) Φ_i; once all are done, each thread sums
 /// the partials itself (block order) and scales by e^{−λδt}; pass 2: the threads claim
 /// blocks and write their rows of u⁺. The caller works too and never waits for a worker
-/// to wake: a sleeping or descheduled worker just takes fewer blocks (none at worst, then
-/// the step costs what it costs on one thread plus about a microsecond).
-/// `threads = 0` chooses automatically: 2
-/// threads if the machine has at least 2 hardware threads and Φ has at least
-/// `auto_threshold_entries` entries (nP·nK; default 200 000, about 1.6 MB of double Φ:
-/// below it the step is so short that the hand-over costs a visible part of it), else 1.
+/// to wake: a sleeping or descheduled worker just takes fewer blocks (none at worst: the
+/// step then costs the 1-thread time plus the hand-over, a few atomic operations). Only a
+/// worker preempted while it holds a block makes the caller wait for that block. More
+/// threads than blocks are not started (`threads()` tells how many run). On an
+/// oversubscribed machine the spinning worker competes with the caller for the cores and
+/// the 2-thread median step was measured slower than the 1-thread one (docs/benchmarks.md,
+/// Fig. 5): use threads = 1 where the cores are not free.
+/// `threads = 0` chooses automatically: 2 threads if the machine has at least 2 hardware
+/// threads and Φ has at least `auto_threshold_entries` entries (nP·nK; default 200 000,
+/// about 1.6 MB of double Φ; a guess, not tuned: this threshold was never measured on a
+/// quiet machine), else 1.
 /// The default is 1 because a second thread takes a second core whenever steps run back to
 /// back (the worker spins for `spin` after each step, then sleeps): a 1 kHz robot loop or
 /// a caller that already runs one integrator per core should not pay that silently.
