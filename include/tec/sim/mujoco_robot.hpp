@@ -35,6 +35,20 @@
 /// anything, and must not change qpos/qvel. Euler integration (implicit joint damping);
 /// RK4 cannot be split this way.
 ///
+/// `tau_measured` plays the role of libfranka's `tau_J` (it includes the gravity part);
+/// `tau_gravity`, `coriolis()` and `mass_matrix()` play `franka::Model::gravity/coriolis/
+/// mass` (mass with the simulated rotor inertia, joint armature 0.1 kg m²). Joint damping
+/// 0.5 Nms/rad stands in for friction. Contacts: only the pad collides (sphere r = 15 mm,
+/// friction 0.4, condim 3, solref 0.005 s).
+///
+/// **For a control law.** Call `law.reset(state.tau_gravity)` (or pass the first sample's
+/// gravity to the rate limiter) before the first tick: `LineImpedanceController`'s torque
+/// rate limit starts from zero otherwise, and the arm sags for the ~30 ticks it needs to
+/// reach the gravity torque. With this sponge (k = 2000 N/m), the paper's wrench-PID
+/// Kd = 0.5 s makes the force loop chatter on the 1000 Nm/s rate limit (Kd·k = 1000 Ns/m of
+/// force-derivative damping against the 1 ms sensor delay: RMS error ≈ 0.6 N at 5 N);
+/// Kd = 0.1 s gives ≈ 0.04 N (tests/sim/closed_loop_test.cpp).
+///
 /// Real time: `real_time_factor()` = simulated seconds / wall seconds spent inside write()
 /// (options.measure_time); `options.pace = true` sleeps so the simulation runs no faster
 /// than real time (for a viewer or hardware-in-the-loop).

@@ -31,8 +31,16 @@
 ///   centres (polygon error (D/2 − w)(1/cos(π/N) − 1) ≈ 0.05 mm); with `handle`, capsules of
 ///   radius `handle_tube_radius` along the handle's centre half-circle (chord sagitta
 ///   ≈ R_h (1 − cos(δ/2))), trimmed so that no cap enters the cavity.
-/// `collision_deviation()` measures the result with MuJoCo's own ray caster (tests: the
-/// clouds' points lie within 0.3 mm of the collision surface along their normals).
+/// `collision_deviation()` measures the result with MuJoCo's own ray caster (tests/sim/
+/// scene_test, 3 mm clouds, default 6°): plate 61 primitives, max 0.065 mm; bowl 558
+/// primitives, max 0.20 mm (0.43 mm with the outer surface); cup 61 primitives, max 0.051 mm
+/// (0.18 mm with outer wall, lip and handle); every ray hits the object.
+///
+/// **Cost.** Every primitive costs in MuJoCo's broad phase and kinematics each step. Panda
+/// holding still, this machine (2 shared cores, noisy): 17 µs/step without an object, 20-22 µs
+/// with the plate or the cup, 55-85 µs with the bowl at 6° (bowl at 4°: 1230 geoms, 0.085 mm,
+/// 136 µs; 8°: 349, 0.33 mm, 49 µs; 10°: 237, 0.46 mm, 33 µs). Choose `facet_angle`
+/// accordingly; the closed-loop tests ran 16-29× real time (table, plate, cup) and 6× (bowl).
 ///
 /// The collision surface models what a sponge and a camera meet from the cleanable side;
 /// the plate's underside is a flat cylinder and the bowl's outside is the tiles' faceted
