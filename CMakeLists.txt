@@ -49,6 +49,16 @@ if(TEC_WITH_MUJOCO)
   find_package(mujoco QUIET CONFIG)
   if(mujoco_FOUND AND TARGET mujoco::mujoco)
     set(TEC_HAVE_MUJOCO ON)
+    # The packaging trap: a missing include directory (libqhull-dev not installed) would fail
+    # CMake's generate step for every target linking mujoco::mujoco.
+    get_target_property(tec_mujoco_includes mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
+    foreach(dir IN LISTS tec_mujoco_includes)
+      if(NOT EXISTS "${dir}")
+        set(TEC_HAVE_MUJOCO OFF)
+        message(STATUS "tec: MuJoCo's CMake config names the missing include directory ${dir} "
+                       "(Debian: apt-get install libqhull-dev); tec::sim is skipped")
+      endif()
+    endforeach()
   else()
     message(STATUS "tec: MuJoCo not found (Debian: apt-get install libmujoco-dev libqhull-dev); "
                    "tec::sim, its tests and the simulated demo are skipped")
