@@ -93,7 +93,7 @@ TEST_CASE("fit: the paper's matrix (Eqs. 24-25) is built from w = [x, -1, -x²/2
   CHECK(std::abs(w.dot(v) - scalar_product(Pointd(x), s)) < 1e-14);
 }
 
-TEMPLATE_TEST_CASE("fit with noise stays within bounds; weights", "[cga][fit]", float, double) {
+TEMPLATE_TEST_CASE("fit with noise stays within bounds, and with weights", "[cga][fit]", float, double) {
   using S = TestType;
   Rng rng(301);
   const double noise = 1e-4;  // 0.1 mm on a 5 cm sphere, 20 points

@@ -258,7 +258,7 @@ TEMPLATE_TEST_CASE("rotor conventions and interpolation", "[cga][motor]", float,
   }
 }
 
-TEMPLATE_TEST_CASE("direct point formulas equal the sandwich; RigidTransform equals the motor", "[cga][motor]", float, double) {
+TEMPLATE_TEST_CASE("direct point and line formulas equal the sandwich, RigidTransform equals the motor", "[cga][motor]", float, double) {
   using S = TestType;
   using Vec = Multivector<S, tec::cga::sets::vector>;
   Rng rng(41);
