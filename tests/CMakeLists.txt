@@ -32,6 +32,12 @@ foreach(module IN LISTS tec_test_modules)
     continue()
   endif()
   foreach(source IN LISTS sources)
+    # ctest splits a test name at ';': such a Catch case would become two names that match
+    # nothing and "pass" without running. Refuse them at configure time.
+    file(STRINGS ${source} bad_names REGEX "TEST_CASE\\(\"[^\"]*;")
+    if(bad_names)
+      message(FATAL_ERROR "${source}: a TEST_CASE name contains ';' (ctest would silently skip it): ${bad_names}")
+    endif()
     get_filename_component(name ${source} NAME_WE)
     set(target test_${module}_${name})
     add_executable(${target} ${source} $<TARGET_OBJECTS:tec_test_main>)
