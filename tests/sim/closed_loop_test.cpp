@@ -26,7 +26,8 @@ struct PressResult {
   long allocations = -1;  ///< operator new calls inside hw::run (robot, sensor, law)
 };
 
-PressResult press(tec::sim::ObjectKind kind, const Eigen::Vector3d& surface_point, double desired, int ticks) {
+PressResult press(tec::sim::ObjectKind kind, const Eigen::Vector3d& surface_point, double desired, int ticks,
+                  const Eigen::Vector3d& slide_velocity = Eigen::Vector3d::Zero()) {
   tec::sim::SceneOptions o;
   o.object = kind;
   tec::sim::Scene scene(o);
@@ -54,13 +55,17 @@ PressResult press(tec::sim::ObjectKind kind, const Eigen::Vector3d& surface_poin
     robot.read(s0);
     ctrl.reset(s0.tau_gravity);
   }
-  const tec::cga::Line<double> line(surface_point, Eigen::Vector3d(0, 0, -1));  // tool +z into the surface
+  // Tool +z into the surface; after 0.5 s the line slides with `slide_velocity`.
+  auto line_at = [&](double t) {
+    return tec::cga::Line<double>(Eigen::Vector3d(surface_point + slide_velocity * std::max(0.0, t - 0.5)), Eigen::Vector3d(0, 0, -1));
+  };
 
   std::vector<double> fz, time;
   fz.reserve(static_cast<std::size_t>(ticks));
   time.reserve(static_cast<std::size_t>(ticks));
   PressResult r;
   const bool trace = std::getenv("TEC_SIM_TRACE") != nullptr;
+  const double start_time = robot.time();
   tec::hw::WrenchSample<double> w;
   auto law = [&](const tec::hw::RobotState<double, 7>& s, tec::hw::TorqueCommand<double, 7>& c) {
     sensor.read(w);
@@ -69,12 +74,14 @@ PressResult press(tec::sim::ObjectKind kind, const Eigen::Vector3d& surface_poin
     m.frame = tec::control::WrenchFrame::tool;
     m.age = s.time - w.stamp;
     m.valid = w.valid;
+    const tec::cga::Line<double> line = line_at(s.time - start_time);
     const auto status = ctrl.step(s.q, s.dq, line, m, s.period, c.tau, s.tau_offset);
     r.fault = r.fault || status.safe_stop;
     fz.push_back(w.wrench(5));
     time.push_back(s.time);
     const Eigen::Vector3d p = robot.world_T_tool().translation();
-    r.max_line_distance = std::max(r.max_line_distance, std::hypot(p.x() - surface_point.x(), p.y() - surface_point.y()));
+    const Eigen::Vector3d on_line = surface_point + slide_velocity * std::max(0.0, s.time - start_time - 0.5);
+    r.max_line_distance = std::max(r.max_line_distance, std::hypot(p.x() - on_line.x(), p.y() - on_line.y()));
     if (trace && s.sequence % 50 == 0)
       std::printf("t %.3f fz %.3f sponge %.2f mm z %.5f I %.3f Wc %.3f sat %d rate %d lim %d xy %.5f %.5f tq %.4f %.4f\n", s.time,
                   w.wrench(5), robot.sponge_compression() * 1e3, p.z(), ctrl.pid().integral()(5), ctrl.last_control_wrench()(5),
@@ -156,4 +163,16 @@ TEST_CASE("the impedance law presses the sponge inside the bowl and the cup at 5
   CHECK_FALSE(c.fault);
   REQUIRE(c.contact_time > 0);
   CHECK(c.rms_error < 0.5);
+}
+
+TEST_CASE("the pad slides on the table at 5 cm/s while pressing 5 N (steady sliding contact)") {
+  const PressResult r = press(tec::sim::ObjectKind::none, Eigen::Vector3d(0.40, 0.0, 0.0), 5.0, 2500, Eigen::Vector3d(0.05, 0.02, 0));
+  WARN("sliding 5.4 cm/s on the table, 5 N: RMS force error " << r.rms_error << " N, peak " << r.max_force
+                                                             << " N, max distance from the moving line " << r.max_line_distance * 1e3 << " mm");
+  CHECK_FALSE(r.fault);
+  REQUIRE(r.contact_time > 0);
+  CHECK(r.rms_error < 0.6);  // includes the transient when the sliding starts; then 4.8-5.2 N
+  // The law damps the absolute tool velocity (D_V = 150 Ns/m laterally) against K_L = 750 N/m,
+  // so the tool lags the moving line by ≈ (μ f + D v) / K = (0.4·5 + 150·0.054) / 750 ≈ 13.5 mm.
+  CHECK(r.max_line_distance < 0.02);
 }
