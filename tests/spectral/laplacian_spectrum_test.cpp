@@ -43,13 +43,17 @@ double error_of(const Points& P, const std::vector<double>& ref, PointCloudLapla
 
 TEST_CASE("spectrum: unit sphere, random samples, l(l+1) with multiplicity 2l+1", "[laplacian][spectrum]") {
   const auto ref = test::sphere_reference(17);  // 16 nonzero: l = 1, 2, 3 and the first l = 4
-  // 3000 points: 2.1% (the l = 4 value; l <= 3: 1.25%, l = 1: 0.33%)
-  CHECK(error_of(test::random_sphere(3000, 1), ref) < 0.025);
-  CHECK(error_of(test::random_sphere(3000, 1), test::sphere_reference(4)) < 0.005);
-  // 10000 points: within 1% for all 16
-  CHECK(error_of(test::random_sphere(10000, 2), ref) < 0.01);
-  // radius 2: eigenvalues / 4
-  CHECK(error_of(test::random_sphere(3000, 1, 2.0), test::sphere_reference(17, 2.0)) < 0.025);
+  // 3000 points: 1.39% (the 16th value, the lowest of the l = 4 cluster); l <= 3: 0.74%;
+  // l <= 2: 0.28%. This is the limit of the lumped-mass cotan Laplacian on these points: the
+  // exact Delaunay mesh (convex hull) of the same 3000 points gives the same 1.39% (1.32-1.61%
+  // over seeds 1-6); see laplacian_accuracy_test.cpp for the closed triangulation it relies on.
+  CHECK(error_of(test::random_sphere(3000, 1), ref) < 0.015);
+  CHECK(error_of(test::random_sphere(3000, 1), test::sphere_reference(16)) < 0.008);
+  CHECK(error_of(test::random_sphere(3000, 1), test::sphere_reference(9)) < 0.0035);
+  // 10000 points: 0.40% for all 16 (exact Delaunay mesh: 0.36%)
+  CHECK(error_of(test::random_sphere(10000, 2), ref) < 0.005);
+  // radius 2: eigenvalues / 4, the same relative errors
+  CHECK(error_of(test::random_sphere(3000, 1, 2.0), test::sphere_reference(17, 2.0)) < 0.015);
 }
 
 TEST_CASE("spectrum: unit sphere, Fibonacci samples", "[laplacian][spectrum]") {
@@ -60,16 +64,18 @@ TEST_CASE("spectrum: unit sphere, Fibonacci samples", "[laplacian][spectrum]") {
 
 TEST_CASE("spectrum: Neumann unit square and unit disk", "[laplacian][spectrum]") {
   // Random inside plus random on the boundary (the domain is then the sampled set's hull).
-  // 3000 points: square 0.7%, disk 1.1% over the first 16 nonzero eigenvalues.
-  CHECK(error_of(test::random_square_with_boundary(3000, 2), square_reference()) < 0.01);
-  CHECK(error_of(test::random_disk_with_boundary(3000, 3), disk_reference()) < 0.015);
-  // Random inside only: the hull of the samples is a smaller domain, eigenvalues a few % high.
+  // 3000 points: square 0.75%, disk 0.75% over the first 16 nonzero eigenvalues (the exact
+  // Delaunay triangulation of the same disk points: 0.65%; disk seeds 4-8: 0.72-0.94%).
+  CHECK(error_of(test::random_square_with_boundary(3000, 2), square_reference()) < 0.0085);
+  CHECK(error_of(test::random_disk_with_boundary(3000, 3), disk_reference()) < 0.0085);
+  // Random inside only: the hull of the samples is a smaller domain, eigenvalues a few % high
+  // (3.06%).
   CHECK(error_of(test::random_square(3000, 2), square_reference()) < 0.035);
 }
 
 TEST_CASE("spectrum: torus R = 1, r = 1/2", "[laplacian][spectrum]") {
-  // the 10 nonzero reference values: 0.6% at 3000 random points
-  CHECK(error_of(test::random_torus(3000, 4), torus_reference()) < 0.01);
+  // the 10 nonzero reference values: 0.50% at 3000 random points
+  CHECK(error_of(test::random_torus(3000, 4), torus_reference()) < 0.006);
 }
 
 TEST_CASE("spectrum: disconnected components give as many zero eigenvalues", "[laplacian][spectrum]") {
@@ -87,7 +93,7 @@ TEST_CASE("spectrum: disconnected components give as many zero eigenvalues", "[l
 TEST_CASE("compat mode reproduces upstream's two defects", "[laplacian][spectrum][compat]") {
   const auto ref = test::sphere_reference(17);
   const PointCloudLaplacianOptions compat{.mode = LaplacianMode::compat};
-  SECTION("tripled soup: eigenvalues 4-7% low on random samples (accurate: within 2.5%)") {
+  SECTION("tripled soup: eigenvalues 4-7% low on random samples (accurate: within 1.4%)") {
     const Points P = test::random_sphere(3000, 1);
     const auto lm = point_cloud_laplacian(P, compat);
     const auto lambda = test::smallest_eigenvalues(lm, 17);
