@@ -41,7 +41,7 @@ const char* help_text =
     "Agents (Eq. 6, Table II):\n"
     "  --agents N         number of agents sharing one coverage field (Eq. 3; default 1)\n"
     "  --radius R         agent footprint radius r_a in metres (default 0.0075; the paper: 7.5 mm\n"
-    "                     cup/bunny, 15 mm plate); footprint phi(r) = exp(-eps^2 r^2), eps = 2/r_a (Eq. 30)\n"
+    "                     cup/bunny, 15 mm plate); footprint phi(r) = exp(-eps^2 r^2), eps = 1/r_a (Eq. 30)\n"
     "  --disk             flat disk footprint of radius r_a instead of the Gaussian\n"
     "  --vmax V           speed limit per tick in metres (default 0.003, one voxel)\n"
     "  --amax A           acceleration limit per tick^2 in metres (default 0.003)\n"

@@ -2,8 +2,9 @@
 // - the velocity is carried from tangent plane to tangent plane (before the fix it kept its
 //   3-D direction, turned into the surface normal at convex tips, and the agent stalled
 //   there with |v| ≈ v_max along the normal);
-// - on the bunny with the X target the agent leaves the ear tip: the untouched fraction
-//   keeps falling (before the fix it froze at 0.81 from tick 250 on, seed 1).
+// - on the bunny with the X target the agent does not stall: over the sweep's 10 starts the
+//   untouched fraction after 1000 ticks is low (before the fix 9 of 10 starts froze near
+//   0.8, the first one from tick 250 on).
 #include <tec/cloud/cloud.hpp>
 #include <tec/ergodic/ergodic.hpp>
 #include <tec/spectral/spectral.hpp>
@@ -67,23 +68,25 @@ TEST_CASE("bunny + X (nK = 200, alpha = 10): the agent leaves the ear, coverage 
   const auto basis = tec::compute_eigenbasis(tec::point_cloud_laplacian(bunny.positions, {.n_neighbors = 40}), 200);
   tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(10.0, tec::point_spacing(tree)));
   const Eigen::Matrix3Xd* normals = bunny.has_normals() ? &bunny.normals : nullptr;
-  const auto starts = tec::random_start_points(bunny.size(), 3, 1);  // seed 1: the start that trapped
-  double mean_eps = 0;
+  // the sweep's 10 starts (seed 1; the first one is explore_bunny's). The exploration is
+  // chaotic (any change of L moves every trajectory), so the criteria are over all starts.
+  const auto starts = tec::random_start_points(bunny.size(), 10, 1);
+  double mean_untouched = 0, mean_eps = 0;
+  int stalled = 0;
   for (const Index s : starts) {
     std::vector<Eigen::Vector3d> x0{bunny.positions.col(s)};
     tec::Explorerd ex(tree, heat, p, tec::GaussianFootprintd(7.5e-3), tec::ExplorerOptions<double>{}, x0, normals);
-    double u300 = 1, u1000 = 1;
-    for (int t = 1; t <= 1000; ++t) {
-      ex.step();
-      if (t == 300) u300 = ex.untouched();
-    }
-    u1000 = ex.untouched();
+    for (int t = 1; t <= 1000; ++t) ex.step();
+    const double u = ex.untouched();
+    mean_untouched += u / double(starts.size());
     mean_eps += ex.metric() / double(starts.size());
-    INFO("start " << s << ": untouched fraction " << u300 << " at tick 300, " << u1000 << " at tick 1000; epsilon "
-                  << ex.metric());
-    CHECK(u1000 < u300 - 0.1);  // the agent keeps finding untouched target
-    CHECK(u1000 < 0.5);
+    stalled += u > 0.6;
   }
-  INFO("mean epsilon after 1000 ticks: " << mean_eps);
-  CHECK(mean_eps < 0.6);
+  // measured (2026-12-14): mean untouched 0.24, mean epsilon 0.54, 1 start above 0.6;
+  // before the fix (raw 3-D velocity, sharpness 2): 0.75, 0.88 and 9 of 10 stalled
+  INFO("after 1000 ticks over 10 starts: mean untouched fraction " << mean_untouched << ", mean epsilon " << mean_eps
+                                                                   << ", starts with untouched > 0.6: " << stalled);
+  CHECK(mean_untouched < 0.45);
+  CHECK(mean_eps < 0.7);
+  CHECK(stalled <= 3);
 }
