@@ -39,10 +39,21 @@
 ///   each of their edges has fewer than two accepted triangles — two fans that split a
 ///   near-cocircular quad differently then do not stack both diagonals, and boundary
 ///   triangles (found by fewer fans) still fill in. The wrap-around boundary gap is detected,
-///   and fans only turn counter-clockwise. Relative eigenvalue errors over the first 16
-///   nonzero eigenvalues, 3000 samples: Fibonacci sphere 0.6%, random torus 0.6%, random
-///   square / disk (boundary sampled too) 0.6% / 1.1%, random sphere 2.1% (1.25% for l <= 3;
-///   below 1% from about 10000 points); ΣM within 0.3% of the area (closed surfaces).
+///   and fans only turn counter-clockwise. Then the soup is repaired (detail::fill_small_holes):
+///   "fin" triangles whose three edges all lack a second triangle (they lie over a vertex the
+///   surface already triangulates around) are dropped, and cycles of at most 8 boundary edges
+///   are triangulated — sampling voids, where a random sample's large empty circle puts the
+///   points of a true triangle outside each other's k nearest neighbours so that no fan finds
+///   it; left open, each such void is a tiny Neumann hole that lowers the spectrum (one void on
+///   a 3000-point random sphere: −0.7% on the 16th eigenvalue). Real holes (longer boundary
+///   cycles) stay open. Relative eigenvalue errors over the first 16 nonzero eigenvalues,
+///   3000 samples: random sphere 1.39% (the lowest l = 4 value; l <= 3: 0.74%), which equals
+///   the cotan Laplacian with the same lumped mass on the exact Delaunay mesh (convex hull) of
+///   the same points (1.32-1.61% over seeds; Voronoi or mixed-area lumping 1.35% / 1.37%,
+///   consistent mass +1.51%): the sampling's limit for a lumped mass, not the triangulation's;
+///   below 1% from about 6000 points (5000: 0.83-1.12%, 6000: 0.65%, 10000: 0.40%). Fibonacci sphere 0.59%, random torus
+///   0.50%, random square / disk (boundary sampled too) 0.75% / 0.75% (disk, exact Delaunay:
+///   0.65%); ΣM within 0.2% of the area (closed surfaces).
 /// - `compat`: the upstream package's behaviour, both defects included — the centre of the
 ///   normal fit is Σ_neighbours p_j / (k+1) in absolute coordinates (L depends on where the
 ///   cloud sits: translating it changes the spectrum), all fan triangles are kept (each true
@@ -69,7 +80,8 @@
 ///
 /// ## Complexity and threads
 /// O(n·k²) for the fans, O(n·k log n) for the neighbours, O(n) for the rest (counting
-/// sorts of 64-bit edge keys, CSR built directly). The per-point stages (neighbours,
+/// sorts of 64-bit edge keys, CSR built directly; the soup repair is O(b log b + n) for b
+/// boundary edges). The per-point stages (neighbours,
 /// normals, fans, agreement counts) and the independent parts of the matrix stage (edge
 /// buckets, cotangents, CSR rows) run on `options.threads` std::threads (0 = hardware
 /// concurrency, at most 8; clouds under 2048 points stay on one thread); every thread count
