@@ -46,7 +46,7 @@ TEST_CASE("accurate mode: random sphere samples triangulate to a closed sphere",
 
 TEST_CASE("accurate mode: a real hole stays open", "[laplacian][accuracy]") {
   // The unit sphere without the cap z > 0.8 (area 0.4π): its boundary (19 edges here: the
-  // boundary fans chord the rim) is above the 8-edge void limit and stays open.
+  // boundary fans chord the rim) is above the 3-edge void limit and stays open.
   const Points all = test::random_sphere(4000, 3);
   std::vector<Index> keep;
   for (Index i = 0; i < all.cols(); ++i)

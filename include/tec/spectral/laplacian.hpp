@@ -41,12 +41,13 @@
 ///   triangles (found by fewer fans) still fill in. The wrap-around boundary gap is detected,
 ///   and fans only turn counter-clockwise. Then the soup is repaired (detail::fill_small_holes):
 ///   "fin" triangles whose three edges all lack a second triangle (they lie over a vertex the
-///   surface already triangulates around) are dropped, and cycles of at most 8 boundary edges
-///   are triangulated — sampling voids, where a random sample's large empty circle puts the
+///   surface already triangulates around) are dropped, and cycles of 3 boundary edges are
+///   closed with their triangle — sampling voids, where a random sample's large empty circle puts the
 ///   points of a true triangle outside each other's k nearest neighbours so that no fan finds
 ///   it; left open, each such void is a tiny Neumann hole that lowers the spectrum (one void on
 ///   a 3000-point random sphere: −0.7% on the 16th eigenvalue). Real holes (longer boundary
-///   cycles) stay open. Relative eigenvalue errors over the first 16 nonzero eigenvalues,
+///   cycles) stay open. (Filling cycles of up to 8 edges changed no test case's accuracy but
+///   did change the bunny's exploration in tests/ergodic/trapping_test.cpp; kept at 3.) Relative eigenvalue errors over the first 16 nonzero eigenvalues,
 ///   3000 samples: random sphere 1.39% (the lowest l = 4 value; l <= 3: 0.74%), which equals
 ///   the cotan Laplacian with the same lumped mass on the exact Delaunay mesh (convex hull) of
 ///   the same points (1.32-1.61% over seeds; Voronoi or mixed-area lumping 1.35% / 1.37%,
@@ -196,7 +197,7 @@ template <RealScalar Scalar>
   if (n >= (Index(1) << 31) / (2 * k))
     throw InvalidArgument("point_cloud_laplacian: " + std::to_string(n) + " points exceed the 32-bit index range");
   const bool compat = options.mode == LaplacianMode::compat;
-  constexpr std::int32_t kMaxVoidLoop = 8;  // accurate mode: boundary loops up to 8 edges are sampling voids
+  constexpr std::int32_t kMaxVoidLoop = 3;  // accurate mode: boundary triangles (3-cycles) are sampling voids
   const Index threads = detail::resolve_threads(options.threads);
   const auto kk = static_cast<std::int32_t>(k);
 
