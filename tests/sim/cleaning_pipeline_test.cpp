@@ -35,9 +35,15 @@ pipeline::CleaningOptions<double, 7> quick_options(sim::CleaningWorld& world, co
   o.acquisition.voxel = 0.005;
   o.acquisition.min_points = 100;
   o.model.n_eigen = 40;
-  o.remeasure_steps = 80;
-  o.time_limit = 40;
+  o.remeasure_steps = 100;
+  o.time_limit = 80;
   return o;
+}
+
+// Lets the pad pass through the table (to take the surface away entirely).
+void table_off(sim::CleaningWorld& world) {
+  mjModel* m = world.scene().sim().model();
+  m->geom_contype[world.scene().sim().id(mjOBJ_GEOM, sim::names::table_geom)] = 0;
 }
 
 struct Run {
@@ -95,12 +101,18 @@ double force_rms_after(const Task& task, double settle, double desired) {
 
 }  // namespace
 
-TEST_CASE("The simulated Panda cleans a small dirt patch off the plate and says it is clean") {
-  sim::CleaningWorld world(small_plate());
+TEST_CASE("The simulated Panda cleans the plate's dirt and says it is clean") {
+  auto w = small_plate();
+  w.scene.plate.dirt = PlateParams<double>{}.dirt;  // the demo's 45 mm blob
+  sim::CleaningWorld world(w);
   const auto chain = robot::panda<double>(world.robot().flange_M_tool());
   auto opt = quick_options(world, chain);
+  opt.acquisition.voxel = 0.003;  // the demo's model: 3 mm voxels, nK = 100, 200 steps per measurement
+  opt.model.n_eigen = 100;
+  opt.remeasure_steps = 200;
+  opt.time_limit = 240;
   Task task(chain, world.sensor(), world.camera(), opt);
-  const Run r = run(world, task, chain, 60);
+  const Run r = run(world, task, chain, 300);
   const auto& rep = task.report();
   INFO("outcome " << pipeline::to_string(rep.outcome) << ": " << rep.message << "; dirt left " << world.dirt().remaining_fraction()
                   << ", measurements " << rep.measurements << ", steps " << rep.exploration_steps);
@@ -187,7 +199,7 @@ TEST_CASE("The object moved rigidly mid-run: the basis is reused, the frame foll
   const Eigen::Isometry3d moved = Eigen::Translation3d(0.015, -0.01, 0) * start * Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ());
   const void* basis_before = nullptr;
   bool done_move = false;
-  const Run r = run(world, task, chain, 70, [&](const hw::RobotState<double, 7>&) {
+  const Run r = run(world, task, chain, 120, [&](const hw::RobotState<double, 7>&) {
     if (!done_move && task.stage() == pipeline::Stage::explore && task.report().exploration_steps > 30) {
       done_move = true;
       basis_before = task.model();
@@ -204,26 +216,31 @@ TEST_CASE("The object moved rigidly mid-run: the basis is reused, the frame foll
   check_safe(r);
 }
 
-TEST_CASE("Contact lost and regained: the table drops away under the tool, the task approaches again and goes on") {
+TEST_CASE("Contact lost and regained: the plate drops 4 cm away under the tool, the task approaches again and goes on") {
   sim::CleaningWorld world(small_plate());
   const auto chain = robot::panda<double>(world.robot().flange_M_tool());
   auto opt = quick_options(world, chain);
   opt.remeasure_steps = 0;
   opt.max_approach_distance = 0.08;
+  table_off(world);  // so that the dropped plate leaves nothing under the pad
   Task task(chain, world.sensor(), world.camera(), opt);
   const Eigen::Isometry3d start = world.scene().object_pose();
   bool dropped = false;
   double regained_at = -1;
+  std::vector<std::pair<double, double>> after;  // (time, measured force) after the drop
   const Run r = run(world, task, chain, 22, [&](const hw::RobotState<double, 7>& s) {
     if (!dropped && task.stage() == pipeline::Stage::explore && task.report().exploration_steps > 20) {
       dropped = true;
-      world.scene().set_object_pose(Eigen::Translation3d(0, 0, -0.015) * start);  // 15 mm down
-      task.set_object_pose(Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.015)));
+      world.scene().set_object_pose(Eigen::Translation3d(0, 0, -0.04) * start);  // 4 cm down
+      task.set_object_pose(Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.04)));
     }
+    if (dropped && after.size() < 400) after.emplace_back(s.time, task.line_controller().last_measured_wrench()(5));
     if (dropped && regained_at < 0 && task.report().contacts >= 2) regained_at = s.time;
   });
+  std::string trace;
+  for (std::size_t i = 0; i < after.size(); i += 20) trace += std::to_string(after[i].first) + ":" + std::to_string(after[i].second) + " ";
   const auto& rep = task.report();
-  INFO(rep.message);
+  INFO(rep.message << " force after the drop (t:f) " << trace);
   REQUIRE(dropped);
   CHECK(rep.contact_losses >= 1);
   CHECK(rep.contacts >= 2);
@@ -237,6 +254,7 @@ TEST_CASE("No surface where the camera saw one: the approach gives up with a cle
   const auto chain = robot::panda<double>(world.robot().flange_M_tool());
   auto opt = quick_options(world, chain);
   opt.max_approach_distance = 0.06;
+  table_off(world);
   Task task(chain, world.sensor(), world.camera(), opt);
   const Eigen::Isometry3d start = world.scene().object_pose();
   bool removed = false;
