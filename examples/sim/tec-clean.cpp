@@ -6,6 +6,7 @@
 // prints the goals of the closed-loop issue with the measured values.
 #include <bench_util.hpp>
 
+#include <tec/cloud/kdtree.hpp>
 #include <tec/cloud/ply.hpp>
 #include <tec/pipeline/pipeline.hpp>
 #include <tec/robot/robot.hpp>
@@ -31,21 +32,29 @@ const char* usage =
     "  --n-eigen K               eigenfunctions nK (default 100)\n"
     "  --alpha A                 diffusion time step dt = alpha h^2 (default 10)\n"
     "  --remeasure-steps N       exploration steps between re-measurements (default 200)\n"
-    "  --agent-speed V           agent speed on the surface, m/s (default 0.03)\n"
+    "  --agent-speed V           agent speed on the surface, m/s (default 0.03; bowl 0.02)\n"
     "  --agent-radius R          footprint radius r_a, m (default 0.015)\n"
     "  --sensor-noise SIGMA      F/T force noise, N (default 0)\n"
-    "  --force-pid KP,KI,KD      wrench PID gains on f_z (default the paper's 0.5,5,0.5)\n"
+    "  --force-pid KP,KI,KD      wrench PID gains on f_z (default 0.5,5,0.1: the paper's Kd 0.5 chatters on a stiff sponge)\n"
     "  --friction-comp MU        friction feed-forward coefficient (default 0.3; 0 = off)\n"
+    "  --rot-gains K,D           rotational line stiffness (Nm/rad) and damping (Nms/rad) (default the paper's 30,10)\n"
+    "  --spin-stiffness K        Nm/rad holding the tool's spin about its axis (default 0 = free, as the paper)\n"
+    "  --fit-neighbours N        neighbours of the explorer's tangent fit nN (default 20, as the paper)\n"
+    "  --follow-distance D       re-seed the agent at the tool when it is D m off the line (default 0 = never: on a\n"
+    "                            slope the re-seeded line follows a sliding pad, a runaway to the force ceiling)\n"
+    "  --angular-ff              feed the target line's smoothed turn rate through the rotational damping\n"
+    "  --retract-distance D      m along the tool axis before the move to the picture pose (default 0.05; bowl 0.10:\n"
+    "                            from the wall 5 cm leave the pad inside and the joint move drags it through the rim)\n"
     "  --move-object-at T        move the object rigidly by 3 cm / 10 deg at time T (robustness)\n"
     "  --background              pre-process on a worker thread (as a real robot must)\n"
     "  --quiet                   no progress line\n";
 
 struct Args {
   std::string object = "plate", out = "out/clean";
-  double force = 5, time_limit = 240, alpha = 10, agent_speed = 0.03, agent_radius = 0.015, sensor_noise = 0, move_at = -1;
-  int n_eigen = 100, remeasure = 200;
-  double kp = 0.5, ki = 5, kd = 0.5, friction = 0.3;
-  bool quiet = false, background = false;
+  double force = 5, time_limit = 240, alpha = 10, agent_speed = -1, agent_radius = 0.015, sensor_noise = 0, move_at = -1;
+  int n_eigen = 100, remeasure = 200, n_fit = 20;
+  double kp = 0.5, ki = 5, kd = 0.1, friction = 0.3, k_rot = 30, d_rot = 10, spin = 0, follow = 0, retract = -1;
+  bool quiet = false, background = false, angular_ff = false;
 };
 
 Args parse(int argc, char** argv) {
@@ -71,6 +80,15 @@ Args parse(int argc, char** argv) {
     else if (k == "--sensor-noise") a.sensor_noise = std::stod(value());
     else if (k == "--move-object-at") a.move_at = std::stod(value());
     else if (k == "--background") a.background = true;
+    else if (k == "--angular-ff") a.angular_ff = true;
+    else if (k == "--retract-distance") a.retract = std::stod(value());
+    else if (k == "--follow-distance") a.follow = std::stod(value());
+    else if (k == "--fit-neighbours") a.n_fit = std::stoi(value());
+    else if (k == "--spin-stiffness") a.spin = std::stod(value());
+    else if (k == "--rot-gains") {
+      const std::string v = value();
+      if (std::sscanf(v.c_str(), "%lf,%lf", &a.k_rot, &a.d_rot) != 2) throw tec::InvalidArgument("--rot-gains wants K,D");
+    }
     else if (k == "--friction-comp") a.friction = std::stod(value());
     else if (k == "--force-pid") {
       const std::string v = value();
@@ -80,6 +98,8 @@ Args parse(int argc, char** argv) {
     else throw tec::InvalidArgument("unknown option " + k + " (see --help)");
   }
   if (a.object != "plate" && a.object != "bowl" && a.object != "cup") throw tec::InvalidArgument("--object must be plate, bowl or cup");
+  if (a.retract < 0) a.retract = a.object == "bowl" ? 0.10 : 0.05;
+  if (a.agent_speed < 0) a.agent_speed = a.object == "bowl" ? 0.02 : 0.03;
   return a;
 }
 
@@ -114,6 +134,14 @@ int main(int argc, char** argv) try {
   opt.line_gains.pid.ki = args.ki;
   opt.line_gains.pid.kd = args.kd;
   opt.friction_compensation = args.friction;
+  opt.angular_feedforward = args.angular_ff;
+  opt.spin_stiffness = args.spin;
+  opt.retract_distance = args.retract;
+  opt.follow_robot = args.follow > 0;
+  if (args.follow > 0) opt.follow_distance = args.follow;
+  opt.explorer.n_fit = args.n_fit;
+  opt.line_gains.stiffness.head<3>().setConstant(args.k_rot);
+  opt.line_gains.damping.head<3>().setConstant(args.d_rot);
   opt.time_limit = args.time_limit;
   opt.remeasure_steps = args.remeasure;
   opt.agent_speed = args.agent_speed;
@@ -137,6 +165,25 @@ int main(int argc, char** argv) try {
   bool have_prev = false, moved = false;
   int snapshot = 0;
   int last_measurements = 0;
+  Eigen::Matrix<double, 7, 1> last_q = Eigen::Matrix<double, 7, 1>::Zero();
+  // Diagnostics against the exact surface (the procedural cloud's analytic normals at 1 mm):
+  // the collision model is tiled, the contact normal MuJoCo reports is a tile's, and the
+  // target line is the explorer's fit on the camera cloud; each is compared with the exact one.
+  const tec::PointCloudd exact = world.object_frame_cloud(0.001);
+  const tec::KdTree<double> exact_tree(exact);
+  tec::Neighbors<double> exact_nb;
+  exact_nb.reserve(1);
+  auto exact_normal = [&](const Eigen::Vector3d& world_point) -> Eigen::Vector3d {
+    const Eigen::Isometry3d pose = world.scene().object_pose();
+    exact_tree.knn(pose.inverse() * world_point, 1, exact_nb);
+    return pose.linear() * Eigen::Vector3d(exact.normals.col(exact_nb.indices[0]));
+  };
+  auto angle_deg = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
+  };
+  tec::bench::Csv normals_csv(out / "normals.csv", {"time", "stage", "tool_vs_exact_deg", "contact_normal_vs_exact_deg", "line_vs_exact_deg",
+                                                    "contact_off_exact_mm", "min_limit_margin_rad", "joint"});
+  std::vector<double> tool_exact_explore, contact_exact_explore, line_exact_explore;
   world.set_observer([&] {
     const auto& t = world.truth();
     const tec::pipeline::Stage st = task.stage();
@@ -149,9 +196,33 @@ int main(int argc, char** argv) try {
     const bool exploring = st == tec::pipeline::Stage::explore;
     if (exploring && contact_since < 0) contact_since = t.time;
     if (!exploring) contact_since = -1;
+    double tool_exact = std::nan(""), contact_exact = std::nan(""), line_exact = std::nan(""), contact_off = std::nan("");
+    if (exploring && exact.normals.cols() == exact.size()) {
+      const Eigen::Vector3d z = robot.world_T_tool().linear().col(2);
+      if (t.contact) {
+        const Eigen::Vector3d ne = exact_normal(t.point);
+        tool_exact = angle_deg(-z, ne);
+        contact_exact = angle_deg(t.normal, ne);
+        contact_off = 1e3 * ne.dot(t.point - world.scene().object_pose() * Eigen::Vector3d(exact.positions.col(exact_nb.indices[0])));
+      }
+      line_exact = angle_deg(task.target_line().direction(), exact_normal(robot.world_T_tool().translation()));
+    }
     if (exploring && t.time - contact_since >= 0.5) {
       true_force_explore.push_back(t.normal_force);
       if (t.contact) true_angle_explore.push_back(angle);
+      if (std::isfinite(tool_exact)) tool_exact_explore.push_back(tool_exact);
+      if (std::isfinite(contact_exact)) contact_exact_explore.push_back(contact_exact);
+      if (std::isfinite(line_exact)) line_exact_explore.push_back(line_exact);
+    }
+    if (exploring && robot.steps() % 10 == 0) {
+      const Eigen::Matrix<double, 7, 1>& q = last_q;
+      double margin = 1e9;
+      int joint = -1;
+      for (int i = 0; i < 7; ++i) {
+        const double m = std::min(q(i) - chain.limits().q_min(i), chain.limits().q_max(i) - q(i));
+        if (m < margin) margin = m, joint = i + 1;
+      }
+      normals_csv.row(t.time, int(st), tool_exact, contact_exact, line_exact, contact_off, margin, joint);
     }
     if (robot.steps() % 10 == 0)
       truth_csv.row(t.time, int(st), world.dirt().remaining_fraction(), t.normal_force, angle, task.report().ticks_log.empty() ? 0.0 : task.report().ticks_log.back().force);
@@ -176,6 +247,7 @@ int main(int argc, char** argv) try {
   });
   auto law = [&](const tec::hw::RobotState<double, 7>& s, tec::hw::TorqueCommand<double, 7>& c) {
     task(s, c);
+    last_q = s.q;
     ++ticks;
     if (!c.tau.allFinite()) ++nan_commands;
     if (have_prev) max_rate = std::max(max_rate, (c.tau - tau_prev).cwiseAbs().maxCoeff() / 0.001);
@@ -273,6 +345,12 @@ int main(int argc, char** argv) try {
   std::printf("  max true contact force                 %6.2f N        < %.0f N ceiling\n", max_true_force, 30.0);
   std::printf("  median angle tool axis / true normal   %6.2f deg      <= 3 deg\n", percentile(true_angle_explore, 0.5));
   std::printf("  median angle tool axis / target line   %6.2f deg\n", percentile(angle_cmd, 0.5));
+  std::printf("  median angle tool axis / exact normal  %6.2f deg      (diagnostic: analytic normal at the contact point)\n",
+              percentile(tool_exact_explore, 0.5));
+  std::printf("  median angle contact / exact normal    %6.2f deg      (diagnostic: the tiled collision model's normal)\n",
+              percentile(contact_exact_explore, 0.5));
+  std::printf("  median angle target line / exact normal%6.2f deg      (diagnostic: the explorer's fitted normal)\n",
+              percentile(line_exact_explore, 0.5));
   std::printf("  median distance off the line           %6.3f mm       <= 2 mm\n", percentile(dist, 0.5));
   std::printf("  dirt removed                           %6.1f %%        >= 95 %% (95 %% reached at t = %.1f s)\n", removed, t95);
   std::printf("  max torque rate                        %6.0f Nm/s     <= 1000 Nm/s\n", max_rate);

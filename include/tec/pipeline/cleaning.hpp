@@ -143,6 +143,20 @@ struct CleaningOptions {
   bool follow_robot = true;                ///< re-seed the agent at the tool when it lags ...
   Scalar follow_distance{0.005};           ///< ... farther than this from the target line (m)
   bool velocity_feedforward = true;        ///< feed the line's lateral velocity through D_V
+  bool angular_feedforward = false;         ///< feed the line's (smoothed) turn rate through D_V's rotational entries
+  /// s: time constant of the low-pass on that turn rate. The fitted normal jitters by ~3° per
+  /// step (plate: median 3.1° against the exact normal), i.e. ~0.5 rad/s of noise at 10 Hz; fed
+  /// raw through D_ω = 10 it is ~5 Nm of torque noise (plate: force RMS 0.6 → 2 N). The
+  /// curvature's turn rate (bowl: 0.37 rad/s) is slow and survives the filter. Off by default:
+  /// on the bowl it cuts the tool-vs-line angle (12° → 2-5°) but the stiffer orientation
+  /// drives the wrist (joint 5) to its limit and the joint-speed guard trips.
+  Scalar angular_feedforward_time{0.5};
+  /// Nm/rad about the tool axis, holding the tool's x axis at the hover pose's (0 = off). The
+  /// line law leaves this spin free (damping only) and the posture term cannot act on it (it
+  /// is one of the 6 task directions), so on a curved surface it drifts and winds the wrist
+  /// into a joint limit (seen on the bowl: joint 5). Off by default: on the bowl 5 Nm/rad
+  /// changed nothing measurable (the wrist limit comes from the orientation itself).
+  Scalar spin_stiffness{0};
   Scalar friction_compensation{0.3};       ///< μ̂: feed μ̂ · f_z forward along the motion (0 = off)
   Scalar clean_fraction{0.03};             ///< clean when target points ≤ this × the first count
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
@@ -150,7 +164,14 @@ struct CleaningOptions {
   AcquisitionOptions<Scalar> acquisition{};
   SurfaceModelOptions<Scalar> model{};
   ExplorerOptions<Scalar> explorer{};      ///< limits are overwritten from agent_speed/acceleration
-  control::ImpedanceGains<Scalar, Dof> line_gains{};
+  /// The paper's line gains and PID, except Kd = 0.1 s instead of 0.5 s: on a stiff sponge
+  /// (the simulated 2000 N/m) the paper's derivative gain makes the force loop chatter on the
+  /// 1000 Nm/s torque-rate limit (≈ 0.6 N RMS at 5 N; 0.04 N with 0.1, tests/sim).
+  control::ImpedanceGains<Scalar, Dof> line_gains = [] {
+    control::ImpedanceGains<Scalar, Dof> g;
+    g.pid.kd = Scalar(0.1);
+    return g;
+  }();
   control::JointImpedanceGains<Scalar, Dof> joint_gains{};
   int log_every = 10;                      ///< ticks per log sample
   std::size_t log_capacity = 0;            ///< samples preallocated; 0: time_limit · 1000 / log_every + 1000
@@ -526,6 +547,7 @@ class CleaningTask {
       return fail("hover: no joint solution " + std::to_string(double(opt_.hover_height)) + " m above the start point (IK error " +
                   std::to_string(double(ik.linear_error)) + " m, " + std::to_string(double(ik.angular_error)) + " rad)");
     line_from_ = line_now_ = Line(x0, n);
+    spin_reference_ = x;
     xi_ = cga::Twist<Scalar>();
     joint_.reset(c.tau);  // this tick's command: the rate limit continues from it
     joint_.start(clamp_to_limits(s.q), ik.q);
@@ -554,6 +576,8 @@ class CleaningTask {
       ramp_from_ = std::max(Scalar(0), force_);
       ramp_start_ = now_;
       ticks_since_step_ = 0;
+      line_velocity_.setZero();  // the line stands still until the first step
+      line_angular_velocity_.setZero();
       enter(Stage::explore, "contact");
       return;
     }
@@ -585,6 +609,25 @@ class CleaningTask {
         ff(3) += push * v_tool.x() / speed;
         ff(4) += push * v_tool.y() / speed;
       }
+      line_.set_feedforward_wrench(ff);
+    }
+    if (opt_.angular_feedforward) {
+      // The same for the line's rotation: on a curved surface the normal turns at v / R
+      // (0.37 rad/s at 3 cm/s in the 82 mm bowl), and D_ω ω / K_ω alone would hold the tool
+      // axis 0.33 s behind the normal (7° there). Lateral axes only: about the tool axis the
+      // line law has no stiffness.
+      const Vector3<Scalar> w_tool = line_.data().world_M_tool.rotation_matrix().transpose() * line_angular_velocity_;
+      Vector6 ff = line_.feedforward_wrench();
+      ff(0) = line_.gains().damping(0) * w_tool.x();
+      ff(1) = line_.gains().damping(1) * w_tool.y();
+      line_.set_feedforward_wrench(ff);
+    }
+    if (opt_.spin_stiffness > Scalar(0)) {
+      // Spin error about the tool axis: the reference x projected into the tool's xy plane.
+      const auto r = line_.data().world_M_tool.rotation_matrix();
+      const Vector3<Scalar> xr = r.transpose() * spin_reference_;
+      Vector6 ff = line_.feedforward_wrench();
+      ff(2) = opt_.spin_stiffness * std::atan2(xr.y(), xr.x());
       line_.set_feedforward_wrench(ff);
     }
     const auto st = line_step(s, c);
@@ -645,6 +688,11 @@ class CleaningTask {
       Vector3<Scalar> v = (after - before) / (Scalar(opt_.explore_period_ticks) * Scalar(0.001));
       v -= v.dot(out.normal_world) * out.normal_world;
       line_velocity_ = v.allFinite() ? v : Vector3<Scalar>::Zero();
+      // ξ's rotation part (world) is the turn of the line over the coming period.
+      const Scalar period = Scalar(opt_.explore_period_ticks) * Scalar(0.001);
+      const Vector3<Scalar> w = xi_.vector6().template head<3>() / period;
+      const Scalar beta = period / (period + std::max(Scalar(0), opt_.angular_feedforward_time));
+      if (w.allFinite()) line_angular_velocity_ += beta * (w - line_angular_velocity_);
     } else {
       line_velocity_.setZero();
     }
@@ -701,6 +749,8 @@ class CleaningTask {
   Line line_from_, line_now_;
   cga::Twist<Scalar> xi_{};
   Vector3<Scalar> line_velocity_ = Vector3<Scalar>::Zero();
+  Vector3<Scalar> line_angular_velocity_ = Vector3<Scalar>::Zero();
+  Vector3<Scalar> spin_reference_ = Vector3<Scalar>::UnitX();  ///< world: the tool x axis at the hover pose
   int ticks_since_step_ = 0, steps_since_measure_ = 0;
   Vector tau_last_, zero_;
   CleaningReport<Scalar> report_;
