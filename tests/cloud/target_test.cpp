@@ -70,7 +70,7 @@ TEST_CASE("x_mask is mirror symmetric, lit on both diagonals, dark elsewhere") {
   CHECK(lit == Approx(expected).epsilon(0.06));
 }
 
-x_mask with a margin leaves the border dark, bad parameters are rejected") {
+TEST_CASE("x_mask with a margin leaves the border dark, bad parameters are rejected") {
   const tec::GreyImage x = tec::x_mask(100, 100, 4.0, 0.25);
   for (tec::Index i = 0; i < 100; ++i) {
     CHECK(x(i, 10) == 0.0f);  // row well inside the top margin

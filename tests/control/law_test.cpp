@@ -59,7 +59,7 @@ TEST_CASE("Zero line error and zero velocity give zero task wrench and zero torq
   CHECK(ctrl.last_line_error().norm() < 1e-12);
 }
 
-Line error is the body twist to the target, its z components are zero") {
+TEST_CASE("Line error is the body twist to the target, its z components are zero") {
   const auto chain = tool_chain();
   robot::ChainData<double, 7> d(chain);
   robot::update_kinematics(chain, d, robot::panda_ready_pose<double>());

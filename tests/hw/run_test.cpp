@@ -68,7 +68,7 @@ TEST_CASE("run() stop reasons and the non-finite guard") {
   CHECK(c.q().norm() == 0.0);
 }
 
-Whether commands include gravity is the adapter's property, run() supplies the offset") {
+TEST_CASE("Whether commands include gravity is the adapter's property, run() supplies the offset") {
   const Mat7 m = Mat7::Identity();
   const Vec7 g = Vec7::LinSpaced(7, 5, 11);
   hw::IdealRobot<double, 7, true> heavy(m, Vec7::Zero());

@@ -227,7 +227,7 @@ TEST_CASE("Screw-axis construction (Eq. 14) reproduces the DH chain") {
   }
 }
 
-Dynamic-size chain equals the fixed-size one, float instantiates") {
+TEST_CASE("Dynamic-size chain equals the fixed-size one, float instantiates") {
   const auto fixed = robot::panda<double>();
   auto rows = robot::panda_dh<double>();
   const auto dyn = robot::SerialChain<double>::from_modified_dh(

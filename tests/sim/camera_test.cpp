@@ -221,7 +221,7 @@ TEST_CASE("camera: range limits and pose convention (a point in front is at +z)"
   CHECK(std::abs(cloud.positions(0, centre)) < 0.01);
 }
 
-camera: attached to a site follows it, MuJoCo camera mount", "[sim][camera]") {
+TEST_CASE("camera: attached to a site follows it, MuJoCo camera mount", "[sim][camera]") {
   Scene s(R"(
 <mujoco>
   <worldbody>

@@ -149,7 +149,7 @@ TEST_CASE("dirt: below the force threshold nothing is removed", "[sim][dirt]") {
   for (tec::Index k = 0; k < dirt.size(); ++k) CHECK(dirt.removal_time(k) == std::numeric_limits<double>::infinity());
 }
 
-dirt: pressed above the threshold, exactly the particles of the rule go, bookkeeping", "[sim][dirt]") {
+TEST_CASE("dirt: pressed above the threshold, exactly the particles of the rule go, bookkeeping", "[sim][dirt]") {
   Scene s(kScene);
   Eigen::Matrix3Xd p, n;
   tec::Index top = 0;
@@ -213,7 +213,7 @@ TEST_CASE("dirt: without the facing rule the far side of a thin wall goes too", 
   CHECK(far_side_removed == 25);
 }
 
-dirt: moving the object body moves the particles, a second press cleans elsewhere", "[sim][dirt]") {
+TEST_CASE("dirt: moving the object body moves the particles, a second press cleans elsewhere", "[sim][dirt]") {
   Scene s(kScene);
   Eigen::Matrix3Xd p, n;
   tec::Index top = 0;
@@ -335,7 +335,7 @@ TEST_CASE("dirt: the camera sees red exactly where live dirt remains", "[sim][di
   CHECK(before.sum() > red + 100);
 }
 
-dirt: from a procedural cloud's target, errors", "[sim][dirt]") {
+TEST_CASE("dirt: from a procedural cloud's target, errors", "[sim][dirt]") {
   Scene s(R"(
 <mujoco>
   <worldbody>

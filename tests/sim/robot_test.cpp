@@ -91,7 +91,7 @@ TEST_CASE("gravity compensation alone holds the arm still") {
   }
 }
 
-read() reports time, period and sequence, torques beyond tau_max are clamped") {
+TEST_CASE("read() reports time, period and sequence, torques beyond tau_max are clamped") {
   tec::sim::MujocoModel sim = tec::sim::MujocoModel::from_file(tec::sim::panda_scene_path());
   tec::sim::MujocoRobot robot(sim);
   tec::hw::RobotState<double, 7> s;

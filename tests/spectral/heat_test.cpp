@@ -194,7 +194,7 @@ TEST_CASE("spectral and implicit agree as nK grows (and with the exact flow)") {
   CHECK(to_implicit.back() < 1.01 * implicit_error);  // what is left is implicit Euler's time error
 }
 
-coefficient state equals the two-pass loop u <- H u, u <- u + s over hundreds of steps") {
+TEST_CASE("coefficient state equals the two-pass loop u <- H u, u <- u + s over hundreds of steps") {
   Fixture f(32, 28, 90);
   const Index n = f.g.L.rows();
   const double dt = tec::diffusion_time_step(10.0, 1.0 / 31);
