@@ -43,8 +43,8 @@ const char* usage =
     "  --follow-distance D       re-seed the agent at the tool when it is D m off the line (default 0 = never: on a\n"
     "                            slope the re-seeded line follows a sliding pad, a runaway to the force ceiling)\n"
     "  --angular-ff              feed the target line's smoothed turn rate through the rotational damping\n"
-    "  --retract-distance D      m along the tool axis before the move to the picture pose (default 0.05; bowl 0.10:\n"
-    "                            from the wall 5 cm leave the pad inside and the joint move drags it through the rim)\n"
+    "  --retract-distance D      m straight up before the move to the picture pose (default 0.10: clears a bowl's rim,\n"
+    "                            so the joint move does not drag the pad through it)\n"
     "  --move-object-at T        move the object rigidly by 3 cm / 10 deg at time T (robustness)\n"
     "  --background              pre-process on a worker thread (as a real robot must)\n"
     "  --quiet                   no progress line\n";
@@ -98,7 +98,7 @@ Args parse(int argc, char** argv) {
     else throw tec::InvalidArgument("unknown option " + k + " (see --help)");
   }
   if (a.object != "plate" && a.object != "bowl" && a.object != "cup") throw tec::InvalidArgument("--object must be plate, bowl or cup");
-  if (a.retract < 0) a.retract = a.object == "bowl" ? 0.10 : 0.05;
+  if (a.retract < 0) a.retract = 0.10;
   if (a.agent_speed < 0) a.agent_speed = a.object == "bowl" ? 0.02 : 0.03;
   return a;
 }

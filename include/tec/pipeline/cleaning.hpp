@@ -13,7 +13,7 @@
 /// | `move_to_hover` | joint move to the IK solution `hover_height` above the agent, tool +z = −n | arrived |
 /// | `approach` | line law on the normal line, force PID off, feed-forward f_z = D_z · v_approach | measured f_z ≥ `contact_threshold` → `explore`; `max_approach_distance` travelled → `failed` |
 /// | `explore` | line law + force PID, W_d ramped to `desired_force`; one exploration step every `explore_period_ticks` | `remeasure_steps` steps → `retract`; contact lost (f_z < `contact_lost_threshold` for `contact_lost_time`) → `approach` |
-/// | `retract` | force PID off, feed-forward back along the line at `retract_speed` | `retract_distance` → `move_to_picture` |
+/// | `retract` | force PID off, the line turned vertical, feed-forward up it at `retract_speed` | `retract_distance` → `move_to_picture` |
 /// | `done` / `failed` | holds (joint impedance) and finishes the run | — |
 /// Any latched controller fault (safe stop: NaN, force ceiling, joint speed) ends in `failed`
 /// with the fault named; so does an acquisition or pre-processing error (its message kept).
@@ -24,7 +24,7 @@
 /// limits are Table II's read per exploration step: v_max = `agent_speed` · period, so the
 /// default 0.03 m/s moves the agent ≤ 3 mm per step, one voxel, as in the kinematic study, and
 /// δt = α h² per step keeps the study's diffusion per agent displacement. The robot tracks the
-/// normal line through the agent's *new* position. With `follow_robot` (default) the agent is
+/// normal line through the agent's *new* position. With `follow_robot` (off by default) the agent is
 /// re-seeded at the tool point when the tool is more than `follow_distance` off the line
 /// ("the actual agent position from the robot control node", §V-A2), so the exploration never
 /// runs away from a robot that is stuck or pushed off. `velocity_feedforward` adds D_V ⊙ v_line
@@ -132,15 +132,17 @@ struct CleaningOptions {
   Scalar contact_threshold{1.0};           ///< N: contact made
   Scalar contact_lost_threshold{0.3};      ///< N ...
   Scalar contact_lost_time{0.05};          ///< ... for this long (s): contact lost
-  Scalar retract_distance{0.05};           ///< m
-  Scalar retract_speed{0.05};              ///< m/s
+  Scalar retract_distance{0.10};           ///< m straight up (world +z) before the move to the picture pose
+  Scalar retract_speed{0.03};              ///< m/s
+  Scalar retract_turn_time{3.0};           ///< s to turn the tool vertical while retracting
   Scalar settle_time{0.2};                 ///< s of holding after a joint move, before capture
   int explore_period_ticks = 100;          ///< ticks per exploration step
   int remeasure_steps = 200;               ///< exploration steps between re-measurements (0: never)
   Scalar agent_speed{0.03};                ///< m/s
   Scalar agent_acceleration{0.3};          ///< m/s²
   Scalar agent_radius{0.015};              ///< footprint radius r_a (m)
-  bool follow_robot = true;                ///< re-seed the agent at the tool when it lags ...
+  bool follow_robot = false;               ///< re-seed the agent at the tool when it lags ... (off: on a
+                                           ///< slope the re-seeded line follows a sliding pad)
   Scalar follow_distance{0.005};           ///< ... farther than this from the target line (m)
   bool velocity_feedforward = true;        ///< feed the line's lateral velocity through D_V
   bool angular_feedforward = false;         ///< feed the line's (smoothed) turn rate through D_V's rotational entries
@@ -306,6 +308,13 @@ class CleaningTask {
       enter(Stage::move_to_picture);
     }
     read_wrench(s.time);
+    // The force ceiling holds in every stage, not only under the line law (a joint move that
+    // drags the tool through an object must stop too).
+    if (stage_ != Stage::failed && wrench_.valid && wrench_.age <= line_.safety().max_wrench_age &&
+        wrench_.wrench.template tail<3>().norm() > line_.safety().max_contact_force) {
+      fail(std::string("contact force ") + std::to_string(double(wrench_.wrench.template tail<3>().norm())) + " N above the ceiling of " +
+           std::to_string(double(line_.safety().max_contact_force)) + " N in stage " + to_string(stage_));
+    }
     switch (stage_) {
       case Stage::move_to_picture:
       case Stage::move_to_hover: tick_joint_move(s, c); break;
@@ -428,10 +437,15 @@ class CleaningTask {
     below_since_ = -1;
     holding_ = false;
     if (st == Stage::retract) {
-      // Retract along the tool axis as it is now.
-      const Vector3<Scalar> n = -data_.world_M_tool.apply_direction(Vector3<Scalar>::UnitZ());
-      line_from_ = line_now_ = Line(stage_origin_, n);
-      xi_ = cga::Twist<Scalar>();
+      // Retract straight up (world +z), the tool turning vertical about its tip on the way:
+      // a retract along a tilted tool axis inside a bowl leaves the pad below the rim, and the
+      // joint move back to the picture pose would then drag it through the wall.
+      // The turn to vertical is spread over `retract_turn_time` (the screw motion from the
+      // tool's line to the vertical one, Eq. 36), or the wrist would whip round.
+      const Vector3<Scalar> axis = -data_.world_M_tool.apply_direction(Vector3<Scalar>::UnitZ());
+      line_from_ = line_now_ = Line(stage_origin_, axis);
+      xi_ = cga::log(cga::motor_between_lines(line_from_, Line(stage_origin_, Vector3<Scalar>::UnitZ())));
+      if (!xi_.vector6().allFinite()) xi_ = cga::Twist<Scalar>();
     }
     enter(st);
   }
@@ -710,6 +724,8 @@ class CleaningTask {
     }
   }
   void tick_retract(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    const Scalar turn = std::min(Scalar(1), Scalar(now_ - stage_start_) / std::max(Scalar(1e-3), opt_.retract_turn_time));
+    line_now_ = Motor::exp(cga::Twist<Scalar>(xi_.mv() * turn)).apply(line_from_);
     const auto st = line_step(s, c);
     if (st.safe_stop) return fail(std::string("retract: safe stop (") + control::to_string(st.fault) + ")");
     if (travelled() >= opt_.retract_distance) {
