@@ -1,6 +1,8 @@
 // The simulated RGB-D camera on small inline MJCF scenes: points on the analytic surfaces,
 // hit counts against analytic ray tests, pose and pixel conventions, site and MuJoCo-camera
 // mounts, noise and drop-out statistics, colours, exclusions, no allocation when repeated.
+#include "inline_mjcf.hpp"
+
 #include <tec/sim/camera.hpp>  // first: the header compiles on its own
 
 #include "support/allocation_counter.hpp"
@@ -21,30 +23,7 @@ namespace {
 
 using Isometry = Eigen::Isometry3d;
 
-/// An mjModel + mjData loaded from an MJCF string (through a temporary file).
-struct Scene {
-  mjModel* m = nullptr;
-  mjData* d = nullptr;
-  explicit Scene(const std::string& xml) {
-    static int counter = 0;
-    const auto path = std::filesystem::temp_directory_path() /
-                      ("tec_camera_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".xml");
-    std::ofstream(path) << xml;
-    char err[1000] = "";
-    m = mj_loadXML(path.c_str(), nullptr, err, sizeof err);
-    std::filesystem::remove(path);
-    if (!m) FAIL("MJCF did not load: " << err);
-    d = mj_makeData(m);
-    mj_forward(m, d);
-  }
-  ~Scene() {
-    if (d) mj_deleteData(d);
-    if (m) mj_deleteModel(m);
-  }
-  Scene(const Scene&) = delete;
-  Scene& operator=(const Scene&) = delete;
-  int id(mjtObj type, const char* name) const { return mj_name2id(m, type, name); }
-};
+using Scene = tec::test::InlineMjcf;
 
 /// A camera at `eye` looking straight down (optical z = world −z, image right = world +x,
 /// image down = world −y).

@@ -2,6 +2,8 @@
 // joint pushed down by a motor. Removal exactly by the stated rule above the force threshold,
 // nothing below it, facing rule, bookkeeping, rigid motion of the object, what the camera
 // sees, no allocation per update.
+#include "inline_mjcf.hpp"
+
 #include <tec/sim/dirt.hpp>  // first: the header compiles on its own
 
 #include "support/allocation_counter.hpp"
@@ -20,30 +22,7 @@
 
 namespace {
 
-/// An mjModel + mjData loaded from an MJCF string (through a temporary file).
-struct Scene {
-  mjModel* m = nullptr;
-  mjData* d = nullptr;
-  explicit Scene(const std::string& xml) {
-    static int counter = 0;
-    const auto path = std::filesystem::temp_directory_path() /
-                      ("tec_dirt_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".xml");
-    std::ofstream(path) << xml;
-    char err[1000] = "";
-    m = mj_loadXML(path.c_str(), nullptr, err, sizeof err);
-    std::filesystem::remove(path);
-    if (!m) FAIL("MJCF did not load: " << err);
-    d = mj_makeData(m);
-    mj_forward(m, d);
-  }
-  ~Scene() {
-    if (d) mj_deleteData(d);
-    if (m) mj_deleteModel(m);
-  }
-  Scene(const Scene&) = delete;
-  Scene& operator=(const Scene&) = delete;
-  int id(mjtObj type, const char* name) const { return mj_name2id(m, type, name); }
-};
+using Scene = tec::test::InlineMjcf;
 
 // Slab top at z = 0.02 in the slab body's frame; pad (radius 2 cm, face 5 mm below the pad
 // body's origin, 5 mm above the slab) over (0.0205, 0.0105), off the particle grid's nodes so
