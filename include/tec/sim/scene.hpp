@@ -318,17 +318,23 @@ class Scene {
   /// The procedural cloud that the collision model matches (plate_cloud / bowl_cloud /
   /// cup_cloud of the options' parameters) in the world frame at the current object pose.
   [[nodiscard]] PointCloud<double> object_cloud(double spacing = 0.003) const {
-    PointCloud<double> c;
-    switch (options_.object) {
-      case ObjectKind::plate: c = plate_cloud(options_.plate, spacing); break;
-      case ObjectKind::bowl: c = bowl_cloud(options_.bowl, spacing); break;
-      case ObjectKind::cup: c = cup_cloud(options_.cup, spacing); break;
-      case ObjectKind::none: return c;
-    }
+    PointCloud<double> c = object_frame_cloud(spacing);
+    if (c.empty()) return c;
     const Eigen::Isometry3d& x = options_.world_T_object;
     c.positions = (x.linear() * c.positions).colwise() + x.translation();
     if (c.has_normals()) c.normals = x.linear() * c.normals;
     return c;
+  }
+
+  /// The same cloud in the object frame (empty without an object).
+  [[nodiscard]] PointCloud<double> object_frame_cloud(double spacing = 0.003) const {
+    switch (options_.object) {
+      case ObjectKind::plate: return plate_cloud(options_.plate, spacing);
+      case ObjectKind::bowl: return bowl_cloud(options_.bowl, spacing);
+      case ObjectKind::cup: return cup_cloud(options_.cup, spacing);
+      case ObjectKind::none: break;
+    }
+    return {};
   }
 
   /// The primitives of the configured object (object frame).

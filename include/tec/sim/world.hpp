@@ -108,14 +108,7 @@ class CleaningWorld {
   void set_observer(std::function<void()> f) { observer_ = std::move(f); }
   /// The object's cloud in the object frame, with field "target" (the dirt).
   [[nodiscard]] PointCloud<double> object_frame_cloud(double spacing = 0) const {
-    const double s = spacing > 0 ? spacing : options_.dirt_spacing;
-    switch (scene_->object()) {
-      case ObjectKind::plate: return plate_cloud(scene_->options().plate, s);
-      case ObjectKind::bowl: return bowl_cloud(scene_->options().bowl, s);
-      case ObjectKind::cup: return cup_cloud(scene_->options().cup, s);
-      case ObjectKind::none: break;
-    }
-    return {};
+    return scene_->object_frame_cloud(spacing > 0 ? spacing : options_.dirt_spacing);
   }
 
  private:
