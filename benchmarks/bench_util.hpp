@@ -2,6 +2,7 @@
 // Helpers shared by the benchmark binaries: timing, medians, CSV, gnuplot, progress,
 // and a streaming-read bandwidth probe for "fraction of the memory bound" figures.
 
+#include <tec/spectral/detail/heat_kernel_avx2.hpp>
 #include <tec/spectral/detail/worker_team.hpp>
 
 #include <algorithm>
@@ -102,10 +103,34 @@ inline double streaming_read_bandwidth(std::size_t bytes, int repeats = 31) {
   return static_cast<double>(a.size() * sizeof(double)) / median(times);
 }
 
+#ifdef TEC_HEAT_AVX2_KERNELS
+/// streaming_read_lanes with 32-byte loads: 8 accumulators of 4 doubles (x86-64, AVX2).
+__attribute__((target("avx2"))) inline double streaming_read_lanes_avx2(const double* a, std::size_t n) {
+  __m256d s[8];
+  for (auto& v : s) v = _mm256_setzero_pd();
+  std::size_t i = 0;
+  for (; i + 32 <= n; i += 32)
+    for (int j = 0; j < 8; ++j) s[j] = _mm256_add_pd(s[j], _mm256_loadu_pd(a + i + 4 * j));
+  for (int j = 1; j < 8; ++j) s[0] = _mm256_add_pd(s[0], s[j]);
+  double sum = tec::detail::heat_hsum_avx2(s[0]);
+  for (; i < n; ++i) sum += a[i];
+  return sum;
+}
+#endif
+
 /// Sum of a[0..n) with 8 independent lanes (4 vectors of 2 doubles with g++/clang, plain
 /// otherwise): a streaming read limited by the memory system rather than by the latency of
 /// one or four addition chains (streaming_read_once above reaches ~45 GB/s here, this one ~70).
+/// Where the CPU runs AVX2 (the kernels the spectral step picks by default), 32-byte loads
+/// instead: the bound must be the fastest plain read this machine does, not the SSE2 one.
 inline double streaming_read_lanes(const double* a, std::size_t n) {
+#ifdef TEC_HEAT_AVX2_KERNELS
+  if (tec::detail::heat_cpu_has_avx2()) {
+    const double sum = streaming_read_lanes_avx2(a, n);
+    do_not_optimize(sum);
+    return sum;
+  }
+#endif
 #if defined(__GNUC__)
   typedef double D2 __attribute__((vector_size(16)));
   D2 s0{}, s1{}, s2{}, s3{};

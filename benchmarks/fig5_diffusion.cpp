@@ -115,7 +115,7 @@ int main(int argc, char** argv) {
     double us, cpu, fraction, ref, s1, s2, p10, share;
   };
   std::vector<Row> rows;
-  const std::size_t total = sizes.size() * (1 + 6 * eigen.size());
+  const std::size_t total = sizes.size() * (1 + 12 * eigen.size());
   std::size_t done = 0;
   auto record = [&](long n, long k, const std::string& method, int threads, int entry_bytes, PerCall t, double bytes,
                     double ref, double share = 0) {
@@ -156,13 +156,21 @@ int main(int argc, char** argv) {
         const char* method;
         int threads;
         tec::PhiStorage storage;
+        tec::HeatKernel kernel;
       };
-      for (const Variant v : {Variant{"two_pass", 1, tec::PhiStorage::scalar}, Variant{"two_pass", 2, tec::PhiStorage::scalar},
-                              Variant{"two_pass_f32", 1, tec::PhiStorage::float32},
-                              Variant{"two_pass_f32", 2, tec::PhiStorage::float32}}) {
+      constexpr auto best = tec::HeatKernel::automatic, portable = tec::HeatKernel::portable;
+      for (const Variant v : {Variant{"two_pass", 1, tec::PhiStorage::scalar, best},
+                              Variant{"two_pass", 2, tec::PhiStorage::scalar, best},
+                              Variant{"two_pass_f32", 1, tec::PhiStorage::float32, best},
+                              Variant{"two_pass_f32", 2, tec::PhiStorage::float32, best},
+                              Variant{"two_pass_portable", 2, tec::PhiStorage::scalar, portable},
+                              Variant{"two_pass_f32_portable", 2, tec::PhiStorage::float32, portable}}) {
         tec::SpectralHeatOptions options;
         options.threads = v.threads;
         options.phi_storage = v.storage;
+        options.kernel = v.kernel;
+        // Without AVX2 the automatic rows are the portable kernels already.
+        if (v.kernel == portable && !tec::detail::heat_cpu_has_avx2()) continue;
         tec::SpectralHeatIntegratord heat(basis, dt, options);
         const int entry = v.storage == tec::PhiStorage::float32 ? 4 : 8;
         Vec u = u0;
@@ -174,6 +182,37 @@ int main(int argc, char** argv) {
         }, 10, entry == 4 ? probe4 : probe8);
         record(n, k, v.method, heat.threads(), entry, us, heat.step_bytes(), numpy_reference(n, k),
                worker_blocks / (steps * 2.0 * static_cast<double>(heat.blocks())));
+        bench::progress(++done, total, "bunny " + std::to_string(n) + ": nK " + std::to_string(k) + " " + v.method +
+                                           " " + std::to_string(v.threads) + "t");
+      }
+      // The loop u ← H u + s with the whole field every step, one read of Φ per step
+      // (SpectralHeatField: pass 2 of a step and pass 1 of the next in one sweep; the
+      // fields are bit-identical to the two-pass step followed by u += s). s: a dense
+      // source on every point, changed between steps as a real loop's would be.
+      for (const Variant v : {Variant{"field_one_read", 1, tec::PhiStorage::scalar, best},
+                              Variant{"field_one_read", 2, tec::PhiStorage::scalar, best},
+                              Variant{"field_one_read_f32", 1, tec::PhiStorage::float32, best},
+                              Variant{"field_one_read_f32", 2, tec::PhiStorage::float32, best}}) {
+        tec::SpectralHeatOptions options;
+        options.threads = v.threads;
+        options.phi_storage = v.storage;
+        tec::SpectralHeatIntegratord integrator(basis, dt, options);
+        tec::SpectralHeatFieldd field(integrator);
+        field.assign(u0);
+        const int entry = v.storage == tec::PhiStorage::float32 ? 4 : 8;
+        Vec source = Vec::Constant(n, 1e-6);
+        long tick = 0;
+        double worker_blocks = 0, steps = 0;
+        const PerCall us = per_call_us([&] {
+          source[tick % n] += 1e-6;
+          field.step(source);
+          worker_blocks += static_cast<double>(integrator.last_worker_blocks());
+          steps += 1;
+          ++tick;
+        }, 10, entry == 4 ? probe4 : probe8);
+        bench::do_not_optimize(field.field()[0]);
+        record(n, k, v.method, integrator.threads(), entry, us, field.step_bytes(), numpy_reference(n, k),
+               worker_blocks / (steps * static_cast<double>(integrator.blocks())));
         bench::progress(++done, total, "bunny " + std::to_string(n) + ": nK " + std::to_string(k) + " " + v.method +
                                            " " + std::to_string(v.threads) + "t");
       }
@@ -228,7 +267,7 @@ int main(int argc, char** argv) {
             << std::setw(7) << "bw" << std::setw(9) << "stream1" << std::setw(9) << "stream2" << std::setw(8)
             << "ref us" << std::setw(8) << "x ref" << std::setw(6) << "wrk" << std::setw(7) << "goal" << "\n";
   for (const auto& r : rows) {
-    const bool two_pass = r.method.rfind("two_pass", 0) == 0;
+    const bool two_pass = r.method.rfind("two_pass", 0) == 0 || r.method.rfind("field_one_read", 0) == 0;
     const std::string goal = (r.ref > 0 && two_pass) ? (r.us <= 0.5 * r.ref ? "met" : "no") : "-";
     std::cout << std::left << std::setw(9) << r.n << std::setw(5) << r.k << std::setw(20) << r.method << std::setw(4)
               << r.threads << std::right << std::setw(11) << bench::format_fixed(r.us, 2) << std::setw(10)
@@ -261,6 +300,8 @@ int main(int argc, char** argv) {
        << "' lw 2 dt 3 pt 9 title 'nK=" << k << " two-pass 2 threads', "
        << series(kk + " && $3==\"two_pass_f32\" && $4==2") << " using 1:6 with linespoints lc rgb '" << c
        << "' lw 1 dt 4 pt 4 title 'nK=" << k << " two-pass 2 threads, float Phi', "
+       << series(kk + " && $3==\"field_one_read_f32\" && $4==2") << " using 1:6 with linespoints lc rgb '" << c
+       << "' lw 1 dt 5 pt 12 title 'nK=" << k << " one-read field 2 threads, float Phi', "
        << series(kk + " && $3==\"coeff_incremental\"") << " using 1:6 with linespoints lc rgb '" << c
        << "' dt 2 pt 6 title 'nK=" << k << " coefficient state', ";
   }

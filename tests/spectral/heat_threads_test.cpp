@@ -51,11 +51,20 @@ Vec eigen_step(const tec::Eigenbasisd& b, const Vec& decay, const Vec& u) {
 
 bool bit_equal(const Vec& a, const Vec& b) { return a.size() == b.size() && (a.array() == b.array()).all(); }
 
-tec::SpectralHeatOptions with_threads(int threads, tec::PhiStorage storage = tec::PhiStorage::scalar) {
+tec::SpectralHeatOptions with_threads(int threads, tec::PhiStorage storage = tec::PhiStorage::scalar,
+                                      tec::HeatKernel kernel = tec::HeatKernel::automatic) {
   tec::SpectralHeatOptions o;
   o.threads = threads;
   o.phi_storage = storage;
+  o.kernel = kernel;
   return o;
+}
+
+// The kernels this CPU runs: portable always, avx2 where the CPU has AVX2 + FMA.
+std::vector<tec::HeatKernel> kernels() {
+  std::vector<tec::HeatKernel> k{tec::HeatKernel::portable};
+  if (tec::detail::heat_cpu_has_avx2()) k.push_back(tec::HeatKernel::avx2);
+  return k;
 }
 
 // A basis with random M-orthonormal columns (any nP ≥ nK), for sizes a grid cannot make.
@@ -80,8 +89,11 @@ TEST_CASE("threaded step is bit-identical to the single-thread step, run to run,
   Fixture f(41, 37, 60);  // 1517 points: 8 blocks of 192 rows, the last one shorter
   const Index n = f.basis.n_points();
   const Vec u0 = random_vector(n, 3);
+  for (const auto kernel : kernels())
   for (const auto storage : {tec::PhiStorage::scalar, tec::PhiStorage::float32}) {
-    tec::SpectralHeatIntegratord one(f.basis, 2e-3, with_threads(1, storage));
+    INFO("kernel " << static_cast<int>(kernel) << ", storage " << static_cast<int>(storage));
+    tec::SpectralHeatIntegratord one(f.basis, 2e-3, with_threads(1, storage, kernel));
+    REQUIRE(one.kernel() == kernel);
     REQUIRE(one.threads() == 1);
     REQUIRE(one.blocks() == 8);
     std::vector<Vec> reference;
@@ -93,7 +105,7 @@ TEST_CASE("threaded step is bit-identical to the single-thread step, run to run,
     Vec a1(60);
     one.project(u0, a1);
     for (const int threads : {2, 3, 4, 8, 16}) {
-      tec::SpectralHeatIntegratord many(f.basis, 2e-3, with_threads(threads, storage));
+      tec::SpectralHeatIntegratord many(f.basis, 2e-3, with_threads(threads, storage, kernel));
       CHECK(many.threads() == std::min(threads, 8));
       for (int run = 0; run < 2; ++run) {
         Vec v = u0;
@@ -114,7 +126,9 @@ TEST_CASE("threaded step is bit-identical to the single-thread step, run to run,
 TEST_CASE("block kernels equal Eigen's products to round-off (double storage)") {
   Fixture f(30, 31, 45);  // nK = 45: vector lanes plus a scalar tail
   const Index n = f.basis.n_points();
-  tec::SpectralHeatIntegratord heat(f.basis, 1e-3, with_threads(2));
+  for (const auto kernel : kernels()) {
+  INFO("kernel " << static_cast<int>(kernel));
+  tec::SpectralHeatIntegratord heat(f.basis, 1e-3, with_threads(2, tec::PhiStorage::scalar, kernel));
   Vec u = random_vector(n, 5, -1.0, 1.0), ref = u;
   for (int s = 0; s < 20; ++s) {
     heat.step(u);
@@ -127,6 +141,48 @@ TEST_CASE("block kernels equal Eigen's products to round-off (double storage)") 
   Vec w(n);
   heat.reconstruct(a, w);
   CHECK(tec::test::max_abs_diff(w, Vec(f.basis.phi() * a)) <= 1e-14 * w.cwiseAbs().maxCoeff());
+  }
+}
+
+TEST_CASE("AVX2 and portable kernels: same step to round-off, every nK tail, both storages") {
+  if (!tec::detail::heat_cpu_has_avx2()) {
+    tec::SpectralHeatOptions o;
+    o.kernel = tec::HeatKernel::avx2;
+    const auto basis = random_basis(64, 8, 1);
+    CHECK_THROWS_AS(tec::SpectralHeatIntegratord(basis, 1e-2, o), tec::InvalidArgument);
+    CHECK(tec::SpectralHeatIntegratord(basis, 1e-2).kernel() == tec::HeatKernel::portable);
+    return;
+  }
+  CHECK(tec::SpectralHeatIntegratord(random_basis(64, 8, 1), 1e-2).kernel() == tec::HeatKernel::avx2);
+  // nK from 1 to 40 covers every tail of the 16-, 8- and 4-wide loops; nP = 203: 4-row
+  // groups plus single rows in the last block.
+  for (Index nK = 1; nK <= 40; ++nK) {
+    const auto basis = random_basis(203, nK, static_cast<unsigned>(nK));
+    const Vec u0 = random_vector(203, 9, -1.0, 1.0);
+    for (const auto storage : {tec::PhiStorage::scalar, tec::PhiStorage::float32}) {
+      INFO("nK = " << nK << ", storage " << static_cast<int>(storage));
+      tec::SpectralHeatIntegratord portable(basis, 1e-2, with_threads(1, storage, tec::HeatKernel::portable));
+      tec::SpectralHeatIntegratord avx2(basis, 1e-2, with_threads(2, storage, tec::HeatKernel::avx2));
+      Vec u = u0, v = u0, ref = u0;
+      for (int s = 0; s < 5; ++s) {
+        portable.step(u);
+        avx2.step(v);
+        ref = eigen_step(basis, portable.decay(), ref);
+      }
+      const double scale = ref.cwiseAbs().maxCoeff();
+      const double tol = storage == tec::PhiStorage::scalar ? 1e-13 : 2e-6;
+      CHECK(tec::test::max_abs_diff(v, ref) <= tol * scale);
+      CHECK(tec::test::max_abs_diff(u, v) <= tol * scale);
+      Vec a(nK), b(nK);
+      portable.project(u0, a);
+      avx2.project(u0, b);
+      CHECK(tec::test::max_abs_diff(a, b) <= tol * a.cwiseAbs().maxCoeff());
+      Vec w1(203), w2(203);
+      portable.reconstruct(a, w1);
+      avx2.reconstruct(a, w2);
+      CHECK(tec::test::max_abs_diff(w1, w2) <= tol * w1.cwiseAbs().maxCoeff());
+    }
+  }
 }
 
 TEST_CASE("float copy of Phi: a few 1e-7 of max|u| per step, mass drift ~1e-7 per step") {
@@ -255,14 +311,15 @@ TEST_CASE("tiny problems: every size against the plain formula, threads capped a
       if (nK > nP) continue;
       const auto basis = random_basis(nP, nK, static_cast<unsigned>(nP * 100 + nK));
       const Vec u0 = random_vector(nP, 7, -1.0, 1.0);
-      tec::SpectralHeatIntegratord one(basis, 1e-2);
+      for (const auto kernel : kernels()) {
+      tec::SpectralHeatIntegratord one(basis, 1e-2, with_threads(1, tec::PhiStorage::scalar, kernel));
       Vec ref = eigen_step(basis, one.decay(), u0), u1 = u0;
       one.step(u1);
-      INFO("nP = " << nP << ", nK = " << nK);
+      INFO("nP = " << nP << ", nK = " << nK << ", kernel " << static_cast<int>(kernel));
       CHECK(tec::test::max_abs_diff(u1, ref) <= 1e-13 * (1 + ref.cwiseAbs().maxCoeff()));
       for (const int threads : {2, 4}) {
         for (const auto storage : {tec::PhiStorage::scalar, tec::PhiStorage::float32}) {
-          tec::SpectralHeatIntegratord many(basis, 1e-2, with_threads(threads, storage));
+          tec::SpectralHeatIntegratord many(basis, 1e-2, with_threads(threads, storage, kernel));
           CHECK(many.threads() <= many.blocks());
           CHECK(many.threads() >= 1);
           Vec u = u0;
@@ -270,6 +327,7 @@ TEST_CASE("tiny problems: every size against the plain formula, threads capped a
           if (storage == tec::PhiStorage::scalar) CHECK(bit_equal(u, u1));
           else CHECK(tec::test::max_abs_diff(u, ref) <= 1e-5 * (1 + ref.cwiseAbs().maxCoeff()));
         }
+      }
       }
     }
   }
@@ -320,4 +378,43 @@ TEST_CASE("SpectralHeatState::add_coefficients adds the field Phi beta") {
   state.add_coefficients(beta);
   Eigen::internal::set_is_malloc_allowed(true);
   CHECK(tec::test::allocation_count() == count);
+}
+
+TEST_CASE("SpectralHeatField: one read per step, bit-identical to step-then-add-source, no allocation") {
+  Fixture f(41, 37, 60);  // 1517 points: 4-row groups and a single-row tail in the last block
+  const Index n = f.basis.n_points();
+  const Vec u0 = random_vector(n, 31);
+  std::vector<Vec> sources;
+  for (int t = 0; t < 12; ++t) sources.push_back(random_vector(n, 40 + t, -1e-3, 1e-3));
+  for (const auto kernel : kernels())
+    for (const auto storage : {tec::PhiStorage::scalar, tec::PhiStorage::float32})
+      for (const int threads : {1, 2, 5}) {
+        INFO("kernel " << static_cast<int>(kernel) << ", storage " << static_cast<int>(storage) << ", threads "
+                       << threads);
+        tec::SpectralHeatIntegratord heat(f.basis, 2e-3, with_threads(threads, storage, kernel));
+        tec::SpectralHeatFieldd field(heat);
+        CHECK(field.step_bytes() == 0.5 * heat.step_bytes());
+        field.assign(u0);
+        Vec u = u0, a(60);
+        bool same = true;
+        for (int t = 0; t < 12; ++t) {
+          heat.step(u);
+          u += sources[static_cast<std::size_t>(t)];
+          field.step(sources[static_cast<std::size_t>(t)]);
+          same = same && bit_equal(field.field(), u);
+        }
+        CHECK(same);
+        heat.project(u, a);
+        CHECK(bit_equal(field.coefficients(), a));  // accumulated during the last step
+        heat.step(u);
+        field.step();  // without a source
+        CHECK(bit_equal(field.field(), u));
+        CHECK(field.total_mass() == Approx(f.basis.mass().dot(u)).epsilon(1e-14));
+        const long before = tec::test::allocation_count();
+        Eigen::internal::set_is_malloc_allowed(false);
+        for (int t = 0; t < 50; ++t) field.step(sources[static_cast<std::size_t>(t % 12)]);
+        field.assign(u0);
+        Eigen::internal::set_is_malloc_allowed(true);
+        CHECK(tec::test::allocation_count() == before);
+      }
 }

@@ -59,6 +59,7 @@
 #include <tec/core/types.hpp>
 #include <tec/spectral/concepts.hpp>
 #include <tec/spectral/detail/heat_kernel.hpp>
+#include <tec/spectral/detail/heat_kernel_avx2.hpp>
 #include <tec/spectral/detail/sparse_factor.hpp>
 #include <tec/spectral/detail/worker_team.hpp>
 #include <tec/spectral/eigenbasis.hpp>
@@ -115,6 +116,17 @@ void check_time_step(Scalar dt, const char* who) {
 /// where mass must be kept to round-off.
 enum class PhiStorage { scalar, float32 };
 
+/// Which SIMD kernels the spectral step runs (Scalar = double; a float integrator always
+/// runs the portable ones). `portable`: 16-byte vectors, the x86-64 SSE2 / AArch64 NEON
+/// baseline, whatever the compile flags (tec sets no -march). `avx2`: 32-byte loads and
+/// fused multiply-adds, x86-64 with GCC or Clang, chosen at run time, so a binary built for
+/// the baseline still uses them where the CPU has them (measured: 2-3x fewer cycles per
+/// step where Φ sits in cache, docs/benchmarks.md). `automatic` (default): avx2 where the
+/// CPU runs it, else portable. Both give the same maths; they differ by round-off, and
+/// each is bit-identical over thread counts. Pick `portable` for results that are
+/// bit-identical across machines built by the same compiler.
+enum class HeatKernel { automatic, portable, avx2 };
+
 /// Construction options of SpectralHeatIntegrator.
 ///
 /// Threads: `threads = 1` (default) runs the step on the calling thread only. `threads = n
@@ -144,12 +156,17 @@ enum class PhiStorage { scalar, float32 };
 struct SpectralHeatOptions {
   int threads = 1;
   PhiStorage phi_storage = PhiStorage::scalar;
+  /// SIMD kernels (see HeatKernel); `avx2` on a CPU without AVX2 + FMA is an error.
+  HeatKernel kernel = HeatKernel::automatic;
   /// How long an idle worker spins after a step before it sleeps (futex). Steps that come
   /// closer together than this find the worker awake (no wake-up latency).
   std::chrono::microseconds spin{200};
   /// threads = 0: use 2 threads from this many entries of Φ (nP·nK) on.
   Index auto_threshold_entries = 200000;
 };
+
+template <RealScalar Scalar_>
+class SpectralHeatField;
 
 /// Spectral acceleration (Eq. 19): u ← Φ diag(e^{−λδt}) Φᵀ M u. Model of HeatIntegrator.
 ///
@@ -188,6 +205,10 @@ class SpectralHeatIntegrator {
       threads = (std::thread::hardware_concurrency() >= 2 && nP * nK >= options.auto_threshold_entries) ? 2 : 1;
     threads = static_cast<int>(std::min<Index>(threads, blocks_));
     if constexpr (std::is_same_v<Scalar, double>) {
+      if (options.kernel == HeatKernel::avx2 && !detail::heat_cpu_has_avx2())
+        throw InvalidArgument("SpectralHeatIntegrator: kernel = avx2 was asked for, but this CPU (or build) has no "
+                              "AVX2 + FMA; use HeatKernel::automatic or portable");
+      use_avx2_ = options.kernel != HeatKernel::portable && detail::heat_cpu_has_avx2();
       use_float_ = options.phi_storage == PhiStorage::float32;
       if (use_float_) {
         phi_float_ = basis.phi().template cast<float>();
@@ -211,6 +232,8 @@ class SpectralHeatIntegrator {
   [[nodiscard]] int threads() const noexcept { return team_.size(); }
   /// The Φ storage the step reads (float32 only if requested and Scalar is not float).
   [[nodiscard]] PhiStorage phi_storage() const noexcept { return use_float_ ? PhiStorage::float32 : PhiStorage::scalar; }
+  /// The kernels the step runs: portable or avx2 (never automatic).
+  [[nodiscard]] HeatKernel kernel() const noexcept { return use_avx2_ ? HeatKernel::avx2 : HeatKernel::portable; }
   /// Bytes of Φ one step reads at least (two passes): 2 · nP · nK · sizeof(storage).
   [[nodiscard]] double step_bytes() const noexcept {
     return 2.0 * double(size()) * double(n_eigen()) * double(use_float_ ? sizeof(float) : sizeof(Scalar));
@@ -235,11 +258,18 @@ class SpectralHeatIntegrator {
   /// u = Φ a (calling thread only; reads the Φ storage the step uses). No allocation.
   void reconstruct(const Eigen::Ref<const Vector>& a, Eigen::Ref<Vector> u) const noexcept {
     eigen_assert(u.size() == size() && a.size() == n_eigen());
-    if constexpr (std::is_same_v<Scalar, double>)
+    if constexpr (std::is_same_v<Scalar, double>) {
       if (use_float_) {
         detail::heat_reconstruct_rows(phi_float_.data(), n_eigen(), 0, size(), a.data(), u.data());
         return;
       }
+#ifdef TEC_HEAT_AVX2_KERNELS
+      if (use_avx2_) {
+        detail::heat_reconstruct_rows_avx2(basis_->phi().data(), n_eigen(), 0, size(), a.data(), u.data());
+        return;
+      }
+#endif
+    }
     detail::heat_reconstruct_rows(basis_->phi().data(), n_eigen(), 0, size(), a.data(), u.data());
   }
 
@@ -252,6 +282,8 @@ class SpectralHeatIntegrator {
   [[nodiscard]] Index blocks() const noexcept { return blocks_; }
 
  private:
+  friend class SpectralHeatField<Scalar>;
+
   // The step as a two-phase block job (detail/worker_team.hpp): phase 1 = one block's
   // partial projection; prepare = the participant's own d = e ⊙ Σ_b partials (block order);
   // phase 2 = one block's rows of u⁺. The same arithmetic whichever thread runs a block.
@@ -287,8 +319,17 @@ class SpectralHeatIntegrator {
     const Index nP = h.size(), nK = h.n_eigen();
     const Index r0 = detail::heat_block_begin(nP, h.blocks_, b), r1 = detail::heat_block_begin(nP, h.blocks_, b + 1);
     Scalar* p = h.partials_.data() + b * nK;
-    if constexpr (kF32<S>) detail::heat_project_rows_f32(h.template phi_data<S>(), nK, r0, r1, h.basis_->mass().data(), h.u_, p);
-    else detail::heat_project_rows(h.template phi_data<S>(), nK, r0, r1, h.basis_->mass().data(), h.u_, p);
+    const Scalar* mass = h.basis_->mass().data();
+#ifdef TEC_HEAT_AVX2_KERNELS
+    if constexpr (std::is_same_v<Scalar, double>)
+      if (h.use_avx2_) {
+        if constexpr (kF32<S>) detail::heat_project_rows_f32_avx2(h.template phi_data<S>(), nK, r0, r1, mass, h.u_, p);
+        else detail::heat_project_rows_avx2(h.template phi_data<S>(), nK, r0, r1, mass, h.u_, p);
+        return;
+      }
+#endif
+    if constexpr (kF32<S>) detail::heat_project_rows_f32(h.template phi_data<S>(), nK, r0, r1, mass, h.u_, p);
+    else detail::heat_project_rows(h.template phi_data<S>(), nK, r0, r1, mass, h.u_, p);
   }
 
   template <class S>
@@ -309,6 +350,16 @@ class SpectralHeatIntegrator {
     auto& h = *static_cast<SpectralHeatIntegrator*>(self);
     const Index nP = h.size(), nK = h.n_eigen();
     const Index r0 = detail::heat_block_begin(nP, h.blocks_, b), r1 = detail::heat_block_begin(nP, h.blocks_, b + 1);
+#ifdef TEC_HEAT_AVX2_KERNELS
+    if constexpr (std::is_same_v<Scalar, double>)
+      if (h.use_avx2_) {
+        if constexpr (kF32<S>)
+          detail::heat_reconstruct_rows_f32_avx2(h.template phi_data<S>(), nK, r0, r1, h.combined_float_.data() + t * nK, h.u_);
+        else
+          detail::heat_reconstruct_rows_avx2(h.template phi_data<S>(), nK, r0, r1, h.combined_.data() + t * nK, h.u_);
+        return;
+      }
+#endif
     if constexpr (kF32<S>)
       detail::heat_reconstruct_rows_f32(h.template phi_data<S>(), nK, r0, r1, h.combined_float_.data() + t * nK, h.u_);
     else
@@ -320,6 +371,7 @@ class SpectralHeatIntegrator {
   Vector decay_, mass_phi_;
   Index blocks_ = 1;
   bool use_float_ = false;
+  bool use_avx2_ = false;
   FloatMatrix phi_float_;
   Vector partials_, combined_;
   Eigen::VectorXf combined_float_;
@@ -561,6 +613,133 @@ class SpectralHeatState {
   std::vector<std::uint8_t> in_support_;
 };
 
+/// The full field u of the loop u ← H u + s_t, stepped with ONE read of Φ per step instead
+/// of the two-pass step's two. The step writes u_{t+1,i} = Φ_i·d_t + s_i row by row and, while
+/// those rows of Φ are still in L1, accumulates the next step's projection Φᵀ M u_{t+1}; so
+/// step t+1 starts with its coefficients known. Pass 2 of one step and pass 1 of the next
+/// are one sweep, with the same row kernels in the same order: the fields are bit-identical
+/// to `integrator.step(u); u += s;` (tested), at half the bytes per step.
+///
+/// It owns u (read-only from outside): a change of u behind its back would make the
+/// accumulated projection stale, so the only ways in are `assign` and the source of `step`.
+/// Use it where the whole field is needed every tick with a source that is dense or not
+/// tracked (many agents, plots, a gradient everywhere); where u is needed at a few points
+/// and the source changes at a few, SpectralHeatState reads only those rows.
+/// It runs on the integrator's threads, kernels and Φ storage; the integrator (and its
+/// eigenbasis) must outlive it, and no other step or projection may run on that integrator
+/// concurrently. Per-step code allocates nothing and throws nothing.
+///
+/// \code
+/// tec::SpectralHeatField<double> heat_field(integrator);
+/// heat_field.assign(u0);                          // one projection pass
+/// for (int t = 0; t < steps; ++t) {
+///   compute_source(heat_field.field(), s);        // e.g. agents move on ∇u, coverage, s_t
+///   heat_field.step(s);                           // u ← H u + s: one read of Φ
+/// }
+/// \endcode
+template <RealScalar Scalar_>
+class SpectralHeatField {
+ public:
+  using Scalar = Scalar_;
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+  using Integrator = SpectralHeatIntegrator<Scalar>;
+
+  /// u = 0. Keeps a reference to `integrator` (it runs the steps on its worker team).
+  explicit SpectralHeatField(Integrator& integrator)
+      : heat_(&integrator),
+        u_(Vector::Zero(integrator.size())),
+        a_(Vector::Zero(integrator.n_eigen())),
+        d_(Vector::Zero(integrator.n_eigen())),
+        partials_(Vector::Zero(integrator.blocks() * integrator.n_eigen())) {
+    if (integrator.use_float_) df_ = Eigen::VectorXf::Zero(integrator.n_eigen());
+  }
+
+  [[nodiscard]] Index size() const noexcept { return heat_->size(); }
+  [[nodiscard]] Index n_eigen() const noexcept { return heat_->n_eigen(); }
+
+  /// u ← u0 (one projection pass over Φ for the first step's coefficients). No allocation.
+  void assign(const Eigen::Ref<const Vector>& u0) noexcept {
+    eigen_assert(u0.size() == size());
+    u_ = u0;
+    heat_->project(u_, a_);
+    prepare();
+  }
+
+  /// u ← H u (Eq. 19): one read of Φ. No allocation.
+  void step() noexcept { run(nullptr); }
+
+  /// u ← H u + s: the diffusion step, then the source added pointwise; one read of Φ.
+  /// No allocation.
+  void step(const Eigen::Ref<const Vector>& s) noexcept {
+    eigen_assert(s.size() == size());
+    run(s.data());
+  }
+
+  /// The current field u.
+  [[nodiscard]] const Vector& field() const noexcept { return u_; }
+  /// Φᵀ M u of the current field (accumulated by the last step: no pass over Φ).
+  [[nodiscard]] const Vector& coefficients() const noexcept { return a_; }
+  /// 1ᵀ M u. O(nP).
+  [[nodiscard]] Scalar total_mass() const noexcept { return heat_->basis().mass().dot(u_); }
+  /// Bytes of Φ one step reads: nP · nK · sizeof(storage) (half of Integrator::step_bytes).
+  [[nodiscard]] double step_bytes() const noexcept { return 0.5 * heat_->step_bytes(); }
+
+ private:
+  // d = e ⊙ Σ_b partials (block order), as the integrator's `prepare`, into a_ and d_.
+  void prepare() noexcept {
+    const Index nK = n_eigen();
+    for (Index k = 0; k < nK; ++k) d_[k] = a_[k] * heat_->decay_[k];
+    if (df_.size())
+      for (Index k = 0; k < nK; ++k) df_[k] = static_cast<float>(d_[k]);
+  }
+
+  void run(const Scalar* s) noexcept {
+    s_ = s;
+    detail::TwoPhaseJob j;
+    j.context = this;
+    j.blocks = heat_->blocks_;
+    j.phase1 = df_.size() ? &block<float> : &block<Scalar>;
+    heat_->team_.run(j);
+    detail::heat_sum(partials_.data(), heat_->blocks_, n_eigen(), a_.data());
+    prepare();
+  }
+
+  template <class S>
+  static void block(void* self, std::int64_t b) noexcept {
+    auto& f = *static_cast<SpectralHeatField*>(self);
+    const Integrator& h = *f.heat_;
+    const Index nP = h.size(), nK = h.n_eigen();
+    const Index r0 = detail::heat_block_begin(nP, h.blocks_, b), r1 = detail::heat_block_begin(nP, h.blocks_, b + 1);
+    const S* phi = h.template phi_data<S>();
+    const Scalar* mass = h.basis_->mass().data();
+    Scalar* u = f.u_.data();
+    Scalar* p = f.partials_.data() + b * nK;
+    constexpr bool f32 = Integrator::template kF32<S>;
+#ifdef TEC_HEAT_AVX2_KERNELS
+    if constexpr (std::is_same_v<Scalar, double>)
+      if (h.use_avx2_) {
+        if constexpr (f32) detail::heat_fused_rows_f32_avx2(phi, nK, r0, r1, f.df_.data(), f.s_, mass, u, p);
+        else detail::heat_fused_rows_avx2(phi, nK, r0, r1, f.d_.data(), f.s_, mass, u, p);
+        return;
+      }
+#endif
+    if constexpr (f32)
+      detail::heat_fused_rows(
+          nK, r0, r1, f.s_, u, p,
+          [&](Index a, Index e) { detail::heat_reconstruct_rows_f32(phi, nK, a, e, f.df_.data(), u); },
+          [&](Index a, Index e) { detail::heat_accumulate_rows_f32(phi, nK, a, e, mass, u, p); });
+    else
+      detail::heat_fused_rows(
+          nK, r0, r1, f.s_, u, p, [&](Index a, Index e) { detail::heat_reconstruct_rows(phi, nK, a, e, f.d_.data(), u); },
+          [&](Index a, Index e) { detail::heat_accumulate_rows(phi, nK, a, e, mass, u, p); });
+  }
+
+  Integrator* heat_;
+  Vector u_, a_, d_, partials_;
+  Eigen::VectorXf df_;
+  const Scalar* s_ = nullptr;
+};
+
 static_assert(HeatIntegrator<SpectralHeatIntegrator<double>>);
 static_assert(HeatIntegrator<SpectralHeatIntegrator<float>>);
 static_assert(HeatIntegrator<ImplicitHeatIntegrator<double>>);
@@ -572,5 +751,7 @@ using ImplicitHeatIntegratord = ImplicitHeatIntegrator<double>;
 using ImplicitHeatIntegratorf = ImplicitHeatIntegrator<float>;
 using SpectralHeatStated = SpectralHeatState<double>;
 using SpectralHeatStatef = SpectralHeatState<float>;
+using SpectralHeatFieldd = SpectralHeatField<double>;
+using SpectralHeatFieldf = SpectralHeatField<float>;
 
 }  // namespace tec

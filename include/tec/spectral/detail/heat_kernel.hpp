@@ -66,10 +66,10 @@ struct HeatLoad {
 };
 #endif
 
-/// p[0..nK) = Σ_{i∈[r0,r1)} (M_i u_i) Φ_i  (one block's partial projection).
+/// p[0..nK) += Σ_{i∈[r0,r1)} (M_i u_i) Φ_i, rows in groups of 4 from r0, then single rows
+/// (so a range cut at multiples of 4 from r0 gets the same arithmetic as the whole range).
 template <class S, class T>
-void heat_project_rows(const S* phi, Index nK, Index r0, Index r1, const T* mass, const T* u, T* p) noexcept {
-  for (Index k = 0; k < nK; ++k) p[k] = T(0);
+void heat_accumulate_rows(const S* phi, Index nK, Index r0, Index r1, const T* mass, const T* u, T* p) noexcept {
   Index i = r0;
 #ifdef TEC_HEAT_VECTOR_KERNELS
   if constexpr (heat_simd<S, T>) {
@@ -114,6 +114,13 @@ void heat_project_rows(const S* phi, Index nK, Index r0, Index r1, const T* mass
     const S* f = phi + i * nK;
     for (Index k = 0; k < nK; ++k) p[k] += w * T(f[k]);
   }
+}
+
+/// p[0..nK) = Σ_{i∈[r0,r1)} (M_i u_i) Φ_i  (one block's partial projection).
+template <class S, class T>
+void heat_project_rows(const S* phi, Index nK, Index r0, Index r1, const T* mass, const T* u, T* p) noexcept {
+  for (Index k = 0; k < nK; ++k) p[k] = T(0);
+  heat_accumulate_rows(phi, nK, r0, r1, mass, u, p);
 }
 
 /// u[i] = Φ_i · d for i ∈ [r0, r1). SIMD path: two rows at a time (d read once per pair),
@@ -179,13 +186,13 @@ void heat_reconstruct_rows(const S* phi, Index nK, Index r0, Index r1, const T* 
 /// double partial; pass 2: Φ_i · d in float lanes over k (df = d rounded to float), the
 /// lanes summed in double. Converting every float to double instead costs more than the
 /// bytes it saves (cvtps2pd throughput) on SSE2.
-inline void heat_project_rows_f32(const float* phi, Index nK, Index r0, Index r1, const double* mass, const double* u,
-                                  double* p) noexcept {
+/// (p += the rows' terms; heat_project_rows_f32 zeroes p first.)
+inline void heat_accumulate_rows_f32(const float* phi, Index nK, Index r0, Index r1, const double* mass,
+                                     const double* u, double* p) noexcept {
 #ifdef TEC_HEAT_VECTOR_KERNELS
   typedef float F4 __attribute__((vector_size(16)));
   typedef float F2 __attribute__((vector_size(8)));
   typedef double D2 __attribute__((vector_size(16)));
-  for (Index k = 0; k < nK; ++k) p[k] = 0.0;
   const Index kv = nK / 4 * 4;
   Index i = r0;
   for (const Index i4 = r0 + (r1 - r0) / 4 * 4; i < i4; i += 4) {
@@ -220,8 +227,14 @@ inline void heat_project_rows_f32(const float* phi, Index nK, Index r0, Index r1
     for (Index k = 0; k < nK; ++k) p[k] += double(w * f[k]);
   }
 #else
-  heat_project_rows(phi, nK, r0, r1, mass, u, p);
+  heat_accumulate_rows(phi, nK, r0, r1, mass, u, p);
 #endif
+}
+
+inline void heat_project_rows_f32(const float* phi, Index nK, Index r0, Index r1, const double* mass, const double* u,
+                                  double* p) noexcept {
+  for (Index k = 0; k < nK; ++k) p[k] = 0.0;
+  heat_accumulate_rows_f32(phi, nK, r0, r1, mass, u, p);
 }
 
 /// u[i] = Φ_i · df for i ∈ [r0, r1) (float storage, float lanes, double lane sum).
@@ -270,6 +283,26 @@ inline void heat_reconstruct_rows_f32(const float* phi, Index nK, Index r0, Inde
     u[i] = s;
   }
 #endif
+}
+
+/// One block of the one-read step (SpectralHeatField): for the rows [r0, r1), in groups of
+/// 4 from r0 and then single rows, u_i = Φ_i · d + s_i (s may be null) while those rows of
+/// Φ are in L1, then p = Σ (M_i u_i) Φ_i over the block. `dot(r0, r1)` and `accumulate(r0,
+/// r1)` are the two-pass step's row kernels; since both give every row / 4-row group the
+/// same arithmetic whatever range they are called on, u and p are bit-identical to pass 2
+/// of one step followed by pass 1 of the next.
+template <class T, class Dot, class Accumulate>
+void heat_fused_rows(Index nK, Index r0, Index r1, const T* s, T* u, T* p, Dot&& dot, Accumulate&& accumulate) noexcept {
+  for (Index k = 0; k < nK; ++k) p[k] = T(0);
+  auto rows = [&](Index a, Index b) {
+    dot(a, b);
+    if (s)
+      for (Index i = a; i < b; ++i) u[i] += s[i];
+    accumulate(a, b);
+  };
+  Index i = r0;
+  for (const Index i4 = r0 + (r1 - r0) / 4 * 4; i < i4; i += 4) rows(i, i + 4);
+  for (; i < r1; ++i) rows(i, i + 1);
 }
 
 /// a = Σ_b partials[b] (block order fixed), nK entries; partials is blocks × nK.
