@@ -52,6 +52,21 @@ TEC_HEAT_AVX2 inline double heat_hsum_avx2(__m256d v) noexcept {
   return _mm_cvtsd_f64(_mm_add_sd(s, _mm_unpackhi_pd(s, s)));
 }
 
+/// out[r] = ((y_r0 + y_r1) + (y_r2 + y_r3)) + t_r for R = 4 rows (a transposed reduction:
+/// two horizontal adds, two lane permutes, one add, one store) or R = 1 (the same sums).
+template <int R>
+TEC_HEAT_AVX2_INLINE inline void heat_finish_rows_avx2(const __m256d* y, const double* t, double* out) noexcept {
+  static_assert(R == 4 || R == 1);
+  if constexpr (R == 4) {
+    const __m256d h01 = _mm256_hadd_pd(y[0], y[1]), h23 = _mm256_hadd_pd(y[2], y[3]);  // [y0₀₁ y1₀₁ y0₂₃ y1₂₃]
+    const __m256d lo = _mm256_permute2f128_pd(h01, h23, 0x20), hi = _mm256_permute2f128_pd(h01, h23, 0x31);
+    _mm256_storeu_pd(out, _mm256_add_pd(_mm256_add_pd(lo, hi), _mm256_loadu_pd(t)));
+  } else {
+    const __m256d h = _mm256_hadd_pd(y[0], y[0]);  // [y₀₁ y₀₁ y₂₃ y₂₃]
+    out[0] = (_mm256_cvtsd_f64(h) + _mm_cvtsd_f64(_mm256_extractf128_pd(h, 1))) + t[0];
+  }
+}
+
 /// p[0..nK) += Σ_{r<R} (M_i u_i) Φ_i for the R rows i = first + r: one load and store of p
 /// per 4 k for R rows of Φ, acc ← fma(w_{R-1}, Φ, … fma(w_0, Φ, acc)).
 template <int R>
@@ -131,11 +146,15 @@ TEC_HEAT_AVX2_INLINE inline void heat_dot_rows_avx2(const double* phi, Index nK,
     for (int r = 0; r < R; ++r) a[r] = _mm256_fmadd_pd(_mm256_loadu_pd(f[r] + k), da, a[r]);
     k += 4;
   }
+  __m256d y[R];
+  double t[R];
+#pragma GCC unroll 4
   for (int r = 0; r < R; ++r) {
-    double t = 0.0;
-    for (Index j = k; j < nK; ++j) t = std::fma(f[r][j], d[j], t);
-    u[first + r] = heat_hsum_avx2(_mm256_add_pd(a[r], b[r])) + t;
+    y[r] = _mm256_add_pd(a[r], b[r]);
+    t[r] = 0.0;
+    for (Index j = k; j < nK; ++j) t[r] = std::fma(f[r][j], d[j], t[r]);
   }
+  heat_finish_rows_avx2<R>(y, t, u + first);
 }
 
 /// u[i] = Φ_i · d for i ∈ [r0, r1), double Φ.
@@ -244,16 +263,19 @@ TEC_HEAT_AVX2_INLINE inline void heat_dot_rows_f32_avx2(const float* phi, Index 
     for (int r = 0; r < R; ++r) c[r] = _mm_mul_ps(_mm_loadu_ps(f[r] + k), da);
     k += 4;
   }
+  __m256d y[R];
+  double t[R];
+#pragma GCC unroll 4
   for (int r = 0; r < R; ++r) {
-    // Lanes in double: 8 + 8 + 4 partial sums, each of at most nK/16 + 1 float terms.
-    __m256d s = _mm256_add_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(a[r])), _mm256_cvtps_pd(_mm256_extractf128_ps(a[r], 1)));
-    s = _mm256_add_pd(s, _mm256_add_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(b[r])),
-                                       _mm256_cvtps_pd(_mm256_extractf128_ps(b[r], 1))));
-    s = _mm256_add_pd(s, _mm256_cvtps_pd(c[r]));
-    double t = 0.0;
-    for (Index j = k; j < nK; ++j) t += double(f[r][j] * df[j]);
-    u[first + r] = heat_hsum_avx2(s) + t;
+    // 8 float lanes (a + b: two partials of at most nK/16 + 1 terms each), then in double:
+    // the two halves, the 4-wide tail, the scalar tail and the final lane sum.
+    const __m256 x = _mm256_add_ps(a[r], b[r]);
+    y[r] = _mm256_add_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(x)), _mm256_cvtps_pd(_mm256_extractf128_ps(x, 1)));
+    if (k4 > k8) y[r] = _mm256_add_pd(y[r], _mm256_cvtps_pd(c[r]));
+    t[r] = 0.0;
+    for (Index j = k; j < nK; ++j) t[r] += double(f[r][j] * df[j]);
   }
+  heat_finish_rows_avx2<R>(y, t, u + first);
 }
 
 /// u[i] = Φ_i · df for i ∈ [r0, r1), float Φ, double result.
