@@ -33,6 +33,13 @@
 ///   exploration's s = max(p̂ − ĉ, 0)², which only changes under the agents' footprints) is
 ///   kept as a persistent source S with its coefficients b = Φᵀ M S updated per changed
 ///   point (`set_source`, O(nK)): u = Φ c + r + S, and a step is c ← e ⊙ (c + Φᵀ M r + b).
+/// - `SpectralHeatField` (the whole field, one read of Φ per step): the loop u ← H u + s_t
+///   with u needed at every point; a step writes u_{t+1} and accumulates the next step's
+///   projection in the same sweep over Φ. Bit-identical to the integrator's two-pass step
+///   followed by u += s, at half the bytes.
+///
+/// Kernels: `SpectralHeatOptions::kernel` picks AVX2 + FMA at run time where the CPU has it
+/// (x86-64, GCC/Clang), otherwise the portable 16-byte kernels (docs/benchmarks.md, Fig. 5).
 ///
 /// Per-step code allocates nothing and throws nothing (workspaces are allocated at
 /// construction; checked with EIGEN_RUNTIME_NO_MALLOC in tests). An integrator keeps a

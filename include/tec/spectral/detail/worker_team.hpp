@@ -9,7 +9,12 @@
 //   generation; it then works on the job itself (participant 0), so it never waits for a
 //   worker to wake up: a worker that is asleep, or whose core is taken by another process,
 //   simply takes no block.
-// - Blocks are claimed with a compare-and-swap on a counter tagged with g: a worker that
+// - Blocks are claimed with a compare-and-swap on a counter tagged with g, the caller from
+//   the first block up, the workers from the last one down: with two threads each keeps the
+//   same blocks step after step (as long as both keep pace), so its share of the data stays
+//   in its own core's cache between the two passes and from step to step (measured on the
+//   Fig. 5 bunny, 2996 points, nK = 100, double Φ of 2.4 MB over two 2 MB L2s: 57 µs per
+//   step with one shared end, 32-34 µs with two ends). A worker that
 //   wakes late (after the step, or during a later one) fails the tag check and touches
 //   nothing else (it reads the job only while it holds a claimed block). A participant's phase-2 block waits until all phase-1 blocks are done;
 //   before its first phase-2 block it calls `prepare` (its own combined coefficients).
@@ -88,7 +93,7 @@ class WorkerTeam {
     done1_.store(0, std::memory_order_relaxed);
     done2_.store(0, std::memory_order_relaxed);
     worker_blocks_.store(0, std::memory_order_relaxed);
-    const auto blocks = static_cast<std::uint64_t>(job.blocks) & 0xffffffffu;
+    const auto blocks = static_cast<std::uint64_t>(job.blocks) & 0xffffu;  // ≤ 65535 blocks
     next1_.store(g << 32 | blocks, std::memory_order_release);
     next2_.store(g << 32 | (job.phase2 ? blocks : 0), std::memory_order_release);
     generation_.store(static_cast<std::uint32_t>(g), std::memory_order_seq_cst);
@@ -99,17 +104,20 @@ class WorkerTeam {
   }
 
  private:
-  // A block index of generation g from `counter` = (generation << 32 | blocks left), or −1
-  // (another generation, or none left). Blocks are handed out from the last one down. Only
-  // the counter is read: a participant without a claim must not read job_, which run()
-  // rewrites for the next generation as soon as every claimed block is done.
-  static std::int64_t claim(std::atomic<std::uint64_t>& counter, std::uint64_t g) noexcept {
+  // A block index of generation g from `counter` = (generation << 32 | lo << 16 | hi), the
+  // blocks [lo, hi) not yet claimed, or −1 (another generation, or none left). The caller
+  // (front) takes lo, the workers take hi − 1. Only the counter is read: a participant
+  // without a claim must not read job_, which run() rewrites for the next generation as
+  // soon as every claimed block is done.
+  static std::int64_t claim(std::atomic<std::uint64_t>& counter, std::uint64_t g, bool front) noexcept {
     std::uint64_t v = counter.load(std::memory_order_acquire);
     for (;;) {
-      if ((v >> 32) != g || (v & 0xffffffffu) == 0) return -1;
-      if (counter.compare_exchange_weak(v, v - 1, std::memory_order_acq_rel, std::memory_order_acquire)) break;
+      const std::uint64_t lo = (v >> 16) & 0xffffu, hi = v & 0xffffu;
+      if ((v >> 32) != g || lo >= hi) return -1;
+      const std::uint64_t next = front ? v + (std::uint64_t{1} << 16) : v - 1;
+      if (counter.compare_exchange_weak(v, next, std::memory_order_acq_rel, std::memory_order_acquire))
+        return static_cast<std::int64_t>(front ? lo : hi - 1);
     }
-    return static_cast<std::int64_t>(v & 0xffffffffu) - 1;
   }
 
   static void wait_until(const std::atomic<std::int64_t>& counter, std::int64_t value) noexcept {
@@ -120,14 +128,15 @@ class WorkerTeam {
   }
 
   void participate(std::uint64_t g, int t) noexcept {
-    for (std::int64_t b; (b = claim(next1_, g)) >= 0;) {
+    const bool front = t == 0;
+    for (std::int64_t b; (b = claim(next1_, g, front)) >= 0;) {
       job_.phase1(job_.context, b);
       if (t != 0) worker_blocks_.fetch_add(1, std::memory_order_relaxed);
       done1_.fetch_add(1, std::memory_order_acq_rel);
     }
     bool prepared = false;
     std::int64_t b;
-    while ((b = claim(next2_, g)) >= 0) {
+    while ((b = claim(next2_, g, front)) >= 0) {
       wait_until(done1_, job_.blocks);
       if (!prepared) {
         job_.prepare(job_.context, t);
