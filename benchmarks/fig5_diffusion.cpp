@@ -288,7 +288,7 @@ int main(int argc, char** argv) {
   };
   gp << "set title 'Fig. 5: one diffusion step (bunny, dt = 10 h^2), median wall time'\n"
         "set xlabel 'n_points'\nset ylabel 'median wall time per step [us]'\nset logscale y\nset grid\n"
-        "set xtics 3000\nset key outside right top\nplot ";
+        "set xtics 6000\nset key outside right top font ',7' spacing 0.8\nplot ";
   const char* colors[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a"};
   for (std::size_t e = 0; e < eigen.size(); ++e) {
     const long k = eigen[e];
