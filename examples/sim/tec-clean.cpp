@@ -43,6 +43,13 @@ const char* usage =
     "  --follow-distance D       re-seed the agent at the tool when it is D m off the line (default 0 = never: on a\n"
     "                            slope the re-seeded line follows a sliding pad, a runaway to the force ceiling)\n"
     "  --angular-ff              feed the target line's smoothed turn rate through the rotational damping\n"
+    "  --free-spin               posture term also turns the tool about its axis (2 redundant directions)\n"
+    "  --retract-turn T          s to turn the tool vertical in the retract (default 0: keep its orientation)\n"
+    "  --view TILT,AZ            picture: camera view tilted TILT deg from straight down, towards azimuth AZ deg\n"
+    "                            (default 0,0; cup 35,0: over the near rim onto the inner wall)\n"
+    "  --object-at X,Y           put the object's centre at (X, Y) on the table (m, robot base frame)\n"
+    "  --posture-weights W1,..,W7 per-joint weights of the posture stiffness (default all 1)\n"
+    "  --posture K,D             null-space posture stiffness (Nm/rad) and damping (Nms/rad) (default 5,0.5)\n"
     "  --retract-distance D      m straight up before the move to the picture pose (default 0.10: clears a bowl's rim,\n"
     "                            so the joint move does not drag the pad through it)\n"
     "  --move-object-at T        move the object rigidly by 3 cm / 10 deg at time T (robustness)\n"
@@ -54,7 +61,10 @@ struct Args {
   double force = 5, time_limit = 240, alpha = 10, agent_speed = -1, agent_radius = 0.015, sensor_noise = 0, move_at = -1;
   int n_eigen = 100, remeasure = 200, n_fit = 20;
   double kp = 0.5, ki = 5, kd = 0.1, friction = 0.3, k_rot = 30, d_rot = 10, spin = 0, follow = 0, retract = -1;
-  bool quiet = false, background = false, angular_ff = false;
+  double retract_turn = 0, view_tilt = -1, view_azimuth = 0;
+  double k_null = 5, d_null = 0.5, object_x = std::nan(""), object_y = 0;
+  std::vector<double> posture_weights;
+  bool quiet = false, background = false, angular_ff = false, free_spin = false;
 };
 
 Args parse(int argc, char** argv) {
@@ -81,6 +91,27 @@ Args parse(int argc, char** argv) {
     else if (k == "--move-object-at") a.move_at = std::stod(value());
     else if (k == "--background") a.background = true;
     else if (k == "--angular-ff") a.angular_ff = true;
+    else if (k == "--free-spin") a.free_spin = true;
+    else if (k == "--retract-turn") a.retract_turn = std::stod(value());
+    else if (k == "--view") {
+      const std::string v = value();
+      if (std::sscanf(v.c_str(), "%lf,%lf", &a.view_tilt, &a.view_azimuth) != 2) throw tec::InvalidArgument("--view wants TILT,AZIMUTH");
+    }
+    else if (k == "--object-at") {
+      const std::string v = value();
+      if (std::sscanf(v.c_str(), "%lf,%lf", &a.object_x, &a.object_y) != 2) throw tec::InvalidArgument("--object-at wants X,Y");
+    }
+    else if (k == "--posture-weights") {
+      const std::string v = value();
+      double w[7];
+      if (std::sscanf(v.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf", w, w + 1, w + 2, w + 3, w + 4, w + 5, w + 6) != 7)
+        throw tec::InvalidArgument("--posture-weights wants 7 comma-separated values");
+      a.posture_weights = std::vector<double>(w, w + 7);
+    }
+    else if (k == "--posture") {
+      const std::string v = value();
+      if (std::sscanf(v.c_str(), "%lf,%lf", &a.k_null, &a.d_null) != 2) throw tec::InvalidArgument("--posture wants K,D");
+    }
     else if (k == "--retract-distance") a.retract = std::stod(value());
     else if (k == "--follow-distance") a.follow = std::stod(value());
     else if (k == "--fit-neighbours") a.n_fit = std::stoi(value());
@@ -120,6 +151,7 @@ int main(int argc, char** argv) try {
   tec::sim::CleaningWorldOptions wopt;
   wopt.scene.object = args.object == "plate" ? tec::sim::ObjectKind::plate : args.object == "bowl" ? tec::sim::ObjectKind::bowl : tec::sim::ObjectKind::cup;
   wopt.sensor.noise.force_sigma = args.sensor_noise;
+  if (std::isfinite(args.object_x)) wopt.scene.world_T_object.translation() = Eigen::Vector3d(args.object_x, args.object_y, wopt.scene.world_T_object.translation().z());
   tec::sim::CleaningWorld world(wopt);
   auto& robot = world.robot();
   const auto chain = tec::robot::panda<double>(robot.flange_M_tool());
@@ -127,8 +159,13 @@ int main(int argc, char** argv) try {
 
   // Picture pose: tool pointing down, the wrist camera 0.42 m above the object's centre.
   tec::pipeline::CleaningOptions<double, 7> opt;
-  opt.picture_q = tec::pipeline::picture_pose(chain, world.tool_T_camera(), Eigen::Vector3d(object_pose.translation()), 0.42,
-                                              tec::robot::panda_ready_pose<double>());
+  // The cup's dirt is on its vertical inner wall: look over the near rim at an angle, at the
+  // band's middle height.
+  const double tilt = (args.view_tilt >= 0 ? args.view_tilt : args.object == "cup" ? 35.0 : 0.0) * M_PI / 180;
+  const double az = args.view_azimuth * M_PI / 180;
+  const Eigen::Vector3d view(std::sin(tilt) * std::cos(az), std::sin(tilt) * std::sin(az), -std::cos(tilt));
+  const Eigen::Vector3d look_at = object_pose.translation() + Eigen::Vector3d(0, 0, args.object == "cup" ? 0.055 : 0.0);
+  opt.picture_q = tec::pipeline::picture_pose(chain, world.tool_T_camera(), look_at, view, 0.42, tec::robot::panda_ready_pose<double>());
   opt.desired_force = args.force;
   opt.line_gains.pid.kp = args.kp;
   opt.line_gains.pid.ki = args.ki;
@@ -136,7 +173,12 @@ int main(int argc, char** argv) try {
   opt.friction_compensation = args.friction;
   opt.angular_feedforward = args.angular_ff;
   opt.spin_stiffness = args.spin;
+  opt.line_gains.free_spin = args.free_spin;
+  opt.line_gains.nullspace_stiffness = args.k_null;
+  opt.line_gains.nullspace_damping = args.d_null;
+  if (!args.posture_weights.empty()) opt.posture_weights = Eigen::Matrix<double, 7, 1>(Eigen::Map<const Eigen::Matrix<double, 7, 1>>(args.posture_weights.data()));
   opt.retract_distance = args.retract;
+  opt.retract_turn_time = args.retract_turn;
   opt.follow_robot = args.follow > 0;
   if (args.follow > 0) opt.follow_distance = args.follow;
   opt.explorer.n_fit = args.n_fit;
@@ -184,6 +226,7 @@ int main(int argc, char** argv) try {
   tec::bench::Csv normals_csv(out / "normals.csv", {"time", "stage", "tool_vs_exact_deg", "contact_normal_vs_exact_deg", "line_vs_exact_deg",
                                                     "contact_off_exact_mm", "min_limit_margin_rad", "joint"});
   std::vector<double> tool_exact_explore, contact_exact_explore, line_exact_explore;
+  tec::bench::Csv joints_csv(out / "joints.csv", {"time", "stage", "q1", "q2", "q3", "q4", "q5", "q6", "q7"});
   world.set_observer([&] {
     const auto& t = world.truth();
     const tec::pipeline::Stage st = task.stage();
@@ -224,6 +267,8 @@ int main(int argc, char** argv) try {
       }
       normals_csv.row(t.time, int(st), tool_exact, contact_exact, line_exact, contact_off, margin, joint);
     }
+    if (robot.steps() % 50 == 0)
+      joints_csv.row(t.time, int(st), last_q(0), last_q(1), last_q(2), last_q(3), last_q(4), last_q(5), last_q(6));
     if (robot.steps() % 10 == 0)
       truth_csv.row(t.time, int(st), world.dirt().remaining_fraction(), t.normal_force, angle, task.report().ticks_log.empty() ? 0.0 : task.report().ticks_log.back().force);
     if (args.move_at > 0 && !moved && t.time >= args.move_at) {

@@ -134,7 +134,12 @@ struct CleaningOptions {
   Scalar contact_lost_time{0.05};          ///< ... for this long (s): contact lost
   Scalar retract_distance{0.10};           ///< m straight up (world +z) before the move to the picture pose
   Scalar retract_speed{0.03};              ///< m/s
-  Scalar retract_turn_time{3.0};           ///< s to turn the tool vertical while retracting
+  /// s to turn the tool vertical while retracting; 0: keep the tool's orientation (the default:
+  /// on a bowl's far wall the turn to vertical swings the wrist through its singularity,
+  /// q6 = π, and the joint-speed guard stops the arm)
+  Scalar retract_turn_time{0};
+  bool return_via_picture_height = true;  ///< return from a retract via the picture pose's tool position, orientation kept
+  Scalar retract_clearance{0.02};          ///< m out along the tool axis before going up (retract_turn_time = 0)
   Scalar settle_time{0.2};                 ///< s of holding after a joint move, before capture
   int explore_period_ticks = 100;          ///< ticks per exploration step
   int remeasure_steps = 200;               ///< exploration steps between re-measurements (0: never)
@@ -159,6 +164,12 @@ struct CleaningOptions {
   /// into a joint limit (seen on the bowl: joint 5). Off by default: on the bowl 5 Nm/rad
   /// changed nothing measurable (the wrist limit comes from the orientation itself).
   Scalar spin_stiffness{0};
+  /// Per-joint weights w of the line law's null-space posture term (unset: all 1, the
+  /// controller's own K_n (q_rest − q)). With weights the posture torque is K_n w_i (q_rest,i − q_i):
+  /// the task sets q_rest,i' = q_i + w_i (q_rest,i − q_i) every tick. A heavy weight on joint 6
+  /// keeps the wrist away from its singularity (q6 = π: joints 5 and 7 aligned), which a tool
+  /// axis tilted ~45° away from the robot on a bowl's far wall otherwise drives it into.
+  std::optional<Vector> posture_weights;
   Scalar friction_compensation{0.3};       ///< μ̂: feed μ̂ · f_z forward along the motion (0 = off)
   Scalar clean_fraction{0.03};             ///< clean when target points ≤ this × the first count
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
@@ -226,30 +237,49 @@ struct CleaningReport {
   std::vector<std::pair<double, Index>> target_history;  ///< (time, target points) per measurement
 };
 
-/// The joint pose of a picture: a wrist camera (`tool_T_camera`, optical axis +z) straight
-/// above `look_at` at `height`, looking down (world −z), the tool x axis along world +x.
-/// Throws Error when the arm cannot reach it (the message gives the IK residual).
+/// The joint pose of a picture: a wrist camera (`tool_T_camera`, optical axis +z) at
+/// `distance` from `look_at`, looking along `view` (unit: from the camera to `look_at`), the
+/// camera's x axis as close to world +x as the view allows (world +y when the view is along x).
+/// An oblique view sees what a camera straight above cannot, e.g. a cup's vertical inner wall
+/// over the near rim. Throws Error when the arm cannot reach it (the message gives the IK residual).
+template <RealScalar Scalar, int Dof>
+[[nodiscard]] Eigen::Matrix<Scalar, Dof, 1> picture_pose(const robot::SerialChain<Scalar, Dof>& chain,
+                                                         const Eigen::Transform<Scalar, 3, Eigen::Isometry>& tool_T_camera,
+                                                         const Vector3<Scalar>& look_at, const Vector3<Scalar>& view, Scalar distance,
+                                                         const Eigen::Matrix<Scalar, Dof, 1>& seed) {
+  if (!(view.norm() > Scalar(0)) || !view.allFinite() || !(distance > Scalar(0)))
+    throw InvalidArgument("picture_pose: the view direction must be finite and non-zero, the distance > 0");
+  Eigen::Transform<Scalar, 3, Eigen::Isometry> tool = Eigen::Transform<Scalar, 3, Eigen::Isometry>::Identity();
+  // The camera is rotated with the tool, so aim the camera's axis: solve for the tool rotation
+  // that puts camera z along the view, then place the tool so that the camera sits at
+  // look_at − distance · view.
+  const Eigen::Matrix<Scalar, 3, 3> r_tc = tool_T_camera.linear();
+  Eigen::Matrix<Scalar, 3, 3> r_wc;
+  r_wc.col(2) = view.normalized();
+  Vector3<Scalar> x = Vector3<Scalar>::UnitX() - r_wc.col(2).x() * r_wc.col(2);
+  if (x.norm() < Scalar(1e-3)) x = Vector3<Scalar>::UnitY() - r_wc.col(2).y() * r_wc.col(2);
+  r_wc.col(0) = x.normalized();
+  r_wc.col(1) = r_wc.col(2).cross(r_wc.col(0));
+  tool.linear() = r_wc * r_tc.transpose();
+  const Vector3<Scalar> camera = look_at - distance * r_wc.col(2);
+  tool.translation() = camera - tool.linear() * tool_T_camera.translation();
+  const auto ik = robot::inverse_kinematics(chain, cga::Motor<Scalar>::from_isometry(tool), seed);
+  if (!ik.converged)
+    throw Error("picture_pose: the arm cannot put the camera at (" + std::to_string(double(camera.x())) + ", " +
+                std::to_string(double(camera.y())) + ", " + std::to_string(double(camera.z())) + ") looking at (" +
+                std::to_string(double(look_at.x())) + ", " + std::to_string(double(look_at.y())) + ", " +
+                std::to_string(double(look_at.z())) + ") (IK residual " + std::to_string(double(ik.linear_error)) + " m)");
+  return ik.q;
+}
+
+/// The joint pose of a picture straight above `look_at` at `height`, looking down (world −z),
+/// the camera's x axis along world +x.
 template <RealScalar Scalar, int Dof>
 [[nodiscard]] Eigen::Matrix<Scalar, Dof, 1> picture_pose(const robot::SerialChain<Scalar, Dof>& chain,
                                                          const Eigen::Transform<Scalar, 3, Eigen::Isometry>& tool_T_camera,
                                                          const Vector3<Scalar>& look_at, Scalar height,
                                                          const Eigen::Matrix<Scalar, Dof, 1>& seed) {
-  Eigen::Transform<Scalar, 3, Eigen::Isometry> tool = Eigen::Transform<Scalar, 3, Eigen::Isometry>::Identity();
-  // Tool z down; the camera is then rotated with the tool, so aim the camera's axis: solve for
-  // the tool rotation that makes camera z = −world z with tool x as close to world x as possible.
-  const Eigen::Matrix<Scalar, 3, 3> r_tc = tool_T_camera.linear();
-  Eigen::Matrix<Scalar, 3, 3> r_wc;  // camera: z down, x along world x
-  r_wc.col(2) = -Vector3<Scalar>::UnitZ();
-  r_wc.col(0) = Vector3<Scalar>::UnitX();
-  r_wc.col(1) = r_wc.col(2).cross(r_wc.col(0));
-  tool.linear() = r_wc * r_tc.transpose();
-  tool.translation() = look_at + Vector3<Scalar>(0, 0, height) - tool.linear() * tool_T_camera.translation();
-  const auto ik = robot::inverse_kinematics(chain, cga::Motor<Scalar>::from_isometry(tool), seed);
-  if (!ik.converged)
-    throw Error("picture_pose: the arm cannot put the camera " + std::to_string(double(height)) + " m above (" +
-                std::to_string(double(look_at.x())) + ", " + std::to_string(double(look_at.y())) + ", " +
-                std::to_string(double(look_at.z())) + ") (IK residual " + std::to_string(double(ik.linear_error)) + " m)");
-  return ik.q;
+  return picture_pose(chain, tool_T_camera, look_at, Vector3<Scalar>(-Vector3<Scalar>::UnitZ()), height, seed);
 }
 
 template <int Dof, hw::WrenchSensor Sensor, hw::PointCloudCamera Camera, ColorRule Rule = rules::PureRed>
@@ -289,6 +319,10 @@ class CleaningTask {
     report_.target_history.reserve(1024);
     tau_last_ = Vector::Zero(n);
     zero_ = Vector::Zero(n);
+    if (opt_.posture_weights && (opt_.posture_weights->size() != n || !opt_.posture_weights->allFinite()))
+      throw InvalidArgument("CleaningTask: posture_weights needs " + std::to_string(n) + " finite values");
+    rest_ = *line_.gains().q_rest;
+    rest_now_ = rest_;
   }
   CleaningTask(const CleaningTask&) = delete;
   CleaningTask& operator=(const CleaningTask&) = delete;
@@ -418,6 +452,12 @@ class CleaningTask {
     if (settled_since_ < 0) settled_since_ = now_;
     if (now_ - settled_since_ < double(opt_.settle_time)) return;
     settled_since_ = -1;
+    if (stage_ == Stage::move_to_picture && via_pending_) {
+      // At the via point, high above the object: now the wrist may turn.
+      via_pending_ = false;
+      joint_.start(clamp_to_limits(s.q), opt_.picture_q);
+      return;
+    }
     if (stage_ == Stage::move_to_picture) {
       capture_started_ = false;
       enter(Stage::capture);
@@ -436,7 +476,15 @@ class CleaningTask {
     stage_origin_ = data_.world_M_tool.translation();
     below_since_ = -1;
     holding_ = false;
-    if (st == Stage::retract) {
+    if (st == Stage::retract && opt_.retract_turn_time <= Scalar(0)) {
+      // Out along the tool axis (off the surface), then straight up with the orientation
+      // held: the pad ends `retract_distance` above where it left, over a bowl's rim, and the
+      // wrist does not move.
+      const Vector3<Scalar> axis = -data_.world_M_tool.apply_direction(Vector3<Scalar>::UnitZ());
+      line_from_ = line_now_ = Line(stage_origin_, axis);
+      xi_ = cga::Twist<Scalar>();
+      retract_rising_ = false;
+    } else if (st == Stage::retract) {
       // Retract straight up (world +z), the tool turning vertical about its tip on the way:
       // a retract along a tilted tool axis inside a bowl leaves the pad below the rim, and the
       // joint move back to the picture pose would then drag it through the wall.
@@ -574,6 +622,10 @@ class CleaningTask {
     return Motor::exp(cga::Twist<Scalar>(xi_.mv() * sfrac)).apply(line_from_);
   }
   control::ControlStatus line_step(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) noexcept {
+    if (opt_.posture_weights) {
+      rest_now_ = s.q + opt_.posture_weights->cwiseProduct(rest_ - s.q);
+      line_.set_rest_posture(rest_now_);
+    }
     const auto st = line_.step(s.q, s.dq, line_now_, wrench_, Scalar(s.period), c.tau, s.tau_offset);
     if (st.wrench_issue != control::WrenchIssue::none) ++report_.wrench_issue_ticks;
     else force_ = line_.last_measured_wrench()(5);
@@ -724,15 +776,67 @@ class CleaningTask {
     }
   }
   void tick_retract(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    if (opt_.retract_turn_time <= Scalar(0)) return tick_retract_up(s, c);
     const Scalar turn = std::min(Scalar(1), Scalar(now_ - stage_start_) / std::max(Scalar(1e-3), opt_.retract_turn_time));
     line_now_ = Motor::exp(cga::Twist<Scalar>(xi_.mv() * turn)).apply(line_from_);
     const auto st = line_step(s, c);
     if (st.safe_stop) return fail(std::string("retract: safe stop (") + control::to_string(st.fault) + ")");
     if (travelled() >= opt_.retract_distance) {
-      joint_.reset(c.tau);
-      joint_.start(clamp_to_limits(s.q), opt_.picture_q);
-      holding_ = false;
-      enter(Stage::move_to_picture);
+      start_return(s, c);
+    }
+  }
+  // Back to the picture pose in two joint moves: first to the picture pose's tool position with
+  // the tool's orientation kept (the wrist hardly moves while the pad is near the object), then
+  // the rest. A single joint move from a wound-up wrist (a bowl's far wall) swings the pad
+  // round the forearm, down through the rim (measured: 30-40 N in move_to_picture).
+  void start_return(const hw::RobotState<Scalar, Dof>& s, const hw::TorqueCommand<Scalar, Dof>& c) {
+    joint_.reset(c.tau);
+    holding_ = false;
+    via_pending_ = false;
+    if (opt_.return_via_picture_height) {
+      robot::update_kinematics(chain_, data_, opt_.picture_q);
+      const Vector3<Scalar> high = data_.world_M_tool.translation();
+      robot::update_kinematics(chain_, data_, s.q);
+      Isometry pose = Isometry::Identity();
+      pose.linear() = data_.world_M_tool.rotation_matrix();
+      pose.translation() = high;
+      const auto ik = robot::inverse_kinematics(chain_, Motor::from_isometry(pose), clamp_to_limits(s.q));
+      if (ik.converged) {
+        via_pending_ = true;
+        joint_.start(clamp_to_limits(s.q), ik.q);
+        enter(Stage::move_to_picture, "via");
+        return;
+      }
+      event("via_unreachable", double(ik.linear_error));
+    }
+    joint_.start(clamp_to_limits(s.q), opt_.picture_q);
+    enter(Stage::move_to_picture);
+  }
+  void tick_retract_up(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    const Vector3<Scalar> tool = line_.data().world_M_tool.translation();
+    if (!retract_rising_ && travelled() >= opt_.retract_clearance) {
+      retract_rising_ = true;
+      rise_origin_ = tool;
+      rise_start_ = now_;
+    }
+    if (retract_rising_) {
+      // The line, orientation held, moves up at retract_speed; its velocity is fed through
+      // the damping on all three axes (along the line there is no stiffness to pull).
+      const Scalar h = opt_.retract_speed * Scalar(now_ - rise_start_);
+      line_now_ = Line(Vector3<Scalar>(rise_origin_ + h * Vector3<Scalar>::UnitZ()), line_from_.direction());
+      const Vector3<Scalar> v = line_.data().world_M_tool.rotation_matrix().transpose() * (opt_.retract_speed * Vector3<Scalar>::UnitZ());
+      Vector6 ff = Vector6::Zero();
+      ff.template tail<3>() = line_.gains().damping.template tail<3>().cwiseProduct(v);
+      line_.set_feedforward_wrench(ff);
+    }
+    const auto st = line_step(s, c);
+    if (st.safe_stop) return fail(std::string("retract: safe stop (") + control::to_string(st.fault) + ")");
+    const bool up = retract_rising_ && tool.z() - rise_origin_.z() >= opt_.retract_distance;
+    // A tool that cannot rise (held, at a limit) must not hang the task.
+    const bool stuck = retract_rising_ && now_ - rise_start_ > 2.0 * double(opt_.retract_distance / opt_.retract_speed) + 2.0;
+    if (stuck) event("retract_incomplete", double(tool.z() - rise_origin_.z()));
+    if (up || stuck) {
+      start_return(s, c);
     }
   }
 
@@ -761,14 +865,16 @@ class CleaningTask {
   bool first_tick_ = true, holding_ = false;
   double now_ = 0, start_time_ = 0, stage_start_ = 0, settled_since_ = -1, below_since_ = -1, ramp_start_ = 0;
   Scalar ramp_from_{0};
-  Vector3<Scalar> stage_origin_ = Vector3<Scalar>::Zero();
+  Vector3<Scalar> stage_origin_ = Vector3<Scalar>::Zero(), rise_origin_ = Vector3<Scalar>::Zero();
+  bool retract_rising_ = false, via_pending_ = false;
+  double rise_start_ = 0;
   Line line_from_, line_now_;
   cga::Twist<Scalar> xi_{};
   Vector3<Scalar> line_velocity_ = Vector3<Scalar>::Zero();
   Vector3<Scalar> line_angular_velocity_ = Vector3<Scalar>::Zero();
   Vector3<Scalar> spin_reference_ = Vector3<Scalar>::UnitX();  ///< world: the tool x axis at the hover pose
   int ticks_since_step_ = 0, steps_since_measure_ = 0;
-  Vector tau_last_, zero_;
+  Vector tau_last_, zero_, rest_, rest_now_;
   CleaningReport<Scalar> report_;
 };
 
