@@ -42,13 +42,14 @@ const char* usage =
     "  --fit-neighbours N        neighbours of the explorer's tangent fit nN (default 20, as the paper)\n"
     "  --follow-distance D       re-seed the agent at the tool when it is D m off the line (default 0 = never: on a\n"
     "                            slope the re-seeded line follows a sliding pad, a runaway to the force ceiling)\n"
-    "  --angular-ff              feed the target line's smoothed turn rate through the rotational damping\n"
-    "  --free-spin               posture term also turns the tool about its axis (2 redundant directions)\n"
+    "  --angular-ff, --no-angular-ff  feed the target line's smoothed turn rate through the rotational damping\n"
+    "                            (default: on for the bowl and the cup, off on the plate)\n"
+    "  --new-normal              fit the line's normal again where the agent went (default: the step's own fit)\n"
     "  --retract-turn T          s to turn the tool vertical in the retract (default 0: keep its orientation)\n"
-    "  --view TILT,AZ            picture: camera view tilted TILT deg from straight down, towards azimuth AZ deg\n"
-    "                            (default 0,0; cup 35,0: over the near rim onto the inner wall)\n"
+    "  --view TILT,AZ[,D]        picture: camera D m (default 0.42) from the object, its view tilted TILT deg from\n"
+    "                            straight down towards azimuth AZ deg\n"
+    "                            (default 0,0; cup 35,180,0.35: over the rim onto the inner wall nearer the robot)\n"
     "  --object-at X,Y           put the object's centre at (X, Y) on the table (m, robot base frame)\n"
-    "  --posture-weights W1,..,W7 per-joint weights of the posture stiffness (default all 1)\n"
     "  --posture K,D             null-space posture stiffness (Nm/rad) and damping (Nms/rad) (default 5,0.5)\n"
     "  --retract-distance D      m straight up before the move to the picture pose (default 0.10: clears a bowl's rim,\n"
     "                            so the joint move does not drag the pad through it)\n"
@@ -61,10 +62,11 @@ struct Args {
   double force = 5, time_limit = 240, alpha = 10, agent_speed = -1, agent_radius = 0.015, sensor_noise = 0, move_at = -1;
   int n_eigen = 100, remeasure = 200, n_fit = 20;
   double kp = 0.5, ki = 5, kd = 0.1, friction = 0.3, k_rot = 30, d_rot = 10, spin = 0, follow = 0, retract = -1;
-  double retract_turn = 0, view_tilt = -1, view_azimuth = 0;
+  bool new_normal = false;
+  double retract_turn = 0, view_tilt = -1, view_azimuth = 0, view_distance = 0.42;
   double k_null = 5, d_null = 0.5, object_x = std::nan(""), object_y = 0;
-  std::vector<double> posture_weights;
-  bool quiet = false, background = false, angular_ff = false, free_spin = false;
+  int angular_ff = -1;  // -1: on for the curved objects (bowl, cup), off on the plate
+  bool quiet = false, background = false;
 };
 
 Args parse(int argc, char** argv) {
@@ -90,23 +92,18 @@ Args parse(int argc, char** argv) {
     else if (k == "--sensor-noise") a.sensor_noise = std::stod(value());
     else if (k == "--move-object-at") a.move_at = std::stod(value());
     else if (k == "--background") a.background = true;
-    else if (k == "--angular-ff") a.angular_ff = true;
-    else if (k == "--free-spin") a.free_spin = true;
+    else if (k == "--angular-ff") a.angular_ff = 1;
+    else if (k == "--no-angular-ff") a.angular_ff = 0;
+    else if (k == "--new-normal") a.new_normal = true;
     else if (k == "--retract-turn") a.retract_turn = std::stod(value());
     else if (k == "--view") {
       const std::string v = value();
-      if (std::sscanf(v.c_str(), "%lf,%lf", &a.view_tilt, &a.view_azimuth) != 2) throw tec::InvalidArgument("--view wants TILT,AZIMUTH");
+      if (std::sscanf(v.c_str(), "%lf,%lf,%lf", &a.view_tilt, &a.view_azimuth, &a.view_distance) < 2)
+        throw tec::InvalidArgument("--view wants TILT,AZIMUTH[,DISTANCE]");
     }
     else if (k == "--object-at") {
       const std::string v = value();
       if (std::sscanf(v.c_str(), "%lf,%lf", &a.object_x, &a.object_y) != 2) throw tec::InvalidArgument("--object-at wants X,Y");
-    }
-    else if (k == "--posture-weights") {
-      const std::string v = value();
-      double w[7];
-      if (std::sscanf(v.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf", w, w + 1, w + 2, w + 3, w + 4, w + 5, w + 6) != 7)
-        throw tec::InvalidArgument("--posture-weights wants 7 comma-separated values");
-      a.posture_weights = std::vector<double>(w, w + 7);
     }
     else if (k == "--posture") {
       const std::string v = value();
@@ -161,24 +158,27 @@ int main(int argc, char** argv) try {
   tec::pipeline::CleaningOptions<double, 7> opt;
   // The cup's dirt is on its vertical inner wall: look over the near rim at an angle, at the
   // band's middle height.
-  const double tilt = (args.view_tilt >= 0 ? args.view_tilt : args.object == "cup" ? 35.0 : 0.0) * M_PI / 180;
-  const double az = args.view_azimuth * M_PI / 180;
+  // Default for the cup: 35° from straight down, from beyond the cup looking back towards the
+  // robot (the near side, from the robot, is out of reach for the camera), 0.35 m away.
+  const bool cup_view = args.view_tilt < 0 && args.object == "cup";
+  const double tilt = (cup_view ? 35.0 : std::max(0.0, args.view_tilt)) * M_PI / 180;
+  const double az = (cup_view ? 180.0 : args.view_azimuth) * M_PI / 180;
+  const double view_distance = cup_view ? 0.35 : args.view_distance;
   const Eigen::Vector3d view(std::sin(tilt) * std::cos(az), std::sin(tilt) * std::sin(az), -std::cos(tilt));
   const Eigen::Vector3d look_at = object_pose.translation() + Eigen::Vector3d(0, 0, args.object == "cup" ? 0.055 : 0.0);
-  opt.picture_q = tec::pipeline::picture_pose(chain, world.tool_T_camera(), look_at, view, 0.42, tec::robot::panda_ready_pose<double>());
+  opt.picture_q = tec::pipeline::picture_pose(chain, world.tool_T_camera(), look_at, view, view_distance, tec::robot::panda_ready_pose<double>());
   opt.desired_force = args.force;
   opt.line_gains.pid.kp = args.kp;
   opt.line_gains.pid.ki = args.ki;
   opt.line_gains.pid.kd = args.kd;
   opt.friction_compensation = args.friction;
-  opt.angular_feedforward = args.angular_ff;
+  opt.angular_feedforward = args.angular_ff < 0 ? args.object != "plate" : args.angular_ff == 1;
   opt.spin_stiffness = args.spin;
-  opt.line_gains.free_spin = args.free_spin;
   opt.line_gains.nullspace_stiffness = args.k_null;
   opt.line_gains.nullspace_damping = args.d_null;
-  if (!args.posture_weights.empty()) opt.posture_weights = Eigen::Matrix<double, 7, 1>(Eigen::Map<const Eigen::Matrix<double, 7, 1>>(args.posture_weights.data()));
   opt.retract_distance = args.retract;
   opt.retract_turn_time = args.retract_turn;
+  opt.normal_at_new_position = args.new_normal;
   opt.follow_robot = args.follow > 0;
   if (args.follow > 0) opt.follow_distance = args.follow;
   opt.explorer.n_fit = args.n_fit;

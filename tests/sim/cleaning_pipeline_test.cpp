@@ -10,7 +10,9 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 #include <functional>
 
 using namespace tec;
@@ -268,5 +270,39 @@ TEST_CASE("No surface where the camera saw one: the approach gives up with a cle
   CHECK(rep.outcome == pipeline::Outcome::failed);
   CHECK_THAT(rep.message, Catch::Contains("no contact"));
   CHECK(r.result.reason == hw::StopReason::law_finished);
+  check_safe(r);
+}
+
+TEST_CASE("The bowl: the tool follows the curved wall, retracts over the rim, returns and re-measures without a safe stop") {
+  sim::CleaningWorldOptions w;
+  w.scene.object = sim::ObjectKind::bowl;  // the demo's bowl, dirt band (on the 31-57° wall) and camera
+  sim::CleaningWorld world(w);
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  // The demo's picture (0.42 m above) and model. The bowl is sensitive to the set-up: from the
+  // quick scenes' 0.40 m picture the run hits the force ceiling on the wall after 51 steps.
+  opt.picture_q = pipeline::picture_pose(chain, world.tool_T_camera(), Eigen::Vector3d(world.scene().object_pose().translation()), 0.42,
+                                         robot::panda_ready_pose<double>());
+  opt.acquisition.voxel = 0.003;
+  opt.model.n_eigen = 100;
+  opt.agent_speed = 0.02;
+  opt.angular_feedforward = true;
+  opt.remeasure_steps = 200;  // the demo's first 200 steps, its retract, return and re-measurement
+  opt.time_limit = 36;
+  Task task(chain, world.sensor(), world.camera(), opt);
+  const Run r = run(world, task, chain, 60);
+  const auto& rep = task.report();
+  std::vector<double> angle;
+  for (const auto& t : rep.ticks_log)
+    if (t.stage == pipeline::Stage::explore) angle.push_back(t.angle_error * 180 / M_PI);
+  std::sort(angle.begin(), angle.end());
+  const double median = angle.empty() ? 180.0 : angle[angle.size() / 2];
+  INFO("outcome " << pipeline::to_string(rep.outcome) << ": " << rep.message << "; dirt left " << world.dirt().remaining_fraction()
+                  << ", measurements " << rep.measurements << ", steps " << rep.exploration_steps << ", median angle " << median);
+  CHECK(rep.outcome != pipeline::Outcome::failed);
+  CHECK(rep.measurements >= 2);  // retract, the return over the rim and a re-measurement
+  CHECK(rep.exploration_steps >= 200);
+  CHECK(world.dirt().remaining_fraction() < 0.8);
+  CHECK(median < 6.0);  // tool axis vs target line (the demo: 2-4°; the paper's gains alone: 9°)
   check_safe(r);
 }

@@ -37,11 +37,6 @@
 /// kinematic simulator does not), and with the small posture gains used (5 Nm/rad, 0.5 Nms/rad)
 /// the residual task acceleration it leaves is small. λ = 0.001 keeps the projector bounded
 /// near singularities. q_rest defaults to the middle of the joint range.
-/// With `free_spin` the projector is that of the 5 task directions other than the spin about the
-/// tool axis (row ωz of J left out). The line law has no stiffness on that spin (a round pad does
-/// not care), so the posture term may turn the tool about its axis: the 7-DoF arm then has two
-/// redundant directions instead of one, and the wrist can be kept away from its singularity
-/// (q6 = 0 or π, joints 5 and 7 aligned) and limits while the tool axis sweeps a curved surface.
 ///
 /// Per tick: FK + 2 Jacobians + line error + 6×6 LDLT; no allocation (the workspace is
 /// preallocated at construction, also for `Eigen::Dynamic`), no throw.
@@ -99,7 +94,6 @@ struct ImpedanceGains {
   Scalar nullspace_stiffness{5};  ///< K_n (Nm/rad)
   Scalar nullspace_damping{0.5};  ///< D_n (Nms/rad)
   Scalar pinv_damping{0.001};     ///< λ
-  bool free_spin = false;         ///< project the posture term past the spin about the tool axis (see the file docs)
   std::optional<Vector> q_rest;   ///< unset: middle of the joint range (0 where unlimited)
 };
 
@@ -138,7 +132,6 @@ class LineImpedanceController {
     tau_ = Vector::Zero(n);
     tau0_ = Vector::Zero(n);
     zero_ = Vector::Zero(n);
-    jn_.setZero(6, n);
   }
 
   /// One tick without a torque offset (adapters whose commands exclude gravity).
@@ -198,15 +191,13 @@ class LineImpedanceController {
       // Null-space posture.
       if (gains_.nullspace_stiffness != Scalar(0) || gains_.nullspace_damping != Scalar(0)) {
         tau0_ = gains_.nullspace_stiffness * (q_rest_ - q) - gains_.nullspace_damping * dq;
-        jn_ = j;
-        if (gains_.free_spin) jn_.row(2).setZero();  // the spin is not a task direction: y_2 = 0
-        jjt_.noalias() = jn_ * jn_.transpose();
+        jjt_.noalias() = j * j.transpose();
         jjt_.diagonal().array() += gains_.pinv_damping * gains_.pinv_damping;
         ldlt_.compute(jjt_);
-        y_.noalias() = jn_ * tau0_;
+        y_.noalias() = j * tau0_;
         ldlt_.solveInPlace(y_);
         tau_ += tau0_;
-        tau_.noalias() -= jn_.transpose() * y_;
+        tau_.noalias() -= j.transpose() * y_;
       }
       // Joint-limit avoidance.
       if (safety_.avoid_joint_limits) {
@@ -322,7 +313,6 @@ class LineImpedanceController {
   Vector q_rest_, tau_prev_, tau_, tau0_, zero_;
   Vector6 line_error_ = Vector6::Zero(), twist_ = Vector6::Zero(), wrench_ = Vector6::Zero();
   Vector6 measured_tool_ = Vector6::Zero(), control_wrench_ = Vector6::Zero(), y_ = Vector6::Zero();
-  Eigen::Matrix<Scalar, 6, Dof> jn_;  ///< J for the projector (row ωz zeroed with free_spin)
   Eigen::Matrix<Scalar, 6, 6> jjt_;
   Eigen::LDLT<Eigen::Matrix<Scalar, 6, 6>> ldlt_;
 };

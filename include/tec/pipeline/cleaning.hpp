@@ -138,6 +138,11 @@ struct CleaningOptions {
   /// on a bowl's far wall the turn to vertical swings the wrist through its singularity,
   /// q6 = π, and the joint-speed guard stops the arm)
   Scalar retract_turn_time{0};
+  /// The line's normal from a second tangent fit at the agent's new position instead of the
+  /// step's own (where it started, step / R behind on a curved surface: 1.4° on the bowl). Off
+  /// by default: measured, the fitted normal's median error against the exact one went from
+  /// 2.44° to 2.32° on the bowl and from 3.04° to 3.18° on the plate (fit noise dominates).
+  bool normal_at_new_position = false;
   bool return_via_picture_height = true;  ///< return from a retract via the picture pose's tool position, orientation kept
   Scalar retract_clearance{0.02};          ///< m out along the tool axis before going up (retract_turn_time = 0)
   Scalar settle_time{0.2};                 ///< s of holding after a joint move, before capture
@@ -164,12 +169,6 @@ struct CleaningOptions {
   /// into a joint limit (seen on the bowl: joint 5). Off by default: on the bowl 5 Nm/rad
   /// changed nothing measurable (the wrist limit comes from the orientation itself).
   Scalar spin_stiffness{0};
-  /// Per-joint weights w of the line law's null-space posture term (unset: all 1, the
-  /// controller's own K_n (q_rest − q)). With weights the posture torque is K_n w_i (q_rest,i − q_i):
-  /// the task sets q_rest,i' = q_i + w_i (q_rest,i − q_i) every tick. A heavy weight on joint 6
-  /// keeps the wrist away from its singularity (q6 = π: joints 5 and 7 aligned), which a tool
-  /// axis tilted ~45° away from the robot on a bowl's far wall otherwise drives it into.
-  std::optional<Vector> posture_weights;
   Scalar friction_compensation{0.3};       ///< μ̂: feed μ̂ · f_z forward along the motion (0 = off)
   Scalar clean_fraction{0.03};             ///< clean when target points ≤ this × the first count
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
@@ -319,10 +318,6 @@ class CleaningTask {
     report_.target_history.reserve(1024);
     tau_last_ = Vector::Zero(n);
     zero_ = Vector::Zero(n);
-    if (opt_.posture_weights && (opt_.posture_weights->size() != n || !opt_.posture_weights->allFinite()))
-      throw InvalidArgument("CleaningTask: posture_weights needs " + std::to_string(n) + " finite values");
-    rest_ = *line_.gains().q_rest;
-    rest_now_ = rest_;
   }
   CleaningTask(const CleaningTask&) = delete;
   CleaningTask& operator=(const CleaningTask&) = delete;
@@ -578,6 +573,7 @@ class CleaningTask {
     explorer_ = std::make_unique<ExplorerType>(model_->tree(), model_->heat(), target_, GaussianFootprint<Scalar>(opt_.agent_radius), eo,
                                                std::span<const Vector3<Scalar>>(starts), &model_->cloud().normals);
     explorer_->set_object_pose(object_pose_);
+    next_nb_.reserve(opt_.explorer.n_fit);
   }
   // Hover above the agent, tool +z into the surface, keeping the tool's x axis as it is.
   void plan_hover(const hw::RobotState<Scalar, Dof>& s, const hw::TorqueCommand<Scalar, Dof>& c) {
@@ -622,10 +618,6 @@ class CleaningTask {
     return Motor::exp(cga::Twist<Scalar>(xi_.mv() * sfrac)).apply(line_from_);
   }
   control::ControlStatus line_step(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) noexcept {
-    if (opt_.posture_weights) {
-      rest_now_ = s.q + opt_.posture_weights->cwiseProduct(rest_ - s.q);
-      line_.set_rest_posture(rest_now_);
-    }
     const auto st = line_.step(s.q, s.dq, line_now_, wrench_, Scalar(s.period), c.tau, s.tau_offset);
     if (st.wrench_issue != control::WrenchIssue::none) ++report_.wrench_issue_ticks;
     else force_ = line_.last_measured_wrench()(5);
@@ -647,6 +639,10 @@ class CleaningTask {
       enter(Stage::explore, "contact");
       return;
     }
+    // A tool held back (a joint at its limit) neither touches nor travels: do not wait forever.
+    if (now_ - stage_start_ > 2.0 * double(opt_.max_approach_distance / opt_.approach_speed) + 2.0)
+      return fail("approach: no contact and no progress along the normal line after " + std::to_string(now_ - stage_start_) +
+                  " s (travelled " + std::to_string(double(travelled())) + " m)");
     if (travelled() > opt_.max_approach_distance)
       fail("approach: no contact after " + std::to_string(double(opt_.max_approach_distance)) +
            " m along the normal line (is the surface where the camera saw it?)");
@@ -747,7 +743,17 @@ class CleaningTask {
       // is); the robot must go where the agent went: the normal line through the agent's new
       // position (it moved ≤ v_max in the tangent plane, so the normal there is the same).
       const Vector3<Scalar> after = object_pose_ * explorer_->agent_position(0);
-      const Line next(after, out.normal_world);
+      Vector3<Scalar> n_next = out.normal_world;
+      if (opt_.normal_at_new_position) {
+        // On a curved surface the normal where the agent went differs from the one where it
+        // started by step / R (bowl: 2 mm / 82 mm = 1.4°, always behind): fit it there too.
+        const Vector3<Scalar> a = explorer_->agent_position(0);
+        model_->tree().knn(a, opt_.explorer.n_fit, next_nb_);
+        const auto f = tangent_frame(model_->cloud().positions, next_nb_.indices, a, Vector3<Scalar>(object_pose_.linear().transpose() * out.normal_world));
+        const Vector3<Scalar> nw = object_pose_.linear() * f.normal;
+        if (f.ok && nw.allFinite() && nw.dot(out.normal_world) > Scalar(0.9)) n_next = nw;
+      }
+      const Line next(after, n_next);
       xi_ = cga::log(cga::motor_between_lines(line_from_, next));
       if (!xi_.vector6().allFinite()) xi_ = cga::Twist<Scalar>();
       // The line's lateral velocity over the coming period (for the damping feed-forward).
@@ -833,9 +839,9 @@ class CleaningTask {
     if (st.safe_stop) return fail(std::string("retract: safe stop (") + control::to_string(st.fault) + ")");
     const bool up = retract_rising_ && tool.z() - rise_origin_.z() >= opt_.retract_distance;
     // A tool that cannot rise (held, at a limit) must not hang the task.
-    const bool stuck = retract_rising_ && now_ - rise_start_ > 2.0 * double(opt_.retract_distance / opt_.retract_speed) + 2.0;
-    if (stuck) event("retract_incomplete", double(tool.z() - rise_origin_.z()));
+    const bool stuck = now_ - stage_start_ > 2.0 * double((opt_.retract_clearance + opt_.retract_distance) / opt_.retract_speed) + 2.0;
     if (up || stuck) {
+      if (!up) event("retract_incomplete", double(travelled()));
       start_return(s, c);
     }
   }
@@ -867,6 +873,7 @@ class CleaningTask {
   Scalar ramp_from_{0};
   Vector3<Scalar> stage_origin_ = Vector3<Scalar>::Zero(), rise_origin_ = Vector3<Scalar>::Zero();
   bool retract_rising_ = false, via_pending_ = false;
+  Neighbors<Scalar> next_nb_;
   double rise_start_ = 0;
   Line line_from_, line_now_;
   cga::Twist<Scalar> xi_{};
@@ -874,7 +881,7 @@ class CleaningTask {
   Vector3<Scalar> line_angular_velocity_ = Vector3<Scalar>::Zero();
   Vector3<Scalar> spin_reference_ = Vector3<Scalar>::UnitX();  ///< world: the tool x axis at the hover pose
   int ticks_since_step_ = 0, steps_since_measure_ = 0;
-  Vector tau_last_, zero_, rest_, rest_now_;
+  Vector tau_last_, zero_;
   CleaningReport<Scalar> report_;
 };
 
