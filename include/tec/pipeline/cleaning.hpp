@@ -13,7 +13,7 @@
 /// | `move_to_hover` | joint move to the IK solution `hover_height` above the agent, tool +z = −n | arrived |
 /// | `approach` | line law on the normal line, force PID off, feed-forward f_z = D_z · v_approach | measured f_z ≥ `contact_threshold` → `explore`; `max_approach_distance` travelled → `failed` |
 /// | `explore` | line law + force PID, W_d ramped to `desired_force`; one exploration step every `explore_period_ticks` | `remeasure_steps` steps → `retract`; contact lost (f_z < `contact_lost_threshold` for `contact_lost_time`) → `approach` |
-/// | `retract` | force PID off, the line turned vertical, feed-forward up it at `retract_speed` | `retract_distance` → `move_to_picture` |
+/// | `retract` | force PID off; out along the tool axis by `retract_clearance`, then the line (orientation held) moved straight up at `retract_speed` | `retract_distance` risen (or a timeout) → `move_to_picture`, first via the picture pose's tool position with the orientation kept |
 /// | `done` / `failed` | holds (joint impedance) and finishes the run | — |
 /// Any latched controller fault (safe stop: NaN, force ceiling, joint speed) ends in `failed`
 /// with the fault named; so does an acquisition or pre-processing error (its message kept).
