@@ -13,7 +13,7 @@
 /// | `move_to_hover` | joint move to the IK solution `hover_height` above the agent, tool +z = −n | arrived |
 /// | `approach` | line law on the normal line, force PID off, feed-forward f_z = D_z · v_approach | measured f_z ≥ `contact_threshold` → `explore`; `max_approach_distance` travelled → `failed` |
 /// | `explore` | line law + force PID, W_d ramped to `desired_force`; one exploration step every `explore_period_ticks` | `remeasure_steps` steps → `retract`; contact lost (f_z < `contact_lost_threshold` for `contact_lost_time`) → `approach` |
-/// | `retract` | force PID off, the line turned vertical, feed-forward up it at `retract_speed` | `retract_distance` → `move_to_picture` |
+/// | `retract` | force PID off; out along the tool axis by `retract_clearance`, then the line (orientation held) moved straight up at `retract_speed` | `retract_distance` risen (or a timeout) → `move_to_picture`, first via the picture pose's tool position with the orientation kept |
 /// | `done` / `failed` | holds (joint impedance) and finishes the run | — |
 /// Any latched controller fault (safe stop: NaN, force ceiling, joint speed) ends in `failed`
 /// with the fault named; so does an acquisition or pre-processing error (its message kept).
@@ -134,7 +134,17 @@ struct CleaningOptions {
   Scalar contact_lost_time{0.05};          ///< ... for this long (s): contact lost
   Scalar retract_distance{0.10};           ///< m straight up (world +z) before the move to the picture pose
   Scalar retract_speed{0.03};              ///< m/s
-  Scalar retract_turn_time{3.0};           ///< s to turn the tool vertical while retracting
+  /// s to turn the tool vertical while retracting; 0: keep the tool's orientation (the default:
+  /// on a bowl's far wall the turn to vertical swings the wrist through its singularity,
+  /// q6 = π, and the joint-speed guard stops the arm)
+  Scalar retract_turn_time{0};
+  /// The line's normal from a second tangent fit at the agent's new position instead of the
+  /// step's own (where it started, step / R behind on a curved surface: 1.4° on the bowl). Off
+  /// by default: measured, the fitted normal's median error against the exact one went from
+  /// 2.44° to 2.32° on the bowl and from 3.04° to 3.18° on the plate (fit noise dominates).
+  bool normal_at_new_position = false;
+  bool return_via_picture_height = true;  ///< return from a retract via the picture pose's tool position, orientation kept
+  Scalar retract_clearance{0.02};          ///< m out along the tool axis before going up (retract_turn_time = 0)
   Scalar settle_time{0.2};                 ///< s of holding after a joint move, before capture
   int explore_period_ticks = 100;          ///< ticks per exploration step
   int remeasure_steps = 200;               ///< exploration steps between re-measurements (0: never)
@@ -226,30 +236,49 @@ struct CleaningReport {
   std::vector<std::pair<double, Index>> target_history;  ///< (time, target points) per measurement
 };
 
-/// The joint pose of a picture: a wrist camera (`tool_T_camera`, optical axis +z) straight
-/// above `look_at` at `height`, looking down (world −z), the tool x axis along world +x.
-/// Throws Error when the arm cannot reach it (the message gives the IK residual).
+/// The joint pose of a picture: a wrist camera (`tool_T_camera`, optical axis +z) at
+/// `distance` from `look_at`, looking along `view` (unit: from the camera to `look_at`), the
+/// camera's x axis as close to world +x as the view allows (world +y when the view is along x).
+/// An oblique view sees what a camera straight above cannot, e.g. a cup's vertical inner wall
+/// over the near rim. Throws Error when the arm cannot reach it (the message gives the IK residual).
+template <RealScalar Scalar, int Dof>
+[[nodiscard]] Eigen::Matrix<Scalar, Dof, 1> picture_pose(const robot::SerialChain<Scalar, Dof>& chain,
+                                                         const Eigen::Transform<Scalar, 3, Eigen::Isometry>& tool_T_camera,
+                                                         const Vector3<Scalar>& look_at, const Vector3<Scalar>& view, Scalar distance,
+                                                         const Eigen::Matrix<Scalar, Dof, 1>& seed) {
+  if (!(view.norm() > Scalar(0)) || !view.allFinite() || !(distance > Scalar(0)))
+    throw InvalidArgument("picture_pose: the view direction must be finite and non-zero, the distance > 0");
+  Eigen::Transform<Scalar, 3, Eigen::Isometry> tool = Eigen::Transform<Scalar, 3, Eigen::Isometry>::Identity();
+  // The camera is rotated with the tool, so aim the camera's axis: solve for the tool rotation
+  // that puts camera z along the view, then place the tool so that the camera sits at
+  // look_at − distance · view.
+  const Eigen::Matrix<Scalar, 3, 3> r_tc = tool_T_camera.linear();
+  Eigen::Matrix<Scalar, 3, 3> r_wc;
+  r_wc.col(2) = view.normalized();
+  Vector3<Scalar> x = Vector3<Scalar>::UnitX() - r_wc.col(2).x() * r_wc.col(2);
+  if (x.norm() < Scalar(1e-3)) x = Vector3<Scalar>::UnitY() - r_wc.col(2).y() * r_wc.col(2);
+  r_wc.col(0) = x.normalized();
+  r_wc.col(1) = r_wc.col(2).cross(r_wc.col(0));
+  tool.linear() = r_wc * r_tc.transpose();
+  const Vector3<Scalar> camera = look_at - distance * r_wc.col(2);
+  tool.translation() = camera - tool.linear() * tool_T_camera.translation();
+  const auto ik = robot::inverse_kinematics(chain, cga::Motor<Scalar>::from_isometry(tool), seed);
+  if (!ik.converged)
+    throw Error("picture_pose: the arm cannot put the camera at (" + std::to_string(double(camera.x())) + ", " +
+                std::to_string(double(camera.y())) + ", " + std::to_string(double(camera.z())) + ") looking at (" +
+                std::to_string(double(look_at.x())) + ", " + std::to_string(double(look_at.y())) + ", " +
+                std::to_string(double(look_at.z())) + ") (IK residual " + std::to_string(double(ik.linear_error)) + " m)");
+  return ik.q;
+}
+
+/// The joint pose of a picture straight above `look_at` at `height`, looking down (world −z),
+/// the camera's x axis along world +x.
 template <RealScalar Scalar, int Dof>
 [[nodiscard]] Eigen::Matrix<Scalar, Dof, 1> picture_pose(const robot::SerialChain<Scalar, Dof>& chain,
                                                          const Eigen::Transform<Scalar, 3, Eigen::Isometry>& tool_T_camera,
                                                          const Vector3<Scalar>& look_at, Scalar height,
                                                          const Eigen::Matrix<Scalar, Dof, 1>& seed) {
-  Eigen::Transform<Scalar, 3, Eigen::Isometry> tool = Eigen::Transform<Scalar, 3, Eigen::Isometry>::Identity();
-  // Tool z down; the camera is then rotated with the tool, so aim the camera's axis: solve for
-  // the tool rotation that makes camera z = −world z with tool x as close to world x as possible.
-  const Eigen::Matrix<Scalar, 3, 3> r_tc = tool_T_camera.linear();
-  Eigen::Matrix<Scalar, 3, 3> r_wc;  // camera: z down, x along world x
-  r_wc.col(2) = -Vector3<Scalar>::UnitZ();
-  r_wc.col(0) = Vector3<Scalar>::UnitX();
-  r_wc.col(1) = r_wc.col(2).cross(r_wc.col(0));
-  tool.linear() = r_wc * r_tc.transpose();
-  tool.translation() = look_at + Vector3<Scalar>(0, 0, height) - tool.linear() * tool_T_camera.translation();
-  const auto ik = robot::inverse_kinematics(chain, cga::Motor<Scalar>::from_isometry(tool), seed);
-  if (!ik.converged)
-    throw Error("picture_pose: the arm cannot put the camera " + std::to_string(double(height)) + " m above (" +
-                std::to_string(double(look_at.x())) + ", " + std::to_string(double(look_at.y())) + ", " +
-                std::to_string(double(look_at.z())) + ") (IK residual " + std::to_string(double(ik.linear_error)) + " m)");
-  return ik.q;
+  return picture_pose(chain, tool_T_camera, look_at, Vector3<Scalar>(-Vector3<Scalar>::UnitZ()), height, seed);
 }
 
 template <int Dof, hw::WrenchSensor Sensor, hw::PointCloudCamera Camera, ColorRule Rule = rules::PureRed>
@@ -418,6 +447,12 @@ class CleaningTask {
     if (settled_since_ < 0) settled_since_ = now_;
     if (now_ - settled_since_ < double(opt_.settle_time)) return;
     settled_since_ = -1;
+    if (stage_ == Stage::move_to_picture && via_pending_) {
+      // At the via point, high above the object: now the wrist may turn.
+      via_pending_ = false;
+      joint_.start(clamp_to_limits(s.q), opt_.picture_q);
+      return;
+    }
     if (stage_ == Stage::move_to_picture) {
       capture_started_ = false;
       enter(Stage::capture);
@@ -436,7 +471,15 @@ class CleaningTask {
     stage_origin_ = data_.world_M_tool.translation();
     below_since_ = -1;
     holding_ = false;
-    if (st == Stage::retract) {
+    if (st == Stage::retract && opt_.retract_turn_time <= Scalar(0)) {
+      // Out along the tool axis (off the surface), then straight up with the orientation
+      // held: the pad ends `retract_distance` above where it left, over a bowl's rim, and the
+      // wrist does not move.
+      const Vector3<Scalar> axis = -data_.world_M_tool.apply_direction(Vector3<Scalar>::UnitZ());
+      line_from_ = line_now_ = Line(stage_origin_, axis);
+      xi_ = cga::Twist<Scalar>();
+      retract_rising_ = false;
+    } else if (st == Stage::retract) {
       // Retract straight up (world +z), the tool turning vertical about its tip on the way:
       // a retract along a tilted tool axis inside a bowl leaves the pad below the rim, and the
       // joint move back to the picture pose would then drag it through the wall.
@@ -530,6 +573,7 @@ class CleaningTask {
     explorer_ = std::make_unique<ExplorerType>(model_->tree(), model_->heat(), target_, GaussianFootprint<Scalar>(opt_.agent_radius), eo,
                                                std::span<const Vector3<Scalar>>(starts), &model_->cloud().normals);
     explorer_->set_object_pose(object_pose_);
+    next_nb_.reserve(opt_.explorer.n_fit);
   }
   // Hover above the agent, tool +z into the surface, keeping the tool's x axis as it is.
   void plan_hover(const hw::RobotState<Scalar, Dof>& s, const hw::TorqueCommand<Scalar, Dof>& c) {
@@ -595,6 +639,10 @@ class CleaningTask {
       enter(Stage::explore, "contact");
       return;
     }
+    // A tool held back (a joint at its limit) neither touches nor travels: do not wait forever.
+    if (now_ - stage_start_ > 2.0 * double(opt_.max_approach_distance / opt_.approach_speed) + 2.0)
+      return fail("approach: no contact and no progress along the normal line after " + std::to_string(now_ - stage_start_) +
+                  " s (travelled " + std::to_string(double(travelled())) + " m)");
     if (travelled() > opt_.max_approach_distance)
       fail("approach: no contact after " + std::to_string(double(opt_.max_approach_distance)) +
            " m along the normal line (is the surface where the camera saw it?)");
@@ -695,7 +743,17 @@ class CleaningTask {
       // is); the robot must go where the agent went: the normal line through the agent's new
       // position (it moved ≤ v_max in the tangent plane, so the normal there is the same).
       const Vector3<Scalar> after = object_pose_ * explorer_->agent_position(0);
-      const Line next(after, out.normal_world);
+      Vector3<Scalar> n_next = out.normal_world;
+      if (opt_.normal_at_new_position) {
+        // On a curved surface the normal where the agent went differs from the one where it
+        // started by step / R (bowl: 2 mm / 82 mm = 1.4°, always behind): fit it there too.
+        const Vector3<Scalar> a = explorer_->agent_position(0);
+        model_->tree().knn(a, opt_.explorer.n_fit, next_nb_);
+        const auto f = tangent_frame(model_->cloud().positions, next_nb_.indices, a, Vector3<Scalar>(object_pose_.linear().transpose() * out.normal_world));
+        const Vector3<Scalar> nw = object_pose_.linear() * f.normal;
+        if (f.ok && nw.allFinite() && nw.dot(out.normal_world) > Scalar(0.9)) n_next = nw;
+      }
+      const Line next(after, n_next);
       xi_ = cga::log(cga::motor_between_lines(line_from_, next));
       if (!xi_.vector6().allFinite()) xi_ = cga::Twist<Scalar>();
       // The line's lateral velocity over the coming period (for the damping feed-forward).
@@ -724,15 +782,67 @@ class CleaningTask {
     }
   }
   void tick_retract(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    if (opt_.retract_turn_time <= Scalar(0)) return tick_retract_up(s, c);
     const Scalar turn = std::min(Scalar(1), Scalar(now_ - stage_start_) / std::max(Scalar(1e-3), opt_.retract_turn_time));
     line_now_ = Motor::exp(cga::Twist<Scalar>(xi_.mv() * turn)).apply(line_from_);
     const auto st = line_step(s, c);
     if (st.safe_stop) return fail(std::string("retract: safe stop (") + control::to_string(st.fault) + ")");
     if (travelled() >= opt_.retract_distance) {
-      joint_.reset(c.tau);
-      joint_.start(clamp_to_limits(s.q), opt_.picture_q);
-      holding_ = false;
-      enter(Stage::move_to_picture);
+      start_return(s, c);
+    }
+  }
+  // Back to the picture pose in two joint moves: first to the picture pose's tool position with
+  // the tool's orientation kept (the wrist hardly moves while the pad is near the object), then
+  // the rest. A single joint move from a wound-up wrist (a bowl's far wall) swings the pad
+  // round the forearm, down through the rim (measured: 30-40 N in move_to_picture).
+  void start_return(const hw::RobotState<Scalar, Dof>& s, const hw::TorqueCommand<Scalar, Dof>& c) {
+    joint_.reset(c.tau);
+    holding_ = false;
+    via_pending_ = false;
+    if (opt_.return_via_picture_height) {
+      robot::update_kinematics(chain_, data_, opt_.picture_q);
+      const Vector3<Scalar> high = data_.world_M_tool.translation();
+      robot::update_kinematics(chain_, data_, s.q);
+      Isometry pose = Isometry::Identity();
+      pose.linear() = data_.world_M_tool.rotation_matrix();
+      pose.translation() = high;
+      const auto ik = robot::inverse_kinematics(chain_, Motor::from_isometry(pose), clamp_to_limits(s.q));
+      if (ik.converged) {
+        via_pending_ = true;
+        joint_.start(clamp_to_limits(s.q), ik.q);
+        enter(Stage::move_to_picture, "via");
+        return;
+      }
+      event("via_unreachable", double(ik.linear_error));
+    }
+    joint_.start(clamp_to_limits(s.q), opt_.picture_q);
+    enter(Stage::move_to_picture);
+  }
+  void tick_retract_up(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    const Vector3<Scalar> tool = line_.data().world_M_tool.translation();
+    if (!retract_rising_ && travelled() >= opt_.retract_clearance) {
+      retract_rising_ = true;
+      rise_origin_ = tool;
+      rise_start_ = now_;
+    }
+    if (retract_rising_) {
+      // The line, orientation held, moves up at retract_speed; its velocity is fed through
+      // the damping on all three axes (along the line there is no stiffness to pull).
+      const Scalar h = opt_.retract_speed * Scalar(now_ - rise_start_);
+      line_now_ = Line(Vector3<Scalar>(rise_origin_ + h * Vector3<Scalar>::UnitZ()), line_from_.direction());
+      const Vector3<Scalar> v = line_.data().world_M_tool.rotation_matrix().transpose() * (opt_.retract_speed * Vector3<Scalar>::UnitZ());
+      Vector6 ff = Vector6::Zero();
+      ff.template tail<3>() = line_.gains().damping.template tail<3>().cwiseProduct(v);
+      line_.set_feedforward_wrench(ff);
+    }
+    const auto st = line_step(s, c);
+    if (st.safe_stop) return fail(std::string("retract: safe stop (") + control::to_string(st.fault) + ")");
+    const bool up = retract_rising_ && tool.z() - rise_origin_.z() >= opt_.retract_distance;
+    // A tool that cannot rise (held, at a limit) must not hang the task.
+    const bool stuck = now_ - stage_start_ > 2.0 * double((opt_.retract_clearance + opt_.retract_distance) / opt_.retract_speed) + 2.0;
+    if (up || stuck) {
+      if (!up) event("retract_incomplete", double(travelled()));
+      start_return(s, c);
     }
   }
 
@@ -761,7 +871,10 @@ class CleaningTask {
   bool first_tick_ = true, holding_ = false;
   double now_ = 0, start_time_ = 0, stage_start_ = 0, settled_since_ = -1, below_since_ = -1, ramp_start_ = 0;
   Scalar ramp_from_{0};
-  Vector3<Scalar> stage_origin_ = Vector3<Scalar>::Zero();
+  Vector3<Scalar> stage_origin_ = Vector3<Scalar>::Zero(), rise_origin_ = Vector3<Scalar>::Zero();
+  bool retract_rising_ = false, via_pending_ = false;
+  Neighbors<Scalar> next_nb_;
+  double rise_start_ = 0;
   Line line_from_, line_now_;
   cga::Twist<Scalar> xi_{};
   Vector3<Scalar> line_velocity_ = Vector3<Scalar>::Zero();
