@@ -35,7 +35,10 @@ const char* usage =
     "  --agent-speed V           agent speed on the surface, m/s (default 0.03; bowl 0.02)\n"
     "  --agent-radius R          footprint radius r_a, m (default 0.015)\n"
     "  --sensor-noise SIGMA      F/T force noise, N (default 0)\n"
-    "  --force-pid KP,KI,KD      wrench PID gains on f_z (default 0.5,5,0.1: the paper's Kd 0.5 chatters on a stiff sponge)\n"
+    "  --force-pid KP,KI,KD      wrench PID gains on f_z (default 6,40,0; the paper's 0.5,5,0.5, see docs/closed-loop.md)\n"
+    "  --force-ff C              fraction of the desired force fed forward (default 1; 0 = the paper's pure PID)\n"
+    "  --force-filter HZ         low-pass on the measured force before the PID (default 20; 0 = off)\n"
+    "  --force-damping D         Ns/m on the tool-axis velocity while the force loop is on (default 400; 0 = off)\n"
     "  --friction-comp MU        friction feed-forward coefficient (default 0.3; 0 = off)\n"
     "  --rot-gains K,D           rotational line stiffness (Nm/rad) and damping (Nms/rad) (default the paper's 30,10)\n"
     "  --spin-stiffness K        Nm/rad holding the tool's spin about its axis (default 0 = free, as the paper)\n"
@@ -49,11 +52,16 @@ const char* usage =
     "  --background              pre-process on a worker thread (as a real robot must)\n"
     "  --quiet                   no progress line\n";
 
+// Force-loop defaults are the pipeline's (CleaningOptions::line_gains).
+const tec::control::ImpedanceGains<double, 7> default_gains = tec::pipeline::CleaningOptions<double, 7>{}.line_gains;
+
 struct Args {
   std::string object = "plate", out = "out/clean";
   double force = 5, time_limit = 240, alpha = 10, agent_speed = -1, agent_radius = 0.015, sensor_noise = 0, move_at = -1;
   int n_eigen = 100, remeasure = 200, n_fit = 20;
-  double kp = 0.5, ki = 5, kd = 0.1, friction = 0.3, k_rot = 30, d_rot = 10, spin = 0, follow = 0, retract = -1;
+  double kp = default_gains.pid.kp, ki = default_gains.pid.ki, kd = default_gains.pid.kd, force_ff = default_gains.pid.desired_feedforward,
+         force_filter = default_gains.pid.measurement_cutoff_hz, force_damping = default_gains.force_damping;
+  double friction = 0.3, k_rot = 30, d_rot = 10, spin = 0, follow = 0, retract = -1;
   bool quiet = false, background = false, angular_ff = false;
 };
 
@@ -94,6 +102,9 @@ Args parse(int argc, char** argv) {
       const std::string v = value();
       if (std::sscanf(v.c_str(), "%lf,%lf,%lf", &a.kp, &a.ki, &a.kd) != 3) throw tec::InvalidArgument("--force-pid wants KP,KI,KD");
     }
+    else if (k == "--force-ff") a.force_ff = std::stod(value());
+    else if (k == "--force-damping") a.force_damping = std::stod(value());
+    else if (k == "--force-filter") a.force_filter = std::stod(value());
     else if (k == "--quiet") a.quiet = true;
     else throw tec::InvalidArgument("unknown option " + k + " (see --help)");
   }
@@ -133,6 +144,9 @@ int main(int argc, char** argv) try {
   opt.line_gains.pid.kp = args.kp;
   opt.line_gains.pid.ki = args.ki;
   opt.line_gains.pid.kd = args.kd;
+  opt.line_gains.pid.desired_feedforward = args.force_ff;
+  opt.line_gains.pid.measurement_cutoff_hz = args.force_filter;
+  opt.line_gains.force_damping = args.force_damping;
   opt.friction_compensation = args.friction;
   opt.angular_feedforward = args.angular_ff;
   opt.spin_stiffness = args.spin;
@@ -160,7 +174,7 @@ int main(int argc, char** argv) try {
   tec::bench::Csv truth_csv(out / "truth.csv", {"time", "stage", "dirt_remaining", "true_normal_force", "true_angle_deg", "measured_force"});
   std::vector<double> true_angle_explore, true_force_explore;
   double max_true_force = 0, last_print = -1, max_rate = 0, contact_since = -1;
-  std::uint64_t nan_commands = 0, limit_hits = 0, ticks = 0;
+  std::uint64_t nan_commands = 0, limit_hits = 0, ticks = 0, explore_ticks = 0, rate_limited_ticks = 0;
   Eigen::Matrix<double, 7, 1> tau_prev = Eigen::Matrix<double, 7, 1>::Zero();
   bool have_prev = false, moved = false;
   int snapshot = 0;
@@ -251,6 +265,11 @@ int main(int argc, char** argv) try {
     ++ticks;
     if (!c.tau.allFinite()) ++nan_commands;
     if (have_prev) max_rate = std::max(max_rate, (c.tau - tau_prev).cwiseAbs().maxCoeff() / 0.001);
+    // Ticks at the torque-rate limit while exploring: a chattering force loop lives there.
+    if (have_prev && task.stage() == tec::pipeline::Stage::explore) {
+      ++explore_ticks;
+      if ((c.tau - tau_prev).cwiseAbs().maxCoeff() >= 0.999) ++rate_limited_ticks;
+    }
     tau_prev = c.tau;
     have_prev = true;
     for (int i = 0; i < 7; ++i)
@@ -354,6 +373,8 @@ int main(int argc, char** argv) try {
   std::printf("  median distance off the line           %6.3f mm       <= 2 mm\n", percentile(dist, 0.5));
   std::printf("  dirt removed                           %6.1f %%        >= 95 %% (95 %% reached at t = %.1f s)\n", removed, t95);
   std::printf("  max torque rate                        %6.0f Nm/s     <= 1000 Nm/s\n", max_rate);
+  std::printf("  explore ticks at the torque-rate limit %6.1f %%        (diagnostic: chatter of the force loop)\n",
+              explore_ticks ? 100.0 * double(rate_limited_ticks) / double(explore_ticks) : 0.0);
   std::printf("  non-finite commands / joint-limit hits %lu / %lu         0 / 0\n", (unsigned long)nan_commands, (unsigned long)limit_hits);
   std::printf("  law per tick in explore (median, p99)  %6.1f / %.1f us  <= 1000 us\n", percentile(tick_us, 0.5), percentile(tick_us, 0.99));
   std::printf("  exploration step (median)              %6.1f us\n", percentile(step_tick_us, 0.5));

@@ -89,6 +89,9 @@ struct ImpedanceGains {
   Vector6 stiffness = (Vector6() << 30, 30, 30, 750, 750, 300).finished();  ///< K_L on [ω; v]
   Vector6 damping = (Vector6() << 10, 10, 10, 150, 150, 50).finished();     ///< D_V on [ω; v]
   WrenchPidGains<Scalar> pid{};
+  /// Damping on the PID's axes of the tool twist, added to W_C while the force loop is on
+  /// (Ns/m on f axes; 0 = off, as the paper). See the file docs.
+  Scalar force_damping{0};
   Vector6 desired_wrench = (Vector6() << 0, 0, 0, 0, 0, 5).finished();      ///< W_d, tool frame
   LineTarget target_orientation = LineTarget::tool_direction;
   Scalar nullspace_stiffness{5};  ///< K_n (Nm/rad)
@@ -176,9 +179,14 @@ class LineImpedanceController {
                              : Vector6(m.inverse().apply(cga::Wrench<Scalar>::from_vector6(wrench.wrench)).vector6());  // Eq. 39
         if (safety_.limit_contact_force && measured_tool_.template tail<3>().norm() > safety_.max_contact_force)
           latch(Fault::contact_force);
-        if (force_loop_enabled_)
+        if (force_loop_enabled_) {
+          if (preload_pending_) {
+            pid_.preload(preload_ - gains_.pid.desired_feedforward * gains_.desired_wrench);
+            preload_pending_ = false;
+          }
           control_wrench_ = pid_.update(gains_.desired_wrench, measured_tool_, dt);
-        else {
+          if (gains_.force_damping != Scalar(0)) control_wrench_ -= gains_.force_damping * gains_.pid.axes.cwiseProduct(twist_);
+        } else {
           pid_.reset();
           control_wrench_.setZero();
         }
@@ -255,10 +263,13 @@ class LineImpedanceController {
   /// Switching it on is bumpless: the PID's integral starts at the feed-forward wrench of the
   /// moment (on the PID's axes), so the push an approach had does not drop when the caller then
   /// clears the feed-forward.
+  /// With the PID's `desired_feedforward` c the integral starts at the feed-forward minus
+  /// c W_d, W_d taken at the first tick of the loop (a caller may set W_d after this call).
   void set_force_loop(bool on) noexcept {
     if (on && !force_loop_enabled_) {
       pid_.reset();
-      pid_.preload(feedforward_);
+      preload_ = feedforward_;
+      preload_pending_ = true;
     }
     force_loop_enabled_ = on;
   }
@@ -308,8 +319,8 @@ class LineImpedanceController {
   Safety safety_;
   WrenchPid<Scalar> pid_;
   Fault fault_ = Fault::none;
-  bool force_loop_enabled_ = true;
-  Vector6 feedforward_ = Vector6::Zero();
+  bool force_loop_enabled_ = true, preload_pending_ = false;
+  Vector6 feedforward_ = Vector6::Zero(), preload_ = Vector6::Zero();
   Vector q_rest_, tau_prev_, tau_, tau0_, zero_;
   Vector6 line_error_ = Vector6::Zero(), twist_ = Vector6::Zero(), wrench_ = Vector6::Zero();
   Vector6 measured_tool_ = Vector6::Zero(), control_wrench_ = Vector6::Zero(), y_ = Vector6::Zero();

@@ -166,12 +166,24 @@ struct CleaningOptions {
   AcquisitionOptions<Scalar> acquisition{};
   SurfaceModelOptions<Scalar> model{};
   ExplorerOptions<Scalar> explorer{};      ///< limits are overwritten from agent_speed/acceleration
-  /// The paper's line gains and PID, except Kd = 0.1 s instead of 0.5 s: on a stiff sponge
-  /// (the simulated 2000 N/m) the paper's derivative gain makes the force loop chatter on the
-  /// 1000 Nm/s torque-rate limit (≈ 0.6 N RMS at 5 N; 0.04 N with 0.1, tests/sim).
+  /// The paper's line gains; the force loop is restructured (docs/closed-loop.md, "Force
+  /// loop"): W_C = W_d + Kp e + Ki ∫e − D_f v_z with e from the F/T force low-passed at 20 Hz,
+  /// Kp = 6, Ki = 40 /s, Kd = 0, D_f = 400 Ns/m. Why, measured on the plate (tec-clean, 5 N):
+  /// with the paper's PI (0.5, 5) the integral must hold all of W_d plus a speed-dependent
+  /// 0.6-1.6 N the arm loses along the tool axis while sliding, and it tracks that at ~1 Hz:
+  /// 0.42 N RMS below 20 Hz. A higher Kp rejects it; the derivative of the measured force is
+  /// replaced by the same damping taken from J q̇ (Kd ḟ ≈ Kd k v_z on a k = 2000 N/m sponge),
+  /// because ḟ carries the pad's ~40 Hz ringing and the sensor noise: Kd = 0.1 kept the
+  /// torque-rate limiter active in 22 % of the explore ticks (81 % with 0.3 N sensor noise),
+  /// the paper's 0.5 in 91 %; the filter keeps Kp from feeding that ringing to the torques.
   control::ImpedanceGains<Scalar, Dof> line_gains = [] {
     control::ImpedanceGains<Scalar, Dof> g;
-    g.pid.kd = Scalar(0.1);
+    g.pid.kp = Scalar(6);
+    g.pid.ki = Scalar(40);
+    g.pid.kd = Scalar(0);
+    g.pid.desired_feedforward = Scalar(1);
+    g.pid.measurement_cutoff_hz = Scalar(20);
+    g.force_damping = Scalar(400);
     return g;
   }();
   control::JointImpedanceGains<Scalar, Dof> joint_gains{};
