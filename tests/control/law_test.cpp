@@ -251,6 +251,75 @@ TEST_CASE("Wrench PID: clamp anti-windup, first-order derivative filter, axis se
   CHECK(std::abs(o1(5)) < 0.5 * 1.0 / 0.001);  // filtered below the raw derivative
 }
 
+TEST_CASE("Wrench PID: desired-force feed-forward and the measured-wrench low-pass (both off by default)") {
+  const Vec6 desired = (Vec6() << 1, 1, 1, 1, 1, 5).finished();  // only f_z is on the PID's axes
+  control::WrenchPidGains<double> g;
+  g.kp = g.ki = g.kd = 0;
+  CHECK(control::WrenchPid<double>(g).update(desired, Vec6::Zero(), 0.001).norm() == 0.0);  // the paper's law: no feed-forward
+  g.desired_feedforward = 1;
+  control::WrenchPid<double> ff(g);
+  const Vec6 o = ff.update(desired, Vec6::Constant(3.0), 0.001);
+  CHECK(o(5) == Approx(5.0));
+  CHECK(o.head<5>().norm() == 0.0);
+  // Low-pass: the first tick starts at the measurement, then x ← x + α (m − x).
+  g = control::WrenchPidGains<double>{};
+  g.ki = g.kd = 0;
+  g.kp = 1;
+  g.measurement_cutoff_hz = 20;
+  control::WrenchPid<double> lp(g);
+  Vec6 m = Vec6::Zero();
+  m(5) = 2;
+  CHECK(lp.update(desired, m, 0.001)(5) == Approx(3.0));
+  m(5) = 4;
+  const double alpha = 0.001 / (0.001 + 1 / (2 * M_PI * 20));
+  CHECK(lp.update(desired, m, 0.001)(5) == Approx(5 - (2 + alpha * 2)));
+  CHECK(lp.filtered_measurement()(5) == Approx(2 + alpha * 2));
+  for (int k = 0; k < 1000; ++k) lp.update(desired, m, 0.001);
+  CHECK(lp.filtered_measurement()(5) == Approx(4.0));
+  lp.reset();
+  CHECK(lp.update(desired, Vec6::Zero(), 0.001)(5) == Approx(5.0));  // restarts at the measurement
+}
+
+TEST_CASE("Force loop with feed-forward and tool-axis damping: switching it on keeps the approach push") {
+  const auto chain = tool_chain();
+  control::ImpedanceGains<double, 7> g;
+  g.pid.kp = 0;
+  g.pid.ki = 0;
+  g.pid.kd = 0;
+  g.pid.desired_feedforward = 1;
+  g.desired_wrench.setZero();
+  control::LineImpedanceController<double, 7> ctrl(chain, g, no_rate_limit(chain));
+  robot::ChainData<double, 7> d(chain);
+  const Vec7 q = robot::panda_ready_pose<double>();
+  robot::update_kinematics(chain, d, q);
+  const cga::Lined target = robot::tool_z_line(d.world_M_tool);
+  control::MeasuredWrench<double> w;
+  w.valid = true;
+  w.wrench(5) = 1.0;
+  Vec7 tau;
+  ctrl.set_force_loop(false);
+  Vec6 push = Vec6::Zero();
+  push(5) = 1.0;  // the approach's D_z · v
+  ctrl.set_feedforward_wrench(push);
+  ctrl.step(q, Vec7::Zero(), target, w, 0.001, tau);
+  ctrl.set_force_loop(true);
+  ctrl.set_feedforward_wrench(Vec6::Zero());
+  Vec6 wd = Vec6::Zero();
+  wd(5) = 1.2;  // W_d set after the switch (the cleaning task's ramp start)
+  ctrl.set_desired_wrench(wd);
+  ctrl.step(q, Vec7::Zero(), target, w, 0.001, tau);
+  CHECK(ctrl.last_control_wrench()(5) == Approx(1.0));  // integral = push − W_d, output = W_d + integral
+  // Tool-axis damping: −D_f v_z on the PID's axes only.
+  g.force_damping = 400;
+  control::LineImpedanceController<double, 7> damped(chain, g, no_rate_limit(chain));
+  damped.set_desired_wrench(wd);
+  const Vec7 dq = Vec7::Constant(0.01);
+  damped.step(q, dq, target, w, 0.001, tau);
+  const Vec6 twist = d.tool_J_q * dq;
+  CHECK(damped.last_control_wrench()(5) == Approx(1.2 - 400 * twist(5)));
+  CHECK(damped.last_control_wrench().head<5>().norm() == 0.0);
+}
+
 TEST_CASE("float instantiation gives the double torque to float precision") {
   const auto cd = tool_chain();
   const auto cf = robot::panda<float>(cga::Motorf(cga::Rotorf(), Eigen::Vector3f(0, 0, 0.15f)));

@@ -49,6 +49,7 @@ void table_off(sim::CleaningWorld& world) {
 struct Run {
   double max_rate = 0, max_true_force = 0;
   std::uint64_t non_finite = 0, limit_hits = 0;
+  std::uint64_t explore_ticks = 0, explore_rate_limited = 0;  ///< explore ticks, and those with a joint at the 1 Nm/tick limit
   hw::RunResult result;
 };
 
@@ -62,6 +63,10 @@ Run run(sim::CleaningWorld& world, Task& task, const robot::SerialChain<double, 
     task(s, c);
     if (!c.tau.allFinite()) ++r.non_finite;
     if (have) r.max_rate = std::max(r.max_rate, (c.tau - prev).cwiseAbs().maxCoeff() / 0.001);
+    if (have && task.stage() == pipeline::Stage::explore) {
+      ++r.explore_ticks;
+      if ((c.tau - prev).cwiseAbs().maxCoeff() >= 0.999) ++r.explore_rate_limited;
+    }
     prev = c.tau;
     have = true;
     for (int i = 0; i < 7; ++i)
@@ -120,7 +125,13 @@ TEST_CASE("The simulated Panda cleans the plate's dirt and says it is clean") {
   CHECK(r.result.reason == hw::StopReason::law_finished);
   CHECK(world.dirt().remaining_fraction() < 0.1);
   CHECK(rep.measurements >= 2);  // the first picture and at least one re-measurement
-  CHECK(force_rms_after(task, 0.5, opt.desired_force) < 0.2 * opt.desired_force);
+  // The goal, 10 % of W_d (tec-clean measures 0.42 N at 5 N; the paper's PI with
+  // Kd = 0.1 gave 0.53 N), and the force loop off the torque-rate limit (1.6 %; was 22 %).
+  const double rms = force_rms_after(task, 0.5, opt.desired_force);
+  WARN("plate, 5 N: force RMS error " << rms << " N after 0.5 s, explore ticks at the torque-rate limit " << r.explore_rate_limited << " of "
+                                      << r.explore_ticks);
+  CHECK(rms < 0.1 * opt.desired_force);
+  CHECK(r.explore_rate_limited < 0.05 * double(r.explore_ticks));
   check_safe(r);
 }
 

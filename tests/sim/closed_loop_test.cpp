@@ -22,12 +22,14 @@ namespace {
 struct PressResult {
   double rms_error = 0, max_force = 0, contact_time = -1, max_line_distance = 0, physics_rtf = 0, loop_rtf = 0;
   bool fault = false;
-  std::uint64_t ticks = 0;
+  std::uint64_t ticks = 0, rate_limited_ticks = 0;  ///< ticks with a joint at the torque-rate limit
   long allocations = -1;  ///< operator new calls inside hw::run (robot, sensor, law)
 };
 
+using Gains = tec::control::ImpedanceGains<double, 7>;
+
 PressResult press(tec::sim::ObjectKind kind, const Eigen::Vector3d& surface_point, double desired, int ticks,
-                  const Eigen::Vector3d& slide_velocity = Eigen::Vector3d::Zero()) {
+                  const Eigen::Vector3d& slide_velocity = Eigen::Vector3d::Zero(), void (*tune)(Gains&) = nullptr) {
   tec::sim::SceneOptions o;
   o.object = kind;
   tec::sim::Scene scene(o);
@@ -48,6 +50,7 @@ PressResult press(tec::sim::ObjectKind kind, const Eigen::Vector3d& surface_poin
   // 1000 Nm/s torque-rate limit (RMS error ≈ 0.6 N at 5 N, rate-limited every tick); at
   // 0.1 s it is ≈ 0.04 N (measured with this test's set-up).
   gains.pid.kd = 0.1;
+  if (tune) tune(gains);
   tec::control::LineImpedanceController<double, 7> ctrl(chain, gains);
   {
     // The rate limit starts from the torque the motors hold now (gravity), not from 0.
@@ -77,6 +80,7 @@ PressResult press(tec::sim::ObjectKind kind, const Eigen::Vector3d& surface_poin
     const tec::cga::Line<double> line = line_at(s.time - start_time);
     const auto status = ctrl.step(s.q, s.dq, line, m, s.period, c.tau, s.tau_offset);
     r.fault = r.fault || status.safe_stop;
+    if (status.rate_limited) ++r.rate_limited_ticks;
     fz.push_back(w.wrench(5));
     time.push_back(s.time);
     const Eigen::Vector3d p = robot.world_T_tool().translation();
@@ -175,4 +179,37 @@ TEST_CASE("the pad slides on the table at 5 cm/s while pressing 5 N (steady slid
   // The law damps the absolute tool velocity (D_V = 150 Ns/m laterally) against K_L = 750 N/m,
   // so the tool lags the moving line by ≈ (μ f + D v) / K = (0.4·5 + 150·0.054) / 750 ≈ 13.5 mm.
   CHECK(r.max_line_distance < 0.02);
+}
+
+TEST_CASE("the cleaning pipeline's force loop holds a sliding contact as the paper's PI does, off the torque-rate limit") {
+  // CleaningOptions' force loop (docs/closed-loop.md): W_d fed forward, Kp 6, Ki 40, the
+  // measured force low-passed at 20 Hz, and the derivative replaced by 400 Ns/m of damping on
+  // the tool-axis velocity. Against it: the paper's Kp 0.5, Ki 5 with Kd 0.1 (this file's law).
+  // Here the force loop is on from 10 mm above the table (no approach stage), so the window
+  // holds the impact and the start of the slide, and on the table the pad stick-slips every
+  // ~0.5 s for both laws (measured 0.43 / 0.40 N); what differs is the torque-rate limit:
+  // the derivative of the measured force rides it (663 of 3000 ticks), the velocity damping
+  // does not (8).
+  const Eigen::Vector3d at(0.40, 0.0, 0.0), v(0.05, 0.02, 0);
+  const PressResult paper = press(tec::sim::ObjectKind::none, at, 5.0, 3000, v);
+  const PressResult tuned = press(tec::sim::ObjectKind::none, at, 5.0, 3000, v, [](Gains& g) {
+    g.pid.kp = 6;
+    g.pid.ki = 40;
+    g.pid.kd = 0;
+    g.pid.desired_feedforward = 1;
+    g.pid.measurement_cutoff_hz = 20;
+    g.force_damping = 400;
+  });
+  WARN("sliding 5.4 cm/s, 5 N: RMS force error paper PI " << paper.rms_error << " N (rate-limited " << paper.rate_limited_ticks
+                                                          << " ticks), cleaning loop " << tuned.rms_error << " N (rate-limited "
+                                                          << tuned.rate_limited_ticks << " ticks), peaks " << paper.max_force << " / "
+                                                          << tuned.max_force << " N");
+  CHECK_FALSE(paper.fault);
+  CHECK_FALSE(tuned.fault);
+  REQUIRE(tuned.contact_time > 0);
+  CHECK(tuned.rms_error < paper.rms_error);
+  CHECK(tuned.rms_error < 0.5);  // 10 % of 5 N
+  CHECK(tuned.rate_limited_ticks < 0.01 * double(tuned.ticks));
+  CHECK(paper.rate_limited_ticks > 10 * tuned.rate_limited_ticks);
+  CHECK(tuned.max_force < 30);
 }
