@@ -357,7 +357,7 @@ int main(int argc, char** argv) try {
   std::printf("  simulated %.1f s in %.1f s wall (%.1fx real time), %lu ticks, %d measurements, %d contacts, %d contact losses, %lu exploration steps\n",
               world.scene().data()->time, wall, world.scene().data()->time / wall, (unsigned long)result.ticks, rep.measurements,
               rep.contacts, rep.contact_losses, (unsigned long)rep.exploration_steps);
-  std::printf("  agent re-seeded at the tool %d times\n", rep.reseeds);
+  std::printf("  agent re-seeded at the tool %d times, fitted-normal turns not followed %d\n", rep.reseeds, rep.normal_turns_rejected);
   std::printf("  goal                                   measured        target\n");
   std::printf("  force RMS error after 0.5 s (sensor)   %6.3f N        <= %.2f N (10 %%)\n", rms, 0.1 * args.force);
   std::printf("  force RMS error (true contact force)   %6.3f N\n", true_rms);

@@ -160,6 +160,13 @@ struct CleaningOptions {
   /// changed nothing measurable (the wrist limit comes from the orientation itself).
   Scalar spin_stiffness{0};
   Scalar friction_compensation{0.3};       ///< μ̂: feed μ̂ · f_z forward along the motion (0 = off)
+  /// rad: a fitted normal that turns more than this from the last target line in one
+  /// exploration step is not followed (the line keeps its direction, the position moves; 0 =
+  /// off). One step (≤ 3 mm) turns the normal of the shipped kitchenware by ≤ 2.1° (bowl,
+  /// R_i ≈ 82 mm); the tangent fit on the camera cloud has outliers of 20-80° (plate, seen
+  /// after the fifth re-measurement), and a 79° turn in 0.1 s whipped the wrist past its
+  /// joint-speed limit (tec-clean --force 10, safe stop).
+  Scalar max_normal_turn{0.35};
   Scalar clean_fraction{0.03};             ///< clean when target points ≤ this × the first count
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
   Preprocessing preprocessing = Preprocessing::synchronous;
@@ -227,7 +234,7 @@ struct CleaningReport {
   Outcome outcome = Outcome::running;
   std::string message;                 ///< why it failed, or a summary
   Index initial_target_points = 0, target_points = 0;
-  int measurements = 0, contacts = 0, contact_losses = 0, reseeds = 0;
+  int measurements = 0, contacts = 0, contact_losses = 0, reseeds = 0, normal_turns_rejected = 0;
   std::uint64_t ticks = 0, wrench_issue_ticks = 0, dropped_samples = 0, exploration_steps = 0;
   double acquisition_seconds = 0, laplacian_seconds = 0, eigen_seconds = 0;
   Index model_points = 0;
@@ -707,12 +714,20 @@ class CleaningTask {
       // is); the robot must go where the agent went: the normal line through the agent's new
       // position (it moved ≤ v_max in the tangent plane, so the normal there is the same).
       const Vector3<Scalar> after = object_pose_ * explorer_->agent_position(0);
-      const Line next(after, out.normal_world);
+      Vector3<Scalar> normal = out.normal_world;
+      if (opt_.max_normal_turn > Scalar(0)) {
+        const Vector3<Scalar> d = line_from_.direction().normalized();
+        if (std::acos(std::clamp(normal.normalized().dot(d), Scalar(-1), Scalar(1))) > opt_.max_normal_turn) {
+          normal = d;  // an outlier of the fit: keep the direction, move the position
+          ++report_.normal_turns_rejected;
+        }
+      }
+      const Line next(after, normal);
       xi_ = cga::log(cga::motor_between_lines(line_from_, next));
       if (!xi_.vector6().allFinite()) xi_ = cga::Twist<Scalar>();
       // The line's lateral velocity over the coming period (for the damping feed-forward).
       Vector3<Scalar> v = (after - before) / (Scalar(opt_.explore_period_ticks) * Scalar(0.001));
-      v -= v.dot(out.normal_world) * out.normal_world;
+      v -= v.dot(normal) * normal;
       line_velocity_ = v.allFinite() ? v : Vector3<Scalar>::Zero();
       // ξ's rotation part (world) is the turn of the line over the coming period.
       const Scalar period = Scalar(opt_.explore_period_ticks) * Scalar(0.001);
