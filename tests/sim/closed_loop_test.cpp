@@ -181,7 +181,7 @@ TEST_CASE("the pad slides on the table at 5 cm/s while pressing 5 N (steady slid
   CHECK(r.max_line_distance < 0.02);
 }
 
-TEST_CASE("the cleaning pipeline's force loop holds a sliding contact as the paper's PI does, off the torque-rate limit") {
+TEST_CASE("the cleaning pipeline's force loop holds a sliding contact as the paper's PI does and stays off the torque-rate limit") {
   // CleaningOptions' force loop (docs/closed-loop.md): W_d fed forward, Kp 6, Ki 40, the
   // measured force low-passed at 20 Hz, and the derivative replaced by 400 Ns/m of damping on
   // the tool-axis velocity. Against it: the paper's Kp 0.5, Ki 5 with Kd 0.1 (this file's law).

@@ -13,6 +13,10 @@
 ///   W_C = PID(W_d − M̃ W_m M)                               (Eqs. 39-41, wrench_pid.hpp)
 ///   τ   = Jᵀ (W_L − D_V ⊙ W_V + W_C + W_ff) + τ_null + τ_limits + τ_offset   (Eq. 47)
 /// (W_ff: an optional feed-forward wrench, zero unless set; see `set_feedforward_wrench`.)
+/// With `force_damping` D_f > 0, W_C also gets −D_f S W_V while the force loop is on: the
+/// damping a force derivative Kd ḟ gives on a contact of stiffness k (≈ Kd k v), taken from
+/// J q̇ instead of the sensor, whose derivative carries the pad's ringing and the noise
+/// (docs/closed-loop.md, "Force loop"). Off by default, as the paper.
 /// Sign: the paper writes τ = −J_eeᵀ·(…) with the geometric-algebra inner product, whose
 /// bivector pairing is V·W = −(ω·τ + v·f); with the Euclidean pairing of Vector6 the minus
 /// disappears. Checks in tests/control: zero error → zero task wrench; each line-error
