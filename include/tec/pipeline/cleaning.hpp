@@ -160,13 +160,14 @@ struct CleaningOptions {
   /// changed nothing measurable (the wrist limit comes from the orientation itself).
   Scalar spin_stiffness{0};
   Scalar friction_compensation{0.3};       ///< μ̂: feed μ̂ · f_z forward along the motion (0 = off)
-  /// rad: a fitted normal that turns more than this from the last target line in one
-  /// exploration step is not followed (the line keeps its direction, the position moves; 0 =
-  /// off). One step (≤ 3 mm) turns the normal of the shipped kitchenware by ≤ 2.1° (bowl,
-  /// R_i ≈ 82 mm); the tangent fit on the camera cloud has outliers of 20-80° (plate, seen
-  /// after the fifth re-measurement), and a 79° turn in 0.1 s whipped the wrist past its
+  /// rad (default 30°): a fitted normal that turns more than this from the last target line
+  /// in one exploration step is not followed (the line keeps its direction, the position
+  /// moves; 0 = off). One step (≤ 3 mm) turns the normal of the smooth parts of the shipped
+  /// kitchenware by ≤ 2.1° (bowl, R_i ≈ 82 mm); the sharpest kink is the plate's rim foot,
+  /// 22°, which must pass. The tangent fit on the camera cloud has outliers of 20-80° (plate,
+  /// seen after the fifth re-measurement), and a 79° turn in 0.1 s whipped the wrist past its
   /// joint-speed limit (tec-clean --force 10, safe stop).
-  Scalar max_normal_turn{0.35};
+  Scalar max_normal_turn{0.52};
   Scalar clean_fraction{0.03};             ///< clean when target points ≤ this × the first count
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
   Preprocessing preprocessing = Preprocessing::synchronous;
