@@ -170,18 +170,38 @@ struct CleaningOptions {
   /// changed nothing measurable (the wrist limit comes from the orientation itself).
   Scalar spin_stiffness{0};
   Scalar friction_compensation{0.3};       ///< μ̂: feed μ̂ · f_z forward along the motion (0 = off)
+  /// rad (default 30°): a fitted normal that turns more than this from the last target line
+  /// in one exploration step is not followed (the line keeps its direction, the position
+  /// moves; 0 = off). One step (≤ 3 mm) turns the normal of the smooth parts of the shipped
+  /// kitchenware by ≤ 2.1° (bowl, R_i ≈ 82 mm); the sharpest kink is the plate's rim foot,
+  /// 22°, which must pass. The tangent fit on the camera cloud has outliers of 20-80° (plate,
+  /// seen after the fifth re-measurement), and a 79° turn in 0.1 s whipped the wrist past its
+  /// joint-speed limit (tec-clean --force 10, safe stop).
+  Scalar max_normal_turn{0.52};
   Scalar clean_fraction{0.03};             ///< clean when target points ≤ this × the first count
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
   Preprocessing preprocessing = Preprocessing::synchronous;
   AcquisitionOptions<Scalar> acquisition{};
   SurfaceModelOptions<Scalar> model{};
   ExplorerOptions<Scalar> explorer{};      ///< limits are overwritten from agent_speed/acceleration
-  /// The paper's line gains and PID, except Kd = 0.1 s instead of 0.5 s: on a stiff sponge
-  /// (the simulated 2000 N/m) the paper's derivative gain makes the force loop chatter on the
-  /// 1000 Nm/s torque-rate limit (≈ 0.6 N RMS at 5 N; 0.04 N with 0.1, tests/sim).
+  /// The paper's line gains; the force loop is restructured (docs/closed-loop.md, "Force
+  /// loop"): W_C = W_d + Kp e + Ki ∫e − D_f v_z with e from the F/T force low-passed at 20 Hz,
+  /// Kp = 6, Ki = 40 /s, Kd = 0, D_f = 400 Ns/m. Why, measured on the plate (tec-clean, 5 N):
+  /// with the paper's PI (0.5, 5) the integral must hold all of W_d plus a speed-dependent
+  /// 0.6-1.6 N the arm loses along the tool axis while sliding, and it tracks that at ~1 Hz:
+  /// 0.42 N RMS below 20 Hz. A higher Kp rejects it; the derivative of the measured force is
+  /// replaced by the same damping taken from J q̇ (Kd ḟ ≈ Kd k v_z on a k = 2000 N/m sponge),
+  /// because ḟ carries the pad's ~40 Hz ringing and the sensor noise: Kd = 0.1 kept the
+  /// torque-rate limiter active in 22 % of the explore ticks (81 % with 0.3 N sensor noise),
+  /// the paper's 0.5 in 91 %; the filter keeps Kp from feeding that ringing to the torques.
   control::ImpedanceGains<Scalar, Dof> line_gains = [] {
     control::ImpedanceGains<Scalar, Dof> g;
-    g.pid.kd = Scalar(0.1);
+    g.pid.kp = Scalar(6);
+    g.pid.ki = Scalar(40);
+    g.pid.kd = Scalar(0);
+    g.pid.desired_feedforward = Scalar(1);
+    g.pid.measurement_cutoff_hz = Scalar(20);
+    g.force_damping = Scalar(400);
     return g;
   }();
   control::JointImpedanceGains<Scalar, Dof> joint_gains{};
@@ -225,7 +245,7 @@ struct CleaningReport {
   Outcome outcome = Outcome::running;
   std::string message;                 ///< why it failed, or a summary
   Index initial_target_points = 0, target_points = 0;
-  int measurements = 0, contacts = 0, contact_losses = 0, reseeds = 0;
+  int measurements = 0, contacts = 0, contact_losses = 0, reseeds = 0, normal_turns_rejected = 0;
   std::uint64_t ticks = 0, wrench_issue_ticks = 0, dropped_samples = 0, exploration_steps = 0;
   double acquisition_seconds = 0, laplacian_seconds = 0, eigen_seconds = 0;
   Index model_points = 0;
@@ -753,12 +773,19 @@ class CleaningTask {
         const Vector3<Scalar> nw = object_pose_.linear() * f.normal;
         if (f.ok && nw.allFinite() && nw.dot(out.normal_world) > Scalar(0.9)) n_next = nw;
       }
+      if (opt_.max_normal_turn > Scalar(0)) {
+        const Vector3<Scalar> d = line_from_.direction().normalized();
+        if (std::acos(std::clamp(n_next.normalized().dot(d), Scalar(-1), Scalar(1))) > opt_.max_normal_turn) {
+          n_next = d;  // an outlier of the fit: keep the direction, move the position
+          ++report_.normal_turns_rejected;
+        }
+      }
       const Line next(after, n_next);
       xi_ = cga::log(cga::motor_between_lines(line_from_, next));
       if (!xi_.vector6().allFinite()) xi_ = cga::Twist<Scalar>();
       // The line's lateral velocity over the coming period (for the damping feed-forward).
       Vector3<Scalar> v = (after - before) / (Scalar(opt_.explore_period_ticks) * Scalar(0.001));
-      v -= v.dot(out.normal_world) * out.normal_world;
+      v -= v.dot(n_next) * n_next;
       line_velocity_ = v.allFinite() ? v : Vector3<Scalar>::Zero();
       // ξ's rotation part (world) is the turn of the line over the coming period.
       const Scalar period = Scalar(opt_.explore_period_ticks) * Scalar(0.001);
