@@ -385,6 +385,11 @@ int main(int argc, char** argv) try {
   tec::bench::gnuplot(out, "dirt",
                       "set xlabel 'time (s)'\nset ylabel 'dirt left (%)'\nset y2label 'target points seen'\nset ytics nomirror\nset y2tics\n"
                       "plot 'truth.csv' u 1:(100*$3) w l lw 2 t 'dirt left (ground truth)', 'measurements.csv' u 1:2 axes x1y2 w lp pt 7 t 're-measured target points'\n");
+  // Without an explore stage (a run that failed before contact) the explore plots have no
+  // data: say so instead of letting gnuplot fail on them.
+  if (rep.exploration_steps == 0)
+    std::printf("no exploration steps: tracking, epsilon and path plots skipped\n");
+  else {
   tec::bench::gnuplot(out, "tracking",
                       "set multiplot layout 2,1\nset xlabel 'time (s)'\nset ylabel 'angle (deg)'\n"
                       "plot 'truth.csv' u 1:($2==4?$5:1/0) w l t 'tool axis vs true surface normal', 'control.csv' u 1:($2==4?$5:1/0) w l t 'tool axis vs target line'\n"
@@ -394,6 +399,7 @@ int main(int argc, char** argv) try {
   tec::bench::gnuplot(out, "path",
                       "set size ratio -1\nset xlabel 'x (m)'\nset ylabel 'y (m)'\n"
                       "plot 'exploration.csv' u 5:6 w l t 'tool path', 'exploration.csv' u 2:3 w p pt 7 ps 0.3 t 'agent'\n");
+  }
 
   std::printf("tec-clean: %s, desired force %.1f N, outcome %s (%s)\n", args.object.c_str(), args.force, tec::pipeline::to_string(rep.outcome),
               rep.message.c_str());
