@@ -13,8 +13,12 @@
   Tool (body "ft_sensor", fixed on the flange, no rotation):
     site "ft_site"      the sensor frame (= flange frame); sensors "ft_force", "ft_torque"
                         measure the wrench between link7 and the tool sub-tree there.
+    body "tool_mount"   at the sensor face, 0.03 m along the flange z; holds everything below.
+                        Straight here; tec::sim::SceneOptions::tool_mount_angle turns it about
+                        the flange y axis (an angled holder, for bowls: docs/closed-loop.md).
     site "tool_site"    the tool point: the pad's contact face centre with the sponge at rest,
-                        0.100 m along the flange z. tec's flange_M_tool is read from here.
+                        0.100 m along the flange z (straight mount). tec's flange_M_tool is
+                        read from here.
     site "wrist_camera" the camera beside the sponge (like the paper's RealSense):
                         +z = viewing direction (parallel to the tool axis), +x image right,
                         +y image down.
@@ -98,20 +102,28 @@
                       <site name="ft_site" pos="0 0 0" size="0.004"/>
                       <geom name="ft_housing" type="cylinder" size="0.035 0.015" pos="0 0 0.015" group="2"
                             rgba="0.2 0.2 0.22 1"/>
-                      <geom name="sponge_holder" type="cylinder" size="0.012 0.02" pos="0 0 0.05" group="2"
-                            rgba="0.3 0.3 0.3 1"/>
-                      <geom name="camera_body" type="box" size="0.0125 0.05 0.0115" pos="0.055 0 0.045"
-                            group="2" rgba="0.1 0.1 0.1 1"/>
-                      <site name="wrist_camera" pos="0.055 0 0.0565" size="0.004"/>
-                      <site name="tool_site" pos="0 0 0.1" size="0.004"/>
-                      <body name="sponge" pos="0 0 0.07">
-                        <inertial mass="0.03" pos="0 0 0.015" diaginertia="3e-6 3e-6 3e-6"/>
-                        <joint name="sponge" type="slide" axis="0 0 1" range="-0.02 0.005"
-                               stiffness="2000" springref="0" damping="10" armature="0.001"/>
-                        <geom name="pad" type="sphere" size="0.015" pos="0 0 0.015" group="2"
-                              contype="0" conaffinity="2" condim="3" friction="0.4 0.005 0.0001"
-                              solref="0.005 1" solimp="0.9 0.95 0.001" rgba="0.95 0.8 0.2 1"/>
-                        <site name="pad_site" pos="0 0 0.03" size="0.003"/>
+                      <!-- The tool mount at the sensor face: straight in this file; SceneOptions::
+                           tool_mount_angle turns it about the flange y axis after loading. Its
+                           geoms are visual only and its mass is a token 1 mg (MuJoCo wants a
+                           mass on a body with children): the tool's mass stays on ft_sensor and
+                           sponge whatever the angle. -->
+                      <body name="tool_mount" pos="0 0 0.03">
+                        <inertial mass="1e-6" pos="0 0 0" diaginertia="1e-12 1e-12 1e-12"/>
+                        <geom name="sponge_holder" type="cylinder" size="0.012 0.02" pos="0 0 0.02" group="2"
+                              rgba="0.3 0.3 0.3 1"/>
+                        <geom name="camera_body" type="box" size="0.0125 0.05 0.0115" pos="0.055 0 0.015"
+                              group="2" rgba="0.1 0.1 0.1 1"/>
+                        <site name="wrist_camera" pos="0.055 0 0.0265" size="0.004"/>
+                        <site name="tool_site" pos="0 0 0.07" size="0.004"/>
+                        <body name="sponge" pos="0 0 0.04">
+                          <inertial mass="0.03" pos="0 0 0.015" diaginertia="3e-6 3e-6 3e-6"/>
+                          <joint name="sponge" type="slide" axis="0 0 1" range="-0.02 0.005"
+                                 stiffness="2000" springref="0" damping="10" armature="0.001"/>
+                          <geom name="pad" type="sphere" size="0.015" pos="0 0 0.015" group="2"
+                                contype="0" conaffinity="2" condim="3" friction="0.4 0.005 0.0001"
+                                solref="0.005 1" solimp="0.9 0.95 0.001" rgba="0.95 0.8 0.2 1"/>
+                          <site name="pad_site" pos="0 0 0.03" size="0.003"/>
+                        </body>
                       </body>
                     </body>
                   </body>

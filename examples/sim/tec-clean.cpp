@@ -53,6 +53,8 @@ const char* usage =
     "                            straight down towards azimuth AZ deg\n"
     "                            (default 0,0; cup 35,180,0.35: over the rim onto the inner wall nearer the robot)\n"
     "  --object-at X,Y           put the object's centre at (X, Y) on the table (m, robot base frame)\n"
+    "  --tool-tilt DEG           sponge holder turned DEG about the flange y axis (default 0: straight;\n"
+    "                            30 keeps the wrist away from its singularity on a bowl's far wall)\n"
     "  --posture K,D             null-space posture stiffness (Nm/rad) and damping (Nms/rad) (default 5,0.5)\n"
     "  --retract-distance D      m straight up before the move to the picture pose (default 0.10: clears a bowl's rim,\n"
     "                            so the joint move does not drag the pad through it)\n"
@@ -72,7 +74,7 @@ struct Args {
   double friction = 0.3, k_rot = 30, d_rot = 10, spin = 0, follow = 0, retract = -1;
   bool new_normal = false;
   double retract_turn = 0, view_tilt = -1, view_azimuth = 0, view_distance = 0.42;
-  double k_null = 5, d_null = 0.5, object_x = std::nan(""), object_y = 0;
+  double k_null = 5, d_null = 0.5, object_x = std::nan(""), object_y = 0, tool_tilt_deg = 0;
   int angular_ff = -1;  // -1: on for the curved objects (bowl, cup), off on the plate
   bool quiet = false, background = false;
 };
@@ -109,6 +111,7 @@ Args parse(int argc, char** argv) {
       if (std::sscanf(v.c_str(), "%lf,%lf,%lf", &a.view_tilt, &a.view_azimuth, &a.view_distance) < 2)
         throw tec::InvalidArgument("--view wants TILT,AZIMUTH[,DISTANCE]");
     }
+    else if (k == "--tool-tilt") a.tool_tilt_deg = std::stod(value());
     else if (k == "--object-at") {
       const std::string v = value();
       if (std::sscanf(v.c_str(), "%lf,%lf", &a.object_x, &a.object_y) != 2) throw tec::InvalidArgument("--object-at wants X,Y");
@@ -159,6 +162,7 @@ int main(int argc, char** argv) try {
   tec::sim::CleaningWorldOptions wopt;
   wopt.scene.object = args.object == "plate" ? tec::sim::ObjectKind::plate : args.object == "bowl" ? tec::sim::ObjectKind::bowl : tec::sim::ObjectKind::cup;
   wopt.sensor.noise.force_sigma = args.sensor_noise;
+  wopt.scene.tool_mount_angle = args.tool_tilt_deg * 3.14159265358979323846 / 180.0;
   if (std::isfinite(args.object_x)) wopt.scene.world_T_object.translation() = Eigen::Vector3d(args.object_x, args.object_y, wopt.scene.world_T_object.translation().z());
   tec::sim::CleaningWorld world(wopt);
   auto& robot = world.robot();

@@ -3,6 +3,7 @@
 #include <tec/robot/panda.hpp>
 #include <tec/sim/mujoco_model.hpp>
 #include <tec/sim/mujoco_robot.hpp>
+#include <tec/sim/scene.hpp>
 
 #include "support/approx.hpp"
 
@@ -17,6 +18,46 @@ Eigen::Matrix<double, 7, 1> random_q(tec::Random& rng) {
   Eigen::Matrix<double, 7, 1> q;
   for (int i = 0; i < 7; ++i) q(i) = lim.q_min(i) + rng.uniform<double>() * (lim.q_max(i) - lim.q_min(i));
   return q;
+}
+
+// tec::robot::panda(flange_M_tool from the model) against MuJoCo's site poses and Jacobians
+// over 50 random configurations.
+void check_fk_against_mujoco(tec::sim::MujocoRobot& robot) {
+  const auto chain = tec::robot::panda<double>(robot.flange_M_tool());
+  tec::robot::ChainData<double, 7> data(chain);
+  tec::Random rng(7);
+  double pos_err = 0, rot_err = 0, jac_err = 0;
+  Eigen::Matrix<double, 6, 7> j_site, j_flange;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Matrix<double, 7, 1> q = random_q(rng);
+    robot.set_state(q);
+    tec::robot::update_kinematics(chain, data, q);
+    const Eigen::Isometry3d mj_tool = robot.world_T_tool(), mj_flange = robot.world_T_flange();
+    pos_err = std::max({pos_err, tec::test::max_abs_diff(mj_tool.translation(), data.world_M_tool.translation()),
+                        tec::test::max_abs_diff(mj_flange.translation(), data.world_M_flange.translation())});
+    rot_err = std::max({rot_err, tec::test::max_abs_diff(mj_tool.linear(), data.world_M_tool.rotation_matrix()),
+                        tec::test::max_abs_diff(mj_flange.linear(), data.world_M_flange.rotation_matrix())});
+    // tec: world_J_q = [ω; v of the point at the world origin]; MuJoCo: v of the site.
+    robot.site_jacobian(j_site);
+    Eigen::Matrix<double, 6, 7> expected = data.world_J_q;
+    const Eigen::Vector3d p = mj_tool.translation();
+    for (int i = 0; i < 7; ++i) expected.block<3, 1>(3, i) += data.world_J_q.block<3, 1>(0, i).cross(p);
+    jac_err = std::max(jac_err, tec::test::max_abs_diff(j_site, expected));
+    // Body Jacobian in the tool frame.
+    Eigen::Matrix<double, 6, 7> body;
+    body.topRows<3>() = mj_tool.linear().transpose() * j_site.topRows<3>();
+    body.bottomRows<3>() = mj_tool.linear().transpose() * j_site.bottomRows<3>();
+    jac_err = std::max(jac_err, tec::test::max_abs_diff(body, data.tool_J_q));
+    robot.site_jacobian(j_flange, robot.flange_site());
+    Eigen::Matrix<double, 6, 7> expected_flange = data.world_J_q;
+    for (int i = 0; i < 7; ++i) expected_flange.block<3, 1>(3, i) += data.world_J_q.block<3, 1>(0, i).cross(mj_flange.translation());
+    jac_err = std::max(jac_err, tec::test::max_abs_diff(j_flange, expected_flange));
+  }
+  INFO("max position error " << pos_err << " m, rotation " << rot_err << ", Jacobian " << jac_err);
+  WARN("FK vs MuJoCo over 50 random q: position " << pos_err << " m, rotation entries " << rot_err << ", Jacobian entries " << jac_err);
+  CHECK(pos_err < 1e-9);
+  CHECK(rot_err < 1e-9);
+  CHECK(jac_err < 1e-9);
 }
 
 }  // namespace
@@ -72,39 +113,22 @@ TEST_CASE("MuJoCo's flange/tool poses and site Jacobians equal tec::robot::panda
   // The tool offset from the model: 0.1 m along the flange z, no rotation.
   CHECK(tec::test::max_abs_diff(robot.flange_T_tool().translation(), Eigen::Vector3d(0, 0, 0.1)) < 1e-12);
   CHECK(tec::test::max_abs_diff(robot.flange_T_tool().linear(), Eigen::Matrix3d::Identity()) < 1e-12);
-  const auto chain = tec::robot::panda<double>(robot.flange_M_tool());
-  tec::robot::ChainData<double, 7> data(chain);
-  tec::Random rng(7);
-  double pos_err = 0, rot_err = 0, jac_err = 0;
-  Eigen::Matrix<double, 6, 7> j_site, j_flange;
-  for (int trial = 0; trial < 50; ++trial) {
-    const Eigen::Matrix<double, 7, 1> q = random_q(rng);
-    robot.set_state(q);
-    tec::robot::update_kinematics(chain, data, q);
-    const Eigen::Isometry3d mj_tool = robot.world_T_tool(), mj_flange = robot.world_T_flange();
-    pos_err = std::max({pos_err, tec::test::max_abs_diff(mj_tool.translation(), data.world_M_tool.translation()),
-                        tec::test::max_abs_diff(mj_flange.translation(), data.world_M_flange.translation())});
-    rot_err = std::max({rot_err, tec::test::max_abs_diff(mj_tool.linear(), data.world_M_tool.rotation_matrix()),
-                        tec::test::max_abs_diff(mj_flange.linear(), data.world_M_flange.rotation_matrix())});
-    // tec: world_J_q = [ω; v of the point at the world origin]; MuJoCo: v of the site.
-    robot.site_jacobian(j_site);
-    Eigen::Matrix<double, 6, 7> expected = data.world_J_q;
-    const Eigen::Vector3d p = mj_tool.translation();
-    for (int i = 0; i < 7; ++i) expected.block<3, 1>(3, i) += data.world_J_q.block<3, 1>(0, i).cross(p);
-    jac_err = std::max(jac_err, tec::test::max_abs_diff(j_site, expected));
-    // Body Jacobian in the tool frame.
-    Eigen::Matrix<double, 6, 7> body;
-    body.topRows<3>() = mj_tool.linear().transpose() * j_site.topRows<3>();
-    body.bottomRows<3>() = mj_tool.linear().transpose() * j_site.bottomRows<3>();
-    jac_err = std::max(jac_err, tec::test::max_abs_diff(body, data.tool_J_q));
-    robot.site_jacobian(j_flange, robot.flange_site());
-    Eigen::Matrix<double, 6, 7> expected_flange = data.world_J_q;
-    for (int i = 0; i < 7; ++i) expected_flange.block<3, 1>(3, i) += data.world_J_q.block<3, 1>(0, i).cross(mj_flange.translation());
-    jac_err = std::max(jac_err, tec::test::max_abs_diff(j_flange, expected_flange));
-  }
-  INFO("max position error " << pos_err << " m, rotation " << rot_err << ", Jacobian " << jac_err);
-  WARN("FK vs MuJoCo over 50 random q: position " << pos_err << " m, rotation entries " << rot_err << ", Jacobian entries " << jac_err);
-  CHECK(pos_err < 1e-9);
-  CHECK(rot_err < 1e-9);
-  CHECK(jac_err < 1e-9);
+  check_fk_against_mujoco(robot);
+}
+
+TEST_CASE("an angled tool mount (SceneOptions::tool_mount_angle) turns the tool frame, FK still equals MuJoCo") {
+  tec::sim::SceneOptions o;
+  o.object = tec::sim::ObjectKind::none;
+  o.tool_mount_angle = 30.0 * 3.14159265358979323846 / 180.0;
+  tec::sim::Scene scene(o);
+  tec::sim::MujocoRobot robot(scene.sim());
+  // The mount sits at the sensor face (0.03 m), the tool point 0.07 m further along the turned axis.
+  const double a = o.tool_mount_angle;
+  CHECK(tec::test::max_abs_diff(robot.flange_T_tool().translation(), Eigen::Vector3d(0.07 * std::sin(a), 0, 0.03 + 0.07 * std::cos(a))) < 1e-9);
+  CHECK(tec::test::max_abs_diff(robot.flange_T_tool().linear(), Eigen::Matrix3d(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()))) < 1e-9);
+  check_fk_against_mujoco(robot);
+  o.tool_mount_angle = 2.0;  // beyond ±π/2
+  CHECK_THROWS_AS(tec::sim::Scene(o), tec::InvalidArgument);
+  o.tool_mount_angle = std::nan("");
+  CHECK_THROWS_AS(tec::sim::Scene(o), tec::InvalidArgument);
 }

@@ -17,7 +17,8 @@
 /// world frame is the robot base; body "link<N>" is the modified-DH link frame N of
 /// `tec::robot::panda_dh()`; the flange is 0.107 m along link7's z; the tool point (site
 /// "tool_site") is 0.100 m further along the flange z (sensor 30 mm, holder, sponge at rest,
-/// sphere pad of radius 15 mm); the table top is the plane z = 0 (x ∈ [−0.15, 1.05],
+/// sphere pad of radius 15 mm; all of it on body "tool_mount" at the sensor face, which
+/// `SceneOptions::tool_mount_angle` can turn); the table top is the plane z = 0 (x ∈ [−0.15, 1.05],
 /// y ∈ [−0.6, 0.6]).
 ///
 /// Geom groups (for `mj_ray`'s geomgroup filter): 0 environment (table, object), 1 robot
@@ -52,7 +53,8 @@ inline constexpr const char* ft_body = "ft_sensor";       ///< the F/T sensor bo
 inline constexpr const char* ft_site = "ft_site";         ///< sensor frame (= flange frame)
 inline constexpr const char* ft_force = "ft_force";       ///< <force> sensor at ft_site
 inline constexpr const char* ft_torque = "ft_torque";     ///< <torque> sensor at ft_site
-inline constexpr const char* tool_site = "tool_site";     ///< tool point, fixed on the sensor body
+inline constexpr const char* tool_mount = "tool_mount";   ///< body at the sensor face holding the tool
+inline constexpr const char* tool_site = "tool_site";     ///< tool point, fixed on the tool mount
 inline constexpr const char* wrist_camera = "wrist_camera";  ///< +z view direction, +x right, +y down
 inline constexpr const char* sponge_body = "sponge";      ///< the pad's body (moves along the tool axis)
 inline constexpr const char* sponge_joint = "sponge";     ///< slide joint, qpos < 0 = compressed

@@ -173,7 +173,7 @@ class MujocoRobot {
     const Eigen::Isometry3d world_T_flange = detail::site_pose(d_, flange_site_);
     const Eigen::Isometry3d world_T_tool = detail::site_pose(d_, tool_site_);
     Eigen::Isometry3d flange_T_tool = world_T_flange.inverse() * world_T_tool;
-    // Orthonormalise (float noise in xmat): the offsets are a pure translation in the shipped file.
+    // Orthonormalise (round-off in xmat; the rotation is the tool mount's turn, identity by default).
     flange_T_tool.linear() = Eigen::Quaterniond(flange_T_tool.linear()).normalized().toRotationMatrix();
     flange_T_tool_ = flange_T_tool;
     last_read_time_ = d_->time;

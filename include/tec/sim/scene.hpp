@@ -257,6 +257,12 @@ struct SceneOptions {
   Eigen::Isometry3d world_T_object = Eigen::Isometry3d(Eigen::Translation3d(0.45, 0, 0));
   double facet_angle = 6.0 * detail::scene::pi / 180.0;  ///< rad, see the file docs
   std::string keep_mjcf_in;  ///< non-empty: write scene.xml into this folder and keep it
+  /// Turn of the tool mount (body "tool_mount" at the sensor face) about the flange y axis,
+  /// rad: an angled sponge holder. 0 = the straight tool of the shipped file. It is applied to
+  /// the loaded model, so the tool point, the sponge axis and the wrist camera turn together;
+  /// MujocoRobot reads the turned flange → tool transform from it. Why a bowl wants it:
+  /// docs/closed-loop.md. Must be finite and within ±π/2.
+  double tool_mount_angle = 0.0;
 };
 
 /// Deviation of a cloud from the collision surface (see `collision_deviation`).
@@ -273,6 +279,7 @@ struct SurfaceDeviation {
 class Scene {
  public:
   explicit Scene(const SceneOptions& options = {}) : options_(options), sim_(load(options_, mjcf_)) {
+    if (options_.tool_mount_angle != 0.0) turn_tool_mount(options_.tool_mount_angle);
     object_body_ = sim_.find(mjOBJ_BODY, names::object_body);
     if (object_body_ >= 0) {
       mocap_ = sim_.model()->body_mocapid[object_body_];
@@ -387,6 +394,24 @@ class Scene {
   }
 
  private:
+  // body_quat of the mount (fixed to ft_sensor, no joint) is read by every kinematics pass,
+  // so changing it in the loaded model turns the whole tool sub-tree; reset recomputes.
+  void turn_tool_mount(double angle) {
+    if (!std::isfinite(angle) || std::abs(angle) > detail::scene::pi / 2)
+      throw InvalidArgument("tec::sim::Scene: tool_mount_angle = " + std::to_string(angle) +
+                            " rad must be finite and within ±π/2");
+    const int mount = sim_.find(mjOBJ_BODY, names::tool_mount);
+    if (mount < 0)
+      throw InvalidArgument("tec::sim::Scene: tool_mount_angle needs a body \"" + std::string(names::tool_mount) +
+                            "\" in the robot file " + (options_.robot_file.empty() ? panda_scene_path() : options_.robot_file));
+    mjModel* m = sim_.model();
+    m->body_quat[4 * mount + 0] = std::cos(angle / 2);
+    m->body_quat[4 * mount + 1] = 0.0;
+    m->body_quat[4 * mount + 2] = std::sin(angle / 2);
+    m->body_quat[4 * mount + 3] = 0.0;
+    sim_.reset(names::home_key);
+  }
+
   static MujocoModel load(const SceneOptions& o, std::string& text) {
     namespace fs = std::filesystem;
     fs::path folder;
