@@ -157,6 +157,14 @@ int main(int argc, char** argv) {
         int threads;
         tec::PhiStorage storage;
         tec::HeatKernel kernel;
+        [[nodiscard]] tec::SpectralHeatOptions options() const {
+          tec::SpectralHeatOptions o;
+          o.threads = threads;
+          o.phi_storage = storage;
+          o.kernel = kernel;
+          return o;
+        }
+        [[nodiscard]] int entry_bytes() const { return storage == tec::PhiStorage::float32 ? 4 : 8; }
       };
       constexpr auto best = tec::HeatKernel::automatic, portable = tec::HeatKernel::portable;
       for (const Variant v : {Variant{"two_pass", 1, tec::PhiStorage::scalar, best},
@@ -165,14 +173,10 @@ int main(int argc, char** argv) {
                               Variant{"two_pass_f32", 2, tec::PhiStorage::float32, best},
                               Variant{"two_pass_portable", 2, tec::PhiStorage::scalar, portable},
                               Variant{"two_pass_f32_portable", 2, tec::PhiStorage::float32, portable}}) {
-        tec::SpectralHeatOptions options;
-        options.threads = v.threads;
-        options.phi_storage = v.storage;
-        options.kernel = v.kernel;
         // Without AVX2 the automatic rows are the portable kernels already.
         if (v.kernel == portable && !tec::detail::heat_cpu_has_avx2()) continue;
-        tec::SpectralHeatIntegratord heat(basis, dt, options);
-        const int entry = v.storage == tec::PhiStorage::float32 ? 4 : 8;
+        tec::SpectralHeatIntegratord heat(basis, dt, v.options());
+        const int entry = v.entry_bytes();
         Vec u = u0;
         double worker_blocks = 0, steps = 0;  // share of the blocks the worker computed
         const PerCall us = per_call_us([&] {
@@ -193,13 +197,10 @@ int main(int argc, char** argv) {
                               Variant{"field_one_read", 2, tec::PhiStorage::scalar, best},
                               Variant{"field_one_read_f32", 1, tec::PhiStorage::float32, best},
                               Variant{"field_one_read_f32", 2, tec::PhiStorage::float32, best}}) {
-        tec::SpectralHeatOptions options;
-        options.threads = v.threads;
-        options.phi_storage = v.storage;
-        tec::SpectralHeatIntegratord integrator(basis, dt, options);
+        tec::SpectralHeatIntegratord integrator(basis, dt, v.options());
         tec::SpectralHeatFieldd field(integrator);
         field.assign(u0);
-        const int entry = v.storage == tec::PhiStorage::float32 ? 4 : 8;
+        const int entry = v.entry_bytes();
         Vec source = Vec::Constant(n, 1e-6);
         long tick = 0;
         double worker_blocks = 0, steps = 0;

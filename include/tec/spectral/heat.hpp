@@ -725,7 +725,7 @@ class SpectralHeatField {
 #ifdef TEC_HEAT_AVX2_KERNELS
     if constexpr (std::is_same_v<Scalar, double>)
       if (h.use_avx2_) {
-        if constexpr (f32) detail::heat_fused_rows_f32_avx2(phi, nK, r0, r1, f.df_.data(), f.s_, mass, u, p);
+        if constexpr (f32) detail::heat_fused_rows_avx2(phi, nK, r0, r1, f.df_.data(), f.s_, mass, u, p);
         else detail::heat_fused_rows_avx2(phi, nK, r0, r1, f.d_.data(), f.s_, mass, u, p);
         return;
       }

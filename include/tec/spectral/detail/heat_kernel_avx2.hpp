@@ -286,11 +286,26 @@ TEC_HEAT_AVX2 inline void heat_reconstruct_rows_f32_avx2(const float* phi, Index
   for (; i < r1; ++i) heat_dot_rows_f32_avx2<1>(phi, nK, i, df, u);
 }
 
+// The float-Φ kernels under the double kernels' names, so that the fused loop below is
+// written once for both storages.
+template <int R>
+TEC_HEAT_AVX2_INLINE inline void heat_dot_rows_avx2(const float* phi, Index nK, Index first, const float* df,
+                                                    double* u) noexcept {
+  heat_dot_rows_f32_avx2<R>(phi, nK, first, df, u);
+}
+TEC_HEAT_AVX2_INLINE inline void heat_accumulate_rows_avx2(const float* phi, Index nK, Index r0, Index r1,
+                                                           const double* mass, const double* u, double* p) noexcept {
+  heat_accumulate_rows_f32_avx2(phi, nK, r0, r1, mass, u, p);
+}
+
 /// One block of the one-read step (heat_fused_rows in heat_kernel.hpp, with these kernels
 /// inlined): u_i = Φ_i · d + s_i, then p = Σ (M_i u_i) Φ_i, 8 rows at a time while they are
-/// in L1. Bit-identical to heat_reconstruct_rows_avx2 + s, then heat_project_rows_avx2.
-TEC_HEAT_AVX2 inline void heat_fused_rows_avx2(const double* phi, Index nK, Index r0, Index r1, const double* d,
-                                               const double* s, const double* mass, double* u, double* p) noexcept {
+/// in L1. S = double or float (then d is rounded to float, as in
+/// heat_reconstruct_rows_f32_avx2). Bit-identical to the reconstruct kernel + s, then the
+/// project kernel of the same storage.
+template <class S>
+TEC_HEAT_AVX2 inline void heat_fused_rows_avx2(const S* phi, Index nK, Index r0, Index r1, const S* d, const double* s,
+                                               const double* mass, double* u, double* p) noexcept {
   for (Index k = 0; k < nK; ++k) p[k] = 0.0;
   Index i = r0;
   // 8-row groups (dots, source, then the group's projection while its rows are in L1); the
@@ -307,27 +322,6 @@ TEC_HEAT_AVX2 inline void heat_fused_rows_avx2(const double* phi, Index nK, Inde
     if (s) u[j] += s[j];
   }
   heat_accumulate_rows_avx2(phi, nK, i, r1, mass, u, p);
-}
-
-/// The same with float Φ (d rounded to float as in heat_reconstruct_rows_f32_avx2).
-TEC_HEAT_AVX2 inline void heat_fused_rows_f32_avx2(const float* phi, Index nK, Index r0, Index r1, const float* df,
-                                                   const double* s, const double* mass, double* u, double* p) noexcept {
-  for (Index k = 0; k < nK; ++k) p[k] = 0.0;
-  Index i = r0;
-  // 8-row groups (dots, source, then the group's projection while its rows are in L1); the
-  // remainder (< 8 rows) as one range, so the projection groups match heat_accumulate_rows.
-  for (; i + 8 <= r1; i += 8) {
-    heat_dot_rows_f32_avx2<4>(phi, nK, i, df, u);
-    heat_dot_rows_f32_avx2<4>(phi, nK, i + 4, df, u);
-    if (s)
-      for (Index j = i; j < i + 8; ++j) u[j] += s[j];
-    heat_accumulate_rows_f32_avx2(phi, nK, i, i + 8, mass, u, p);
-  }
-  for (Index j = i; j < r1; ++j) {
-    heat_dot_rows_f32_avx2<1>(phi, nK, j, df, u);
-    if (s) u[j] += s[j];
-  }
-  heat_accumulate_rows_f32_avx2(phi, nK, i, r1, mass, u, p);
 }
 
 #undef TEC_HEAT_AVX2
