@@ -40,22 +40,30 @@ const char* usage =
     "  --force-filter HZ         low-pass on the measured force before the PID (default 20; 0 = off)\n"
     "  --force-damping D         Ns/m on the tool-axis velocity while the force loop is on (default 400; 0 = off)\n"
     "  --friction-comp MU        friction feed-forward coefficient (default 0.3; 0 = off)\n"
-    "  --rot-gains K,D           rotational line stiffness (Nm/rad) and damping (Nms/rad) (default the paper's 30,10)\n"
+    "  --rot-gains K,D           rotational line stiffness (Nm/rad) and damping (Nms/rad) (default the paper's 30,10;\n"
+    "                            bowl 60,10)\n"
     "  --spin-stiffness K        Nm/rad holding the tool's spin about its axis (default 0 = free, as the paper)\n"
     "  --fit-neighbours N        neighbours of the explorer's tangent fit nN (default 20, as the paper)\n"
     "  --follow-distance D       re-seed the agent at the tool when it is D m off the line (default 0 = never: on a\n"
     "                            slope the re-seeded line follows a sliding pad, a runaway to the force ceiling)\n"
     "  --angular-ff, --no-angular-ff  feed the target line's smoothed turn rate through the rotational damping\n"
     "                            (default: on for the bowl and the cup, off on the plate)\n"
-    "  --new-normal              fit the line's normal again where the agent went (default: the step's own fit)\n"
+    "  --new-normal              fit the line's normal again where the agent went (with --normal-radius 0)\n"
+    "  --normal-radius R         the line's normal: the cloud's normals averaged over R m about the agent\n"
+    "                            (default 0.012; 0 = the step's own tangent fit, as the paper)\n"
     "  --retract-turn T          s to turn the tool vertical in the retract (default 0: keep its orientation)\n"
     "  --view TILT,AZ[,D]        picture: camera D m (default 0.42) from the object, its view tilted TILT deg from\n"
     "                            straight down towards azimuth AZ deg\n"
     "                            (default 0,0; cup 35,180,0.35: over the rim onto the inner wall nearer the robot)\n"
     "  --object-at X,Y           put the object's centre at (X, Y) on the table (m, robot base frame)\n"
-    "  --tool-tilt DEG           sponge holder turned DEG about the flange y axis (default 0: straight;\n"
-    "                            30 keeps the wrist away from its singularity on a bowl's far wall)\n"
-    "  --posture K,D             null-space posture stiffness (Nm/rad) and damping (Nms/rad) (default 5,0.5)\n"
+    "  --facet DEG               facet angle of the curved objects' collision tiles (default 6; bowl 4)\n"
+    "  --angular-ff-time T       s, low-pass on the line's turn rate for the angular feed-forward (default 0.5;\n"
+    "                            bowl 0.1)\n"
+    "  --tool-tilt DEG           sponge holder turned DEG about the flange y axis (default 0: straight; bowl 30:\n"
+    "                            it keeps the wrist away from its singularity on the bowl's far wall)\n"
+    "  --max-tilt DEG            the target line tilts at most DEG from vertical (default 0 = no limit; bowl 55)\n"
+    "  --posture K,D             null-space posture stiffness (Nm/rad) and damping (Nms/rad) (default 5,0.5;\n"
+    "                            bowl 10,3)\n"
     "  --retract-distance D      m straight up before the move to the picture pose (default 0.10: clears a bowl's rim,\n"
     "                            so the joint move does not drag the pad through it)\n"
     "  --move-object-at T        move the object rigidly by 3 cm / 10 deg at time T (robustness)\n"
@@ -64,6 +72,7 @@ const char* usage =
 
 // Force-loop defaults are the pipeline's (CleaningOptions::line_gains).
 const tec::control::ImpedanceGains<double, 7> default_gains = tec::pipeline::CleaningOptions<double, 7>{}.line_gains;
+const double default_angular_ff_time = tec::pipeline::CleaningOptions<double, 7>{}.angular_feedforward_time;
 
 struct Args {
   std::string object = "plate", out = "out/clean";
@@ -71,10 +80,13 @@ struct Args {
   int n_eigen = 100, remeasure = 200, n_fit = 20;
   double kp = default_gains.pid.kp, ki = default_gains.pid.ki, kd = default_gains.pid.kd, force_ff = default_gains.pid.desired_feedforward,
          force_filter = default_gains.pid.measurement_cutoff_hz, force_damping = default_gains.force_damping;
-  double friction = 0.3, k_rot = 30, d_rot = 10, spin = 0, follow = 0, retract = -1;
+  double friction = 0.3, k_rot = std::nan(""), d_rot = 10, spin = 0, follow = 0, retract = -1;
   bool new_normal = false;
+  double normal_radius = tec::pipeline::CleaningOptions<double, 7>{}.line_normal_radius;
   double retract_turn = 0, view_tilt = -1, view_azimuth = 0, view_distance = 0.42;
-  double k_null = 5, d_null = 0.5, object_x = std::nan(""), object_y = 0, tool_tilt_deg = 0;
+  // NaN: the object's default, set after parsing (the bowl has its own set-up).
+  double k_null = std::nan(""), d_null = 0.5, object_x = std::nan(""), object_y = 0, tool_tilt_deg = std::nan(""), facet_deg = std::nan(""),
+         max_tilt_deg = std::nan(""), angular_ff_time = std::nan("");
   int angular_ff = -1;  // -1: on for the curved objects (bowl, cup), off on the plate
   bool quiet = false, background = false;
 };
@@ -105,6 +117,7 @@ Args parse(int argc, char** argv) {
     else if (k == "--angular-ff") a.angular_ff = 1;
     else if (k == "--no-angular-ff") a.angular_ff = 0;
     else if (k == "--new-normal") a.new_normal = true;
+    else if (k == "--normal-radius") a.normal_radius = std::stod(value());
     else if (k == "--retract-turn") a.retract_turn = std::stod(value());
     else if (k == "--view") {
       const std::string v = value();
@@ -112,6 +125,9 @@ Args parse(int argc, char** argv) {
         throw tec::InvalidArgument("--view wants TILT,AZIMUTH[,DISTANCE]");
     }
     else if (k == "--tool-tilt") a.tool_tilt_deg = std::stod(value());
+    else if (k == "--facet") a.facet_deg = std::stod(value());
+    else if (k == "--max-tilt") a.max_tilt_deg = std::stod(value());
+    else if (k == "--angular-ff-time") a.angular_ff_time = std::stod(value());
     else if (k == "--object-at") {
       const std::string v = value();
       if (std::sscanf(v.c_str(), "%lf,%lf", &a.object_x, &a.object_y) != 2) throw tec::InvalidArgument("--object-at wants X,Y");
@@ -142,6 +158,16 @@ Args parse(int argc, char** argv) {
   if (a.object != "plate" && a.object != "bowl" && a.object != "cup") throw tec::InvalidArgument("--object must be plate, bowl or cup");
   if (a.retract < 0) a.retract = 0.10;
   if (a.agent_speed < 0) a.agent_speed = a.object == "bowl" ? 0.02 : 0.03;
+  // The bowl's set-up (docs/closed-loop.md, "Bowl"): an angled sponge holder, stiffer
+  // orientation and posture, a quicker turn-rate feed-forward, finer collision tiles and the
+  // line's tilt capped at 55°. Measured from nine bowl positions: every one clean.
+  const bool bowl = a.object == "bowl";
+  if (std::isnan(a.k_rot)) a.k_rot = bowl ? 60 : 30;  // damping 10 either way
+  if (std::isnan(a.k_null)) a.k_null = bowl ? 10 : 5, a.d_null = bowl ? 3 : 0.5;
+  if (std::isnan(a.tool_tilt_deg)) a.tool_tilt_deg = bowl ? 30 : 0;
+  if (std::isnan(a.facet_deg)) a.facet_deg = bowl ? 4 : 6;
+  if (std::isnan(a.max_tilt_deg)) a.max_tilt_deg = bowl ? 55 : 0;
+  if (std::isnan(a.angular_ff_time)) a.angular_ff_time = bowl ? 0.1 : default_angular_ff_time;
   return a;
 }
 
@@ -163,6 +189,7 @@ int main(int argc, char** argv) try {
   wopt.scene.object = args.object == "plate" ? tec::sim::ObjectKind::plate : args.object == "bowl" ? tec::sim::ObjectKind::bowl : tec::sim::ObjectKind::cup;
   wopt.sensor.noise.force_sigma = args.sensor_noise;
   wopt.scene.tool_mount_angle = args.tool_tilt_deg * 3.14159265358979323846 / 180.0;
+  wopt.scene.facet_angle = args.facet_deg * 3.14159265358979323846 / 180.0;
   if (std::isfinite(args.object_x)) wopt.scene.world_T_object.translation() = Eigen::Vector3d(args.object_x, args.object_y, wopt.scene.world_T_object.translation().z());
   tec::sim::CleaningWorld world(wopt);
   auto& robot = world.robot();
@@ -197,6 +224,9 @@ int main(int argc, char** argv) try {
   opt.retract_distance = args.retract;
   opt.retract_turn_time = args.retract_turn;
   opt.normal_at_new_position = args.new_normal;
+  opt.line_normal_radius = args.normal_radius;
+  opt.angular_feedforward_time = args.angular_ff_time;
+  opt.max_line_tilt = args.max_tilt_deg * M_PI / 180;
   opt.follow_robot = args.follow > 0;
   if (args.follow > 0) opt.follow_distance = args.follow;
   opt.explorer.n_fit = args.n_fit;

@@ -287,6 +287,10 @@ TEST_CASE("No surface where the camera saw one: the approach gives up with a cle
 TEST_CASE("The bowl: the tool follows the curved wall, retracts over the rim, returns and re-measures without a safe stop") {
   sim::CleaningWorldOptions w;
   w.scene.object = sim::ObjectKind::bowl;  // the demo's bowl, dirt band (on the 31-57° wall) and camera
+  // The demo's bowl set-up (tec-clean, docs/closed-loop.md): the sponge holder at 30° to the
+  // flange, 4° collision tiles.
+  w.scene.tool_mount_angle = 30 * M_PI / 180;
+  w.scene.facet_angle = 4 * M_PI / 180;
   sim::CleaningWorld world(w);
   const auto chain = robot::panda<double>(world.robot().flange_M_tool());
   auto opt = quick_options(world, chain);
@@ -298,6 +302,11 @@ TEST_CASE("The bowl: the tool follows the curved wall, retracts over the rim, re
   opt.model.n_eigen = 100;
   opt.agent_speed = 0.02;
   opt.angular_feedforward = true;
+  opt.angular_feedforward_time = 0.1;
+  opt.line_gains.stiffness.head<3>().setConstant(60);
+  opt.line_gains.nullspace_stiffness = 10;
+  opt.line_gains.nullspace_damping = 3;
+  opt.max_line_tilt = 55 * M_PI / 180;
   opt.remeasure_steps = 200;  // the demo's first 200 steps, its retract, return and re-measurement
   opt.time_limit = 36;
   Task task(chain, world.sensor(), world.camera(), opt);
@@ -314,6 +323,22 @@ TEST_CASE("The bowl: the tool follows the curved wall, retracts over the rim, re
   CHECK(rep.measurements >= 2);  // retract, the return over the rim and a re-measurement
   CHECK(rep.exploration_steps >= 200);
   CHECK(world.dirt().remaining_fraction() < 0.8);
-  CHECK(median < 6.0);  // tool axis vs target line (the demo: 2-4°; the paper's gains alone: 9°)
+  CHECK(median < 2.0);  // tool axis vs target line (the demo: 0.9°; before this set-up 2-4°; the paper's gains alone: 9°)
   check_safe(r);
+}
+
+TEST_CASE("Cleaning options out of range are refused by name") {
+  sim::CleaningWorld world(sim::CleaningWorldOptions{});
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  opt.line_normal_radius = -0.01;
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("line_normal_radius"));
+  opt.line_normal_radius = 0.012;
+  opt.line_normal_max_points = 0;
+  CHECK_THROWS_AS(Task(chain, world.sensor(), world.camera(), opt), InvalidArgument);
+  opt.line_normal_max_points = 256;
+  opt.max_line_tilt = 2.0;
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("max_line_tilt"));
+  opt.max_line_tilt = std::nan("");
+  CHECK_THROWS_AS(Task(chain, world.sensor(), world.camera(), opt), InvalidArgument);
 }

@@ -9,5 +9,6 @@
 #include <tec/cloud/point_cloud.hpp>
 #include <tec/cloud/sampling.hpp>
 #include <tec/cloud/shapes.hpp>
+#include <tec/cloud/surface_normal.hpp>
 #include <tec/cloud/target.hpp>
 #include <tec/cloud/triangle_mesh.hpp>

@@ -66,6 +66,7 @@
 #include <tec/cga/motor.hpp>
 #include <tec/cga/motor_between_lines.hpp>
 #include <tec/cga/primitives.hpp>
+#include <tec/cloud/surface_normal.hpp>
 #include <tec/cloud/target.hpp>
 #include <tec/control/impedance.hpp>
 #include <tec/control/joint_impedance.hpp>
@@ -143,6 +144,14 @@ struct CleaningOptions {
   /// by default: measured, the fitted normal's median error against the exact one went from
   /// 2.44° to 2.32° on the bowl and from 3.04° to 3.18° on the plate (fit noise dominates).
   bool normal_at_new_position = false;
+  /// m: the line's normal is the camera cloud's normals averaged over this radius about the
+  /// agent's new position (`smoothed_normal`, biweight), instead of the step's fit with nN = 20
+  /// neighbours (0 = the step's fit, as the paper). Measured on the simulated camera's clouds,
+  /// median angle to the exact normal: bowl 2.7° → 0.63°, plate 3.8° → 0.85° at 12 mm. The
+  /// explorer keeps its own fit for the gradient (Eqs. 23-33); only the robot's line changes.
+  /// Also the hover line's normal.
+  Scalar line_normal_radius{0.012};
+  Index line_normal_max_points = 256;      ///< cap on the points of that average (reserved)
   bool return_via_picture_height = true;  ///< return from a retract via the picture pose's tool position, orientation kept
   Scalar retract_clearance{0.02};          ///< m out along the tool axis before going up (retract_turn_time = 0)
   Scalar settle_time{0.2};                 ///< s of holding after a joint move, before capture
@@ -178,6 +187,11 @@ struct CleaningOptions {
   /// seen after the fifth re-measurement), and a 79° turn in 0.1 s whipped the wrist past its
   /// joint-speed limit (tec-clean --force 10, safe stop).
   Scalar max_normal_turn{0.52};
+  /// rad: the target line never tilts more than this from world +z (0 = off). Beyond it the
+  /// line keeps the tilt limit, turned towards +z in the plane of the normal: the tool is then
+  /// not normal to a steep wall, but the wrist stays off its joint limits. The spherical pad
+  /// still touches at its side (its contact normal is the surface's whatever the tool's tilt).
+  Scalar max_line_tilt{0};
   Scalar clean_fraction{0.03};             ///< clean when target points ≤ this × the first count
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
   Preprocessing preprocessing = Preprocessing::synchronous;
@@ -329,6 +343,11 @@ class CleaningTask {
     if (!(opt_.desired_force > Scalar(0)) || !(opt_.approach_speed > Scalar(0)) || !(opt_.retract_speed > Scalar(0)) ||
         !(opt_.agent_speed > Scalar(0)) || !(opt_.agent_acceleration > Scalar(0)) || !(opt_.agent_radius > Scalar(0)))
       throw InvalidArgument("CleaningTask: forces, speeds and the agent radius must be > 0");
+    if (!(opt_.line_normal_radius >= Scalar(0)) || !std::isfinite(double(opt_.line_normal_radius)) || opt_.line_normal_max_points < 1)
+      throw InvalidArgument("CleaningTask: line_normal_radius = " + std::to_string(double(opt_.line_normal_radius)) +
+                            " must be finite and >= 0, line_normal_max_points = " + std::to_string(opt_.line_normal_max_points) + " >= 1");
+    if (!(opt_.max_line_tilt >= Scalar(0)) || !(opt_.max_line_tilt <= Scalar(1.5707963267948966)))
+      throw InvalidArgument("CleaningTask: max_line_tilt = " + std::to_string(double(opt_.max_line_tilt)) + " rad must be in [0, pi/2]");
     const std::size_t cap =
         opt_.log_capacity ? opt_.log_capacity : static_cast<std::size_t>(opt_.time_limit * 1000.0 / opt_.log_every) + 1000;
     report_.ticks_log.reserve(cap);
@@ -593,7 +612,7 @@ class CleaningTask {
     explorer_ = std::make_unique<ExplorerType>(model_->tree(), model_->heat(), target_, GaussianFootprint<Scalar>(opt_.agent_radius), eo,
                                                std::span<const Vector3<Scalar>>(starts), &model_->cloud().normals);
     explorer_->set_object_pose(object_pose_);
-    next_nb_.reserve(opt_.explorer.n_fit);
+    next_nb_.reserve(std::max(opt_.explorer.n_fit, opt_.line_normal_max_points));
   }
   // Hover above the agent, tool +z into the surface, keeping the tool's x axis as it is.
   void plan_hover(const hw::RobotState<Scalar, Dof>& s, const hw::TorqueCommand<Scalar, Dof>& c) {
@@ -607,6 +626,12 @@ class CleaningTask {
       n = object_pose_.linear() * Vector3<Scalar>(model_->cloud().normals.col(nb.indices[0]));
       x0 = object_pose_ * Vector3<Scalar>(model_->cloud().positions.col(nb.indices[0]));
     }
+    if (opt_.line_normal_radius > Scalar(0)) {
+      const auto sn = smoothed_normal(model_->tree(), model_->cloud().normals, Vector3<Scalar>(object_pose_.inverse() * x0), opt_.line_normal_radius,
+                                      opt_.line_normal_max_points, next_nb_, Vector3<Scalar>(object_pose_.linear().transpose() * n));
+      if (sn.ok) n = object_pose_.linear() * sn.normal;
+    }
+    if (opt_.max_line_tilt > Scalar(0)) n = limit_tilt(n, opt_.max_line_tilt);
     robot::update_kinematics(chain_, data_, s.q);
     const Vector3<Scalar> z = -n.normalized();
     Vector3<Scalar> x = data_.world_M_tool.apply_direction(Vector3<Scalar>::UnitX());
@@ -743,6 +768,15 @@ class CleaningTask {
       start_line_stage(s, c, Stage::retract);
     }
   }
+  // n turned towards world +z until it is at most `limit` from it (unit result).
+  static Vector3<Scalar> limit_tilt(const Vector3<Scalar>& n_in, Scalar limit) noexcept {
+    const Vector3<Scalar> n = n_in.normalized();
+    const Scalar tilt = std::acos(std::clamp(n.z(), Scalar(-1), Scalar(1)));
+    if (tilt <= limit) return n;
+    const Scalar h = std::hypot(n.x(), n.y());
+    if (h < Scalar(1e-9)) return n;
+    return Vector3<Scalar>(std::sin(limit) * n.x() / h, std::sin(limit) * n.y() / h, std::cos(limit));
+  }
   void exploration_step() noexcept {
     const auto t0 = std::chrono::steady_clock::now();
     const Vector3<Scalar> tool = line_.data().world_M_tool.translation();
@@ -773,6 +807,13 @@ class CleaningTask {
         const Vector3<Scalar> nw = object_pose_.linear() * f.normal;
         if (f.ok && nw.allFinite() && nw.dot(out.normal_world) > Scalar(0.9)) n_next = nw;
       }
+      if (opt_.line_normal_radius > Scalar(0)) {
+        const Vector3<Scalar> a = explorer_->agent_position(0);
+        const auto sn = smoothed_normal(model_->tree(), model_->cloud().normals, a, opt_.line_normal_radius, opt_.line_normal_max_points,
+                                        next_nb_, Vector3<Scalar>(object_pose_.linear().transpose() * out.normal_world));
+        if (sn.ok) n_next = object_pose_.linear() * sn.normal;
+      }
+      if (opt_.max_line_tilt > Scalar(0)) n_next = limit_tilt(n_next, opt_.max_line_tilt);
       if (opt_.max_normal_turn > Scalar(0)) {
         const Vector3<Scalar> d = line_from_.direction().normalized();
         if (std::acos(std::clamp(n_next.normalized().dot(d), Scalar(-1), Scalar(1))) > opt_.max_normal_turn) {
