@@ -24,7 +24,9 @@
 /// limits are Table II's read per exploration step: v_max = `agent_speed` · period, so the
 /// default 0.03 m/s moves the agent ≤ 3 mm per step, one voxel, as in the kinematic study, and
 /// δt = α h² per step keeps the study's diffusion per agent displacement. The robot tracks the
-/// normal line through the agent's *new* position. With `follow_robot` (off by default) the agent is
+/// normal line through the agent's *new* position, its normal the camera cloud's normals
+/// averaged over `line_normal_radius` there (`smoothed_normal`: the 20-point fit of the step is
+/// 2.7-3.8° off on camera clouds, the 12 mm average 0.6-0.9°). With `follow_robot` (off by default) the agent is
 /// re-seeded at the tool point when the tool is more than `follow_distance` off the line
 /// ("the actual agent position from the robot control node", §V-A2), so the exploration never
 /// runs away from a robot that is stuck or pushed off. `velocity_feedforward` adds D_V ⊙ v_line
