@@ -62,6 +62,8 @@ const char* usage =
     "  --tool-tilt DEG           sponge holder turned DEG about the flange y axis (default 0: straight; bowl 30:\n"
     "                            it keeps the wrist away from its singularity on the bowl's far wall)\n"
     "  --max-tilt DEG            the target line tilts at most DEG from vertical (default 0 = no limit; bowl 55)\n"
+    "  --limit-zone M,G          joint-limit zone of the line law: margin M rad, repulsion G x tau_max at the limit\n"
+    "                            (default 0.3,1.0)\n"
     "  --posture K,D             null-space posture stiffness (Nm/rad) and damping (Nms/rad) (default 5,0.5;\n"
     "                            bowl 10,3)\n"
     "  --retract-distance D      m straight up before the move to the picture pose (default 0.10: clears a bowl's rim,\n"
@@ -73,6 +75,8 @@ const char* usage =
 // Force-loop defaults are the pipeline's (CleaningOptions::line_gains).
 const tec::control::ImpedanceGains<double, 7> default_gains = tec::pipeline::CleaningOptions<double, 7>{}.line_gains;
 const double default_angular_ff_time = tec::pipeline::CleaningOptions<double, 7>{}.angular_feedforward_time;
+const double default_limit_margin = tec::pipeline::CleaningOptions<double, 7>{}.joint_limit_margin;
+const double default_limit_gain = tec::pipeline::CleaningOptions<double, 7>{}.joint_limit_gain;
 
 struct Args {
   std::string object = "plate", out = "out/clean";
@@ -86,7 +90,7 @@ struct Args {
   double retract_turn = 0, view_tilt = -1, view_azimuth = 0, view_distance = 0.42;
   // NaN: the object's default, set after parsing (the bowl has its own set-up).
   double k_null = std::nan(""), d_null = 0.5, object_x = std::nan(""), object_y = 0, tool_tilt_deg = std::nan(""), facet_deg = std::nan(""),
-         max_tilt_deg = std::nan(""), angular_ff_time = std::nan("");
+         max_tilt_deg = std::nan(""), angular_ff_time = std::nan(""), limit_margin = default_limit_margin, limit_gain = default_limit_gain;
   int angular_ff = -1;  // -1: on for the curved objects (bowl, cup), off on the plate
   bool quiet = false, background = false;
 };
@@ -127,6 +131,10 @@ Args parse(int argc, char** argv) {
     else if (k == "--tool-tilt") a.tool_tilt_deg = std::stod(value());
     else if (k == "--facet") a.facet_deg = std::stod(value());
     else if (k == "--max-tilt") a.max_tilt_deg = std::stod(value());
+    else if (k == "--limit-zone") {
+      const std::string v = value();
+      if (std::sscanf(v.c_str(), "%lf,%lf", &a.limit_margin, &a.limit_gain) != 2) throw tec::InvalidArgument("--limit-zone wants MARGIN,GAIN");
+    }
     else if (k == "--angular-ff-time") a.angular_ff_time = std::stod(value());
     else if (k == "--object-at") {
       const std::string v = value();
@@ -227,6 +235,8 @@ int main(int argc, char** argv) try {
   opt.line_normal_radius = args.normal_radius;
   opt.angular_feedforward_time = args.angular_ff_time;
   opt.max_line_tilt = args.max_tilt_deg * M_PI / 180;
+  opt.joint_limit_margin = args.limit_margin;
+  opt.joint_limit_gain = args.limit_gain;
   opt.follow_robot = args.follow > 0;
   if (args.follow > 0) opt.follow_distance = args.follow;
   opt.explorer.n_fit = args.n_fit;

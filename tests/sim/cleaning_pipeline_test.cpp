@@ -341,4 +341,10 @@ TEST_CASE("Cleaning options out of range are refused by name") {
   CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("max_line_tilt"));
   opt.max_line_tilt = std::nan("");
   CHECK_THROWS_AS(Task(chain, world.sensor(), world.camera(), opt), InvalidArgument);
+  opt.max_line_tilt = 0;
+  opt.joint_limit_margin = 0;
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("joint_limit_margin"));
+  opt.joint_limit_margin = 0.3;
+  opt.joint_limit_gain = -1;
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("joint_limit_gain"));
 }

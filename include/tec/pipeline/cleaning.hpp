@@ -194,6 +194,13 @@ struct CleaningOptions {
   /// not normal to a steep wall, but the wrist stays off its joint limits. The spherical pad
   /// still touches at its side (its contact normal is the surface's whatever the tool's tilt).
   Scalar max_line_tilt{0};
+  /// The line law's joint-limit zone (SafetyParams::limit_margin, rad) and its repulsion at
+  /// the limit as a fraction of τ_max (limit_gain = this · τ_max). The library's own defaults,
+  /// 0.1 rad and 0.3, were too weak for the bowl: the orientation task held q6 at its upper
+  /// limit for ~2 s in 2 of 9 bowl positions. With 0.3 rad and 1.0 none of the nine touches a
+  /// limit and the plate's runs are unchanged (docs/closed-loop.md).
+  Scalar joint_limit_margin{0.3};
+  Scalar joint_limit_gain{1.0};
   Scalar clean_fraction{0.03};             ///< clean when target points ≤ this × the first count
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
   Preprocessing preprocessing = Preprocessing::synchronous;
@@ -336,7 +343,7 @@ class CleaningTask {
   /// bad timing options.
   CleaningTask(const Chain& chain, Sensor& sensor, Camera& camera, Options options, Rule rule = Rule{})
       : chain_(chain), data_(chain_), sensor_(&sensor), camera_(&camera), opt_(std::move(options)), rule_(rule),
-        line_(chain_, with_outward_lines(opt_.line_gains)), joint_(chain_, opt_.joint_gains) {
+        line_(chain_, with_outward_lines(opt_.line_gains), line_safety(chain_, opt_)), joint_(chain_, opt_.joint_gains) {
     const Index n = chain_.dof();
     if (opt_.picture_q.size() != n || !opt_.picture_q.allFinite())
       throw InvalidArgument("CleaningTask: picture_q needs " + std::to_string(n) + " finite joint values");
@@ -435,6 +442,18 @@ class CleaningTask {
   [[nodiscard]] const Isometry& object_pose() const noexcept { return object_pose_; }
 
  private:
+  // The line law's safety: the chain's limits, with the joint-limit zone of the options.
+  static control::SafetyParams<Scalar, Dof> line_safety(const Chain& chain, const Options& o) {
+    auto p = control::SafetyParams<Scalar, Dof>::from_limits(chain.limits());
+    if (!(o.joint_limit_margin > Scalar(0)) || !(o.joint_limit_gain >= Scalar(0)) || !std::isfinite(double(o.joint_limit_margin)) ||
+        !std::isfinite(double(o.joint_limit_gain)))
+      throw InvalidArgument("CleaningTask: joint_limit_margin = " + std::to_string(double(o.joint_limit_margin)) +
+                            " must be > 0 and joint_limit_gain = " + std::to_string(double(o.joint_limit_gain)) + " >= 0");
+    p.limit_margin = o.joint_limit_margin;
+    for (Index i = 0; i < p.limit_gain.size(); ++i)
+      if (std::isfinite(double(p.tau_max(i)))) p.limit_gain(i) = o.joint_limit_gain * p.tau_max(i);
+    return p;
+  }
   static control::ImpedanceGains<Scalar, Dof> with_outward_lines(control::ImpedanceGains<Scalar, Dof> g) {
     g.target_orientation = control::LineTarget::outward_normal;
     g.desired_wrench.setZero();
