@@ -59,7 +59,7 @@ const char* usage =
     "  --facet DEG               facet angle of the curved objects' collision tiles (default 6; bowl 4)\n"
     "  --angular-ff-time T       s, low-pass on the line's turn rate for the angular feed-forward (default 0.5;\n"
     "                            bowl 0.1)\n"
-    "  --tool-tilt DEG           sponge holder turned DEG about the flange y axis (default 0: straight; bowl 30:\n"
+    "  --tool-tilt DEG           sponge holder turned DEG about the flange y axis (default 0: straight; bowl 45:\n"
     "                            it keeps the wrist away from its singularity on the bowl's far wall)\n"
     "  --max-tilt DEG            the target line tilts at most DEG from vertical (default 0 = no limit; bowl 55)\n"
     "  --limit-zone M,G          joint-limit zone of the line law: margin M rad, repulsion G x tau_max at the limit\n"
@@ -172,7 +172,7 @@ Args parse(int argc, char** argv) {
   const bool bowl = a.object == "bowl";
   if (std::isnan(a.k_rot)) a.k_rot = bowl ? 60 : 30;  // damping 10 either way
   if (std::isnan(a.k_null)) a.k_null = bowl ? 10 : 5, a.d_null = bowl ? 3 : 0.5;
-  if (std::isnan(a.tool_tilt_deg)) a.tool_tilt_deg = bowl ? 30 : 0;
+  if (std::isnan(a.tool_tilt_deg)) a.tool_tilt_deg = bowl ? 45 : 0;
   if (std::isnan(a.facet_deg)) a.facet_deg = bowl ? 4 : 6;
   if (std::isnan(a.max_tilt_deg)) a.max_tilt_deg = bowl ? 55 : 0;
   if (std::isnan(a.angular_ff_time)) a.angular_ff_time = bowl ? 0.1 : default_angular_ff_time;

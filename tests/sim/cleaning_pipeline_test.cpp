@@ -287,9 +287,9 @@ TEST_CASE("No surface where the camera saw one: the approach gives up with a cle
 TEST_CASE("The bowl: the tool follows the curved wall, retracts over the rim, returns and re-measures without a safe stop") {
   sim::CleaningWorldOptions w;
   w.scene.object = sim::ObjectKind::bowl;  // the demo's bowl, dirt band (on the 31-57° wall) and camera
-  // The demo's bowl set-up (tec-clean, docs/closed-loop.md): the sponge holder at 30° to the
+  // The demo's bowl set-up (tec-clean, docs/closed-loop.md): the sponge holder at 45° to the
   // flange, 4° collision tiles.
-  w.scene.tool_mount_angle = 30 * M_PI / 180;
+  w.scene.tool_mount_angle = 45 * M_PI / 180;
   w.scene.facet_angle = 4 * M_PI / 180;
   sim::CleaningWorld world(w);
   const auto chain = robot::panda<double>(world.robot().flange_M_tool());
