@@ -145,6 +145,7 @@ struct CleaningOptions {
   /// step's own (where it started, step / R behind on a curved surface: 1.4° on the bowl). Off
   /// by default: measured, the fitted normal's median error against the exact one went from
   /// 2.44° to 2.32° on the bowl and from 3.04° to 3.18° on the plate (fit noise dominates).
+  /// Superseded by `line_normal_radius` (when that is > 0, its normal is the one used).
   bool normal_at_new_position = false;
   /// m: the line's normal is the camera cloud's normals averaged over this radius about the
   /// agent's new position (`smoothed_normal`, biweight), instead of the step's fit with nN = 20
@@ -167,12 +168,12 @@ struct CleaningOptions {
   Scalar follow_distance{0.005};           ///< ... farther than this from the target line (m)
   bool velocity_feedforward = true;        ///< feed the line's lateral velocity through D_V
   bool angular_feedforward = false;         ///< feed the line's (smoothed) turn rate through D_V's rotational entries
-  /// s: time constant of the low-pass on that turn rate. The fitted normal jitters by ~3° per
-  /// step (plate: median 3.1° against the exact normal), i.e. ~0.5 rad/s of noise at 10 Hz; fed
-  /// raw through D_ω = 10 it is ~5 Nm of torque noise (plate: force RMS 0.6 → 2 N). The
-  /// curvature's turn rate (bowl: 0.37 rad/s) is slow and survives the filter. Off by default:
-  /// on the bowl it cuts the tool-vs-line angle (12° → 2-5°) but the stiffer orientation
-  /// drives the wrist (joint 5) to its limit and the joint-speed guard trips.
+  /// s: time constant of the low-pass on that turn rate. The 20-point fit's normal jitters by
+  /// ~3° per step (plate: median 3.1° against the exact normal), i.e. ~0.5 rad/s of noise at
+  /// 10 Hz; fed raw through D_ω = 10 it is ~5 Nm of torque noise (plate: force RMS 0.6 → 2 N),
+  /// hence 0.5 s. The smoothed line normal (`line_normal_radius`) is ~1° off and does not
+  /// jitter, so a short filter works with it: tec-clean's bowl uses 0.1 s (tool to line
+  /// 1.2° → 0.6-0.9°). The feed-forward is off by default (the plate does not need it).
   Scalar angular_feedforward_time{0.5};
   /// Nm/rad about the tool axis, holding the tool's x axis at the hover pose's (0 = off). The
   /// line law leaves this spin free (damping only) and the posture term cannot act on it (it
