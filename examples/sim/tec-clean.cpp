@@ -103,6 +103,11 @@ Args parse(int argc, char** argv) {
       if (i + 1 >= argc) throw tec::InvalidArgument("option " + k + " needs a value");
       return argv[++i];
     };
+    // An "A,B" option into two numbers.
+    auto two = [&](double& x, double& y, const char* what) {
+      const std::string v = value();
+      if (std::sscanf(v.c_str(), "%lf,%lf", &x, &y) != 2) throw tec::InvalidArgument(k + " wants " + what + ", got '" + v + "'");
+    };
     if (k == "--help" || k == "-h") {
       std::cout << usage;
       std::exit(0);
@@ -131,27 +136,15 @@ Args parse(int argc, char** argv) {
     else if (k == "--tool-tilt") a.tool_tilt_deg = std::stod(value());
     else if (k == "--facet") a.facet_deg = std::stod(value());
     else if (k == "--max-tilt") a.max_tilt_deg = std::stod(value());
-    else if (k == "--limit-zone") {
-      const std::string v = value();
-      if (std::sscanf(v.c_str(), "%lf,%lf", &a.limit_margin, &a.limit_gain) != 2) throw tec::InvalidArgument("--limit-zone wants MARGIN,GAIN");
-    }
+    else if (k == "--limit-zone") two(a.limit_margin, a.limit_gain, "MARGIN,GAIN");
     else if (k == "--angular-ff-time") a.angular_ff_time = std::stod(value());
-    else if (k == "--object-at") {
-      const std::string v = value();
-      if (std::sscanf(v.c_str(), "%lf,%lf", &a.object_x, &a.object_y) != 2) throw tec::InvalidArgument("--object-at wants X,Y");
-    }
-    else if (k == "--posture") {
-      const std::string v = value();
-      if (std::sscanf(v.c_str(), "%lf,%lf", &a.k_null, &a.d_null) != 2) throw tec::InvalidArgument("--posture wants K,D");
-    }
+    else if (k == "--object-at") two(a.object_x, a.object_y, "X,Y");
+    else if (k == "--posture") two(a.k_null, a.d_null, "K,D");
     else if (k == "--retract-distance") a.retract = std::stod(value());
     else if (k == "--follow-distance") a.follow = std::stod(value());
     else if (k == "--fit-neighbours") a.n_fit = std::stoi(value());
     else if (k == "--spin-stiffness") a.spin = std::stod(value());
-    else if (k == "--rot-gains") {
-      const std::string v = value();
-      if (std::sscanf(v.c_str(), "%lf,%lf", &a.k_rot, &a.d_rot) != 2) throw tec::InvalidArgument("--rot-gains wants K,D");
-    }
+    else if (k == "--rot-gains") two(a.k_rot, a.d_rot, "K,D");
     else if (k == "--friction-comp") a.friction = std::stod(value());
     else if (k == "--force-pid") {
       const std::string v = value();

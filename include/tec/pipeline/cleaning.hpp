@@ -820,7 +820,7 @@ class CleaningTask {
       // position (it moved ≤ v_max in the tangent plane, so the normal there is the same).
       const Vector3<Scalar> after = object_pose_ * explorer_->agent_position(0);
       Vector3<Scalar> n_next = out.normal_world;
-      if (opt_.normal_at_new_position) {
+      if (opt_.normal_at_new_position && opt_.line_normal_radius == Scalar(0)) {
         // On a curved surface the normal where the agent went differs from the one where it
         // started by step / R (bowl: 2 mm / 82 mm = 1.4°, always behind): fit it there too.
         const Vector3<Scalar> a = explorer_->agent_position(0);
