@@ -27,7 +27,7 @@
 //                     [--nk N] [--alpha A] [--tec-only | --ref-only]
 //     tec variants: [--laplacian accurate|compat] [--no-transport] [--raw-gradient] [--gaussian]
 //                   [--sharpness S] [--vmax MM] [--amax MM] [--h-scale F] [--accumulating]
-//                   [--screening N] [--leash MM]
+//                   [--screening N] [--leash MM] [--first-order]
 //     tec's defaults here are the library's (Eq. 4's screened potential, kappa = 10 dt, the unit
 //     drive, the 4 mm surface leash) with the disk footprint (ExplorerOptions, docs/exploration.md).
 //   defaults: 10 seeded starts, 500 steps, nK = 200, alpha = 10, r_a = 7.5 mm (plate also
@@ -180,6 +180,7 @@ int scan_mode(const std::filesystem::path& dir, int argc, char** argv) {
       else if (a == "--disk") st.tec.disk = true;
       else if (a == "--gaussian") st.tec.disk = false;
       else if (a == "--raw-gradient") st.tec.unit = false;
+      else if (a == "--first-order") st.tec.first_order = true;
       else if (a == "--accumulating") st.tec.accumulating = true;
       else if (a == "--screening") st.tec.screening_ticks = std::stod(need(i, a));
       else if (a == "--leash") st.tec.leash = 1e-3 * std::stod(need(i, a));

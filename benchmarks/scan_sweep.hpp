@@ -39,6 +39,7 @@ struct TecSwitches {
   double sharpness = 1.0;   // --sharpness S (Gaussian eps = S / r_a)
   bool disk = true;         // --disk (default) | --gaussian
   bool unit = true;         // --unit-gradient (default) | --raw-gradient
+  bool first_order = false; // --first-order: AgentModel::first_order
   double v_max = 3e-3;      // --vmax MM
   double a_max = 6e-3;      // --amax MM
   double h_scale = 1.0;     // --h-scale F
@@ -64,6 +65,7 @@ void with_tec_explorer(const TecSwitches& sw, const tec::KdTree<double>& tree, c
   tec::ExplorerOptions<double> opt;
   opt.transport_velocity = sw.transport;
   opt.limits.drive = sw.unit ? tec::GradientDrive::unit : tec::GradientDrive::raw;
+  opt.model = sw.first_order ? tec::AgentModel::first_order : tec::AgentModel::second_order;
   opt.limits.v_max = sw.v_max;
   opt.limits.a_max = sw.a_max;
   opt.potential = sw.accumulating ? tec::PotentialModel::accumulating : tec::PotentialModel::screened;
@@ -86,9 +88,9 @@ inline std::string describe(const TecSwitches& s) {
   if (s.accumulating) std::snprintf(potential, sizeof potential, "accumulating potential");
   else std::snprintf(potential, sizeof potential, "screened potential (kappa = %g dt)", s.screening_ticks);
   std::snprintf(buf, sizeof buf,
-                "%s, %s drive, %s footprint (sharpness %g), %s velocity, leash %.1f mm, %s Laplacian, v_max %.1f mm, "
+                "%s, %s%s drive, %s footprint (sharpness %g), %s velocity, leash %.1f mm, %s Laplacian, v_max %.1f mm, "
                 "a_max %.1f mm, h x %g",
-                potential, s.unit ? "unit" : "raw", s.disk ? "disk" : "Gaussian", s.sharpness,
+                potential, s.first_order ? "first-order agent, " : "", s.unit ? "unit" : "raw", s.disk ? "disk" : "Gaussian", s.sharpness,
                 s.transport ? "transported" : "raw 3-D", 1e3 * s.leash,
                 s.laplacian == tec::LaplacianMode::compat ? "compat" : "accurate", 1e3 * s.v_max, 1e3 * s.a_max, s.h_scale);
   return buf;
