@@ -139,3 +139,11 @@ endif()
 if(TEC_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+
+# ---- optional: the Python module `tec` (python/, Debian: pybind11-dev python3-dev) ---------
+# Built where pybind11 and CPython are found; installed into <prefix>/lib/python3/dist-packages
+# (prefix /usr) or <prefix>/lib/python3.X/dist-packages (other prefixes, e.g. /usr/local).
+option(TEC_BUILD_PYTHON "Build the Python module tec (python/) when pybind11 and Python 3 are found" ON)
+if(TEC_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
