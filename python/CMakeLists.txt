@@ -80,6 +80,10 @@ if(TEC_BUILD_TESTS)
       list(APPEND tec_python_env "TEC_EXPLORE=$<TARGET_FILE:tec-explore>")
     endif()
     file(GLOB tec_python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.py)
+    add_test(NAME "python/install: the installed module imports and finds its data"
+             COMMAND ${CMAKE_COMMAND} -DTEC_BINARY_DIR=${PROJECT_BINARY_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install-test
+                     -DPYTHON=${Python3_EXECUTABLE} -DPYTHON_DIR=${TEC_PYTHON_INSTALL_DIR}
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/run_install.cmake)
     foreach(test IN LISTS tec_python_tests)
       get_filename_component(name ${test} NAME_WE)
       add_test(NAME "python/${name}"

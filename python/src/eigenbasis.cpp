@@ -166,7 +166,7 @@ Its arrays are read-only views of the C++ object (no copies).)")
       py::arg("data"), py::arg("indices"), py::arg("indptr"), py::arg("n"), py::arg("mass"), py::arg("k"),
       TEC_EIGEN_OPTION_ARGS);
 
-  // For benchmarks/python_bench.py: compute_eigenbasis timed inside C++ (the call only).
+  // For python/benchmarks/bench.py: compute_eigenbasis timed inside C++ (the call only).
   m.def(
       "native_eigenbasis_seconds",
       [](const py::array_t<double, py::array::c_style>& data, const py::array_t<std::int32_t, py::array::c_style>& indices,

@@ -91,7 +91,7 @@ void init_laplacian(py::module_& m) {
       },
       py::arg("verts"), py::arg("faces"), py::arg("mollify_factor"));
 
-  // For benchmarks/python_bench.py: the same call as point_cloud_laplacian, timed inside C++
+  // For python/benchmarks/bench.py: the same call as point_cloud_laplacian, timed inside C++
   // (steady_clock around tec::point_cloud_laplacian only), one entry per repeat.
   m.def(
       "native_laplacian_seconds",

@@ -5,7 +5,8 @@ tec_root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 
 # Debian packages every build of tec needs (tests and demo alike).
 tec_packages=(g++ clang cmake make libeigen3-dev libspectra-dev libnanoflann-dev catch2 gnuplot-nox
-              libmujoco-dev libqhull-dev liburdfdom-dev liborocos-kdl-dev)
+              libmujoco-dev libqhull-dev liburdfdom-dev liborocos-kdl-dev
+              pybind11-dev python3-dev python3-numpy python3-scipy python3-pytest python3-matplotlib)
 
 # tec_ensure_packages PKG...: installs the missing ones with apt-get (as root or via sudo);
 # otherwise prints the exact command and stops.
@@ -37,11 +38,12 @@ tec_configure() {
 }
 
 # tec_configure_clang [CMAKE_ARGS...]: the tests alone, built by clang at -O1, in build-clang/
-# (tec supports GCC 12 and clang 14; -O1 and no examples/benchmarks keep the second build short).
+# (tec supports GCC 12 and clang 14; -O1 and no examples/benchmarks/Python module keep the second
+# build short: the module and its tests run in the GCC build).
 tec_configure_clang() {
   cmake -S "$tec_root" -B "$tec_root/build-clang" -DCMAKE_CXX_COMPILER=clang++ \
         -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
-        -DTEC_BUILD_EXAMPLES=OFF -DTEC_BUILD_BENCHMARKS=OFF "$@" >/dev/null
+        -DTEC_BUILD_EXAMPLES=OFF -DTEC_BUILD_BENCHMARKS=OFF -DTEC_BUILD_PYTHON=OFF "$@" >/dev/null
 }
 
 tec_jobs() { nproc 2>/dev/null || echo 2; }
