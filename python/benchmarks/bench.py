@@ -4,14 +4,16 @@
     PYTHONPATH=build/python /usr/bin/python3 python/benchmarks/bench.py [--sizes 2996 9097] [--k 25 50 100]
 
 For each bunny cloud (tec.bunny_cloud, the paper's Table I sizes):
-- the Laplacian: tec.point_cloud_laplacian called from Python, next to the same C++ call timed
-  inside C++ (steady_clock around tec::point_cloud_laplacian only) in the same run; their
-  difference is the binding's overhead (numpy in, scipy.sparse out);
-- the eigenbasis: tec.eigenbasis(L, M, k) from Python, the same call timed inside C++, and
-  scipy.sparse.linalg.eigsh(L, k, M, sigma) on the same (L, M) with tec's own shift sigma;
-- robust_laplacian.point_cloud_laplacian on the same points, only if that package imports.
-Medians over --repeats runs; the Python and C++ timings alternate so that the machine's load
-drifts over both alike. The overhead is the median of the paired differences.
+- the Laplacian: tec.point_cloud_laplacian called from Python (perf_counter around the call),
+  and the time the same call spent inside tec's C++ function (steady_clock around
+  tec::point_cloud_laplacian in the binding, tec._tec.last_native_seconds()); their difference is
+  the binding's overhead (numpy in, the views and scipy.sparse matrices out);
+- the eigenbasis: tec.eigenbasis(L, M, k) the same way, and scipy.sparse.linalg.eigsh(L, k, M,
+  sigma) on the same (L, M) with tec's own shift sigma, alternating with tec's calls;
+- robust_laplacian.point_cloud_laplacian on the same points, only if that package imports;
+- for reference, the same C++ calls in a loop inside C++ ("C++ loop alone").
+Medians over --repeats calls; the overhead is the median of the per-call differences (both
+clocks read around the same call, so the machine's load cancels out of the difference).
 """
 
 import argparse
@@ -25,31 +27,33 @@ from scipy.sparse.linalg import eigsh
 
 import tec
 from tec import _tec
-from tec._spectral import _csc_arrays
 
 
 def median_ms(xs):
     return 1e3 * statistics.median(xs)
 
 
-def paired(py_call, native_call, repeats):
-    """(python seconds, native seconds) lists, alternating, after one warm-up of each."""
+def paired(py_call, repeats, between=None):
+    """(python seconds, seconds inside tec's C++) per call, after one warm-up; `between` (if
+    given) runs after each call (the competitor, so that both see the same load)."""
     py_call()
-    native_call()
     py, cpp = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
         py_call()
         py.append(time.perf_counter() - t0)
-        cpp.extend(native_call())
+        cpp.append(_tec.last_native_seconds())
+        if between:
+            between()
     return py, cpp
 
 
-def report(name, py, cpp):
+def report(name, py, cpp, alone):
     diff = [p - c for p, c in zip(py, cpp)]
     over = statistics.median(diff) / statistics.median(cpp)
-    print(f"  {name:<34} python {median_ms(py):9.2f} ms   C++ {median_ms(cpp):9.2f} ms   "
-          f"overhead {1e3 * statistics.median(diff):+7.3f} ms = {100 * over:+6.2f} %  (goal < 5 %)")
+    print(f"  {name:<34} python {median_ms(py):9.2f} ms   C++ inside the call {median_ms(cpp):9.2f} ms "
+          f"(C++ loop alone {median_ms(alone):9.2f} ms)   overhead {1e3 * statistics.median(diff):+7.3f} ms = "
+          f"{100 * over:+6.2f} %  (goal < 5 %)")
     return over
 
 
@@ -71,9 +75,9 @@ def main():
         P = np.ascontiguousarray(cloud.positions)
         print(f"\nbunny, {len(P)} points (medians of {args.repeats})")
         for mode in ("accurate", "compat"):
-            report(f"point_cloud_laplacian ({mode})",
-                   *paired(lambda: tec.point_cloud_laplacian(P, mode=mode),
-                           lambda: _tec.native_laplacian_seconds(P, 1e-5, 30, mode, 0, 1), args.repeats))
+            report(f"point_cloud_laplacian ({mode})", *paired(lambda: tec.point_cloud_laplacian(P, mode=mode),
+                                                               args.repeats),
+                   _tec.native_laplacian_seconds(P, 1e-5, 30, mode, 0, args.repeats))
         if rl:
             ts = []
             for _ in range(args.repeats):
@@ -82,18 +86,19 @@ def main():
                 ts.append(time.perf_counter() - t0)
             print(f"  robust_laplacian.point_cloud_laplacian  {median_ms(ts):9.2f} ms")
         L, M = tec.point_cloud_laplacian(P)
-        data, indices, indptr, nn = _csc_arrays(L)
         m = M.diagonal()
-        sigma = -1e-6 * 4 * np.pi / m.sum()  # tec's own shift (EigenbasisOptions::shift_factor = 1e-6)
+        sigma = -1e-6 * 4 * np.pi / M.sum()  # tec's own shift (EigenbasisOptions::shift_factor = 1e-6)
         for k in args.k:
-            py, cpp = paired(lambda: tec.eigenbasis(L, M, k),
-                             lambda: _tec.native_eigenbasis_seconds(data, indices, indptr, nn, m, k, 1), args.repeats)
-            report(f"eigenbasis k = {k}", py, cpp)
             ts = []
-            for _ in range(args.repeats):
+
+            def scipy_eigsh():
                 t0 = time.perf_counter()
-                w, _ = eigsh(L, k, M, sigma=sigma)
+                eigsh(L, k, M, sigma=sigma)
                 ts.append(time.perf_counter() - t0)
+            py, cpp = paired(lambda: tec.eigenbasis(L, M, k), args.repeats, scipy_eigsh)
+            report(f"eigenbasis k = {k}", py, cpp,
+                   _tec.native_eigenbasis_seconds(L.data, L.indices, L.indptr, L.shape[0], m, k, args.repeats))
+            w, _ = eigsh(L, k, M, sigma=sigma)
             lam, _ = tec.eigenbasis(L, M, k)
             err = np.abs(lam[1:] - w[1:]).max() / lam[-1]
             print(f"  {'eigsh(L, k, M, sigma=%.3g)' % sigma:<34} scipy  {median_ms(ts):9.2f} ms   "

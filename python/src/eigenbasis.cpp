@@ -14,6 +14,9 @@
 #include <cstdint>
 
 namespace tecpy {
+
+double& last_native_seconds();  // laplacian.cpp
+
 namespace {
 
 using Basis = tec::Eigenbasisd;
@@ -159,7 +162,10 @@ Its arrays are read-only views of the C++ object (no copies).)")
         std::shared_ptr<Basis> basis;
         {
           py::gil_scoped_release nogil;
-          basis = std::make_shared<Basis>(tec::compute_eigenbasis<double>(L, M, k, options));
+          const auto t0 = std::chrono::steady_clock::now();
+          auto computed = tec::compute_eigenbasis<double>(L, M, k, options);
+          last_native_seconds() = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          basis = std::make_shared<Basis>(std::move(computed));
         }
         return basis;
       },

@@ -12,7 +12,24 @@
 #include <limits>
 
 namespace tecpy {
+
+/// Seconds the last point_cloud_laplacian / mesh_laplacian / compute_eigenbasis call of this
+/// thread spent inside tec (steady_clock around the C++ function only): the benchmark subtracts
+/// it from the same call's Python time to get the binding's overhead exactly.
+double& last_native_seconds() {
+  static thread_local double seconds = 0;
+  return seconds;
+}
+
 namespace {
+
+template <class F>
+decltype(auto) timed(F&& f) {
+  const auto t0 = std::chrono::steady_clock::now();
+  decltype(auto) out = f();
+  last_native_seconds() = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
 
 using Matrices = tec::LaplacianMatrices<double>;
 
@@ -70,7 +87,7 @@ void init_laplacian(py::module_& m) {
         auto lm = std::make_unique<Matrices>();
         {
           py::gil_scoped_release nogil;
-          *lm = tec::point_cloud_laplacian(P, options);
+          *lm = timed([&] { return tec::point_cloud_laplacian(P, options); });
         }
         return matrices_to_python(std::move(lm));
       },
@@ -85,11 +102,14 @@ void init_laplacian(py::module_& m) {
         auto lm = std::make_unique<Matrices>();
         {
           py::gil_scoped_release nogil;
-          *lm = tec::mesh_laplacian(mesh, mollify_factor);
+          *lm = timed([&] { return tec::mesh_laplacian(mesh, mollify_factor); });
         }
         return matrices_to_python(std::move(lm));
       },
       py::arg("verts"), py::arg("faces"), py::arg("mollify_factor"));
+
+  m.def("last_native_seconds", [] { return last_native_seconds(); },
+        "Seconds this thread's last Laplacian or eigenbasis call spent inside tec's C++ function.");
 
   // For python/benchmarks/bench.py: the same call as point_cloud_laplacian, timed inside C++
   // (steady_clock around tec::point_cloud_laplacian only), one entry per repeat.
