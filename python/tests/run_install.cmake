@@ -20,6 +20,7 @@ print("installed tec", tec.__version__, "at", here)
 ]=])
 execute_process(COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${prefix}/${PYTHON_DIR} PYTHONDONTWRITEBYTECODE=1
                         ${PYTHON} -c "${check}" ${prefix}
+                WORKING_DIRECTORY ${WORK_DIR}
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "the installed module failed (${rc}):\n${out}\n${err}")
