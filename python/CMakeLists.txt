@@ -29,8 +29,6 @@ pybind11_add_module(tec_python MODULE NO_EXTRAS
 set_target_properties(tec_python PROPERTIES OUTPUT_NAME _tec LIBRARY_OUTPUT_DIRECTORY ${tec_python_out})
 target_link_libraries(tec_python PRIVATE tec::tec tec_dev_flags)
 target_include_directories(tec_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# pybind11 hides its symbols; -Wpedantic warns about its variadic macros' empty arguments.
-target_compile_options(tec_python PRIVATE -Wno-pedantic)
 
 # The pure-Python part, copied next to the extension (rebuilt when a file changes).
 file(GLOB tec_python_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tec/*.py)
