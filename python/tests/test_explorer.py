@@ -100,11 +100,7 @@ def test_gaussian_footprint_and_tuple_basis(cup, cup_basis):
 
 def test_the_gil_is_released_during_step(cup, cup_basis):
     ex = make(cup, cup_basis)
-    ex.step(1)
-    t0 = time.perf_counter()
-    ex.step(300)
-    alone = time.perf_counter() - t0             # how long 300 ticks take here
-    worker = threading.Thread(target=ex.step, args=(3000,))  # about 10x longer
+    worker = threading.Thread(target=ex.step, args=(10000,))  # 0.3 s quiet, seconds under load
     beats = []
     worker.start()
     t_start = time.perf_counter()
@@ -115,7 +111,7 @@ def test_the_gil_is_released_during_step(cup, cup_basis):
     span = time.perf_counter() - t_start
     gaps = np.diff([t_start] + beats)
     # with the GIL held for the whole call the main thread would stall for the entire span
-    assert span > 3 * alone
+    assert ex.ticks == 10000 and span > 0.1
     assert len(beats) > 20 and gaps.max() < 0.5 * span
 
 
