@@ -30,7 +30,7 @@ class Explorer(_tec.Explorer):
     frame, after each tick). Per agent after the last tick: positions / positions_world (x'_a),
     normals / normals_world (outward), normal_lines ((A, 6) Plücker [direction, moment] of L_a
     in the world), gradients, ok. The field: coverage (raw c~, a live read-only view),
-    coverage_total, target (p-hat, a view), potential() (u, a new array), metric (Eq. 48),
+    coverage_total, target (p-hat, a view), potential() or heat() (u, a new array), metric (Eq. 48),
     untouched. set_target, set_object_pose, set_agent_position_world as in C++.
     """
 
@@ -56,3 +56,7 @@ class Explorer(_tec.Explorer):
         super().__init__(points, target, basis, s, normals, alpha, -1.0 if time_step is None else time_step,
                          footprint, radius, sharpness, n_fit, max_coverage, model, v_max, a_max, drive, potential,
                          screening_ticks, surface_leash, transport_velocity, mode)
+
+    def heat(self):
+        """The diffused target u at every point (the same as potential(); tec-explore's heat.ply)."""
+        return self.potential()

@@ -78,7 +78,7 @@ def test_several_agents_and_outputs(cup, cup_basis):
     before = cov.copy()
     ex.step(5)
     assert not np.array_equal(before, cov)                   # a live view of the C++ field
-    assert ex.potential().shape == (len(cup),)
+    assert ex.potential().shape == (len(cup),) and np.array_equal(ex.heat(), ex.potential())
     # the world frame follows the object pose; the object frame does not change
     T = np.eye(4)
     T[:3, 3] = [1.0, 2.0, 3.0]
