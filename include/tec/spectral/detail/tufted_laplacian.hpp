@@ -1,7 +1,8 @@
 #pragma once
 // Private: triangle soup -> (L, M) through mollification, the tufted cover and intrinsic
 // Delaunay flips (Sharp & Crane 2020; step 4 of the point-cloud pipeline in laplacian.hpp).
-// Flat arrays only: a cover face cf has the three halfedges 3cf, 3cf+1, 3cf+2 (halfedge
+// Flat arrays only (compat mode: upstream_cover_and_flips keeps upstream's halfedge ids and
+// next pointers, then writes the same layout): a cover face cf has the three halfedges 3cf, 3cf+1, 3cf+2 (halfedge
 // 3cf+c runs from corner c to corner c+1 mod 3), `twin` pairs them, lengths live on
 // halfedges (equal on both twins). No general mesh structure, no hash maps.
 
@@ -51,6 +52,11 @@ struct TuftedWorkspace {
   std::vector<std::int32_t> contrib_u, contrib_v;
   std::vector<Scalar> contrib_w;
   std::vector<std::uint8_t> has_face;
+  // compat (upstream's cover and flip order, see upstream_cover_and_flips)
+  std::vector<std::int32_t> up_edge_of_tec, up_first, up_run, up_he_edge, up_next, up_tail, up_face, up_twin,
+      up_edge_he, up_face_he, up_cycle, up_sorted, up_slot;
+  std::vector<Scalar> up_len, up_key;
+  std::vector<std::uint8_t> up_orient, up_in_queue;
 };
 
 /// Result counters, for tests and benchmarks.
@@ -147,13 +153,278 @@ std::size_t unique_edges(const std::vector<std::int32_t>& faces, Index n, Tufted
   return static_cast<std::size_t>(e);
 }
 
+/// compat: the tufted cover and the intrinsic Delaunay flips in upstream's exact order
+/// (geometry-central's buildIntrinsicTuftedCover and flipToDelaunay as robust_laplacian calls
+/// them), so that every discrete choice (which coincident copy glues to which, which of two
+/// near-cocircular diagonals survives) is upstream's. What decides the result, re-derived:
+/// - edge ids in order of first appearance in the soup (face order, then corners 01, 12, 20);
+///   an edge's reference halfedge is its first appearance, a halfedge's "orientation" is
+///   whether it runs the reference's way; the back copy of face f is face nf + f with
+///   halfedges 3nf + 3f + c, reversed;
+/// - around each edge, its front copies are listed first-appearance, then the others in
+///   reverse order of appearance, each followed by its back copy (the sibling ring), then
+///   std::sort by descending atan2 of the opposite vertex in the basis
+///   (x = unit(t × d), y = unit(d × x), t = e_x or e_y if |t·d| > 0.9, d the unit edge
+///   direction) about the reference halfedge's tail; the copies are glued in that order, each
+///   glue but the last moving the pair to a new edge (ids appended), the old edge's reference
+///   becoming the first other halfedge along the ring;
+/// - the flips: a FIFO of edge ids (all edges in id order first), an edge flipped while
+///   ½(cot α + cot β) < −10⁻⁶ with cotangents from Heron's s-formula on the face's lengths
+///   starting at its first halfedge, the new length from upstream's two-triangle layout, the
+///   edge keeping its id and reference halfedge, its four outer edges enqueued (in the order
+///   next, next-next of the reference's face, then of its twin's) unless already queued;
+///   no flip at a degree-1 vertex or with a non-finite new length.
+/// Writes the final triangulation in the flat layout of tufted_laplacian (ws.vertex, ws.length,
+/// ws.twin) and returns the number of flips; `eps` gets the mollification.
+template <class Scalar>
+Index upstream_cover_and_flips(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const std::vector<std::int32_t>& faces,
+                               Index n, Scalar mollify_factor, TuftedWorkspace<Scalar>& ws, Scalar& eps) {
+  using std::sqrt;
+  using i32 = std::int32_t;
+  const auto nf = static_cast<i32>(faces.size() / 3), nh = 3 * nf, nch = 2 * nh;
+  const std::size_t ne_tec = ws.edge_length.size();
+  // tec edge -> the start of its run of soup halfedges in ws.records (ascending halfedge ids)
+  ws.up_run.resize(ne_tec);
+  {
+    std::size_t e = 0;
+    for (Index v = 0; v < n; ++v)
+      for (auto r = ws.bucket[uidx(v)]; r < ws.bucket[uidx(v + 1)]; ++e) {
+        ws.up_run[e] = r;
+        const auto hi = static_cast<i32>(ws.records[uidx(r)] >> 32);
+        for (; r < ws.bucket[uidx(v + 1)] && static_cast<i32>(ws.records[uidx(r)] >> 32) == hi; ++r) {}
+      }
+  }
+  auto run_end = [&](std::size_t te) { return te + 1 < ne_tec ? ws.up_run[te + 1] : static_cast<i32>(ws.records.size()); };
+  // upstream edge ids: first appearance
+  ws.up_edge_of_tec.assign(ne_tec, -1);
+  ws.up_first.clear();
+  for (i32 h = 0; h < nh; ++h) {
+    auto& id = ws.up_edge_of_tec[uidx(ws.edge_of[uidx(h)])];
+    if (id < 0) {
+      id = static_cast<i32>(ws.up_first.size());
+      ws.up_first.push_back(h);
+    }
+  }
+  const auto ne0 = static_cast<i32>(ws.up_first.size());
+  const i32 ne_total = ne0 + nh - ne0;  // each edge of m faces ends as m cover edges: Σm = nh
+  ws.up_len.resize(uidx(ne_total));
+  auto length3 = [&](i32 a, i32 b) {
+    const Scalar dx = P(0, b) - P(0, a), dy = P(1, b) - P(1, a), dz = P(2, b) - P(2, a);
+    return sqrt(dx * dx + dy * dy + dz * dz);
+  };
+  auto head = [&](i32 h) { return faces[uidx(next_in_face(h))]; };
+  Scalar sum = 0;
+  for (i32 e = 0; e < ne0; ++e) {
+    const auto h = ws.up_first[uidx(e)];
+    ws.up_len[uidx(e)] = length3(faces[uidx(h)], head(h));
+    sum += ws.up_len[uidx(e)];
+  }
+  const Scalar delta = ne0 ? sum / static_cast<Scalar>(ne0) * mollify_factor : Scalar(0);
+  eps = 0;
+  if (mollify_factor > Scalar(0)) {
+    for (i32 f = 0; f < nf; ++f)
+      for (i32 c = 0; c < 3; ++c) {
+        const Scalar la = ws.up_len[uidx(ws.up_edge_of_tec[uidx(ws.edge_of[uidx(3 * f + c)])])];
+        const Scalar lb = ws.up_len[uidx(ws.up_edge_of_tec[uidx(ws.edge_of[uidx(3 * f + (c + 1) % 3)])])];
+        const Scalar lc = ws.up_len[uidx(ws.up_edge_of_tec[uidx(ws.edge_of[uidx(3 * f + (c + 2) % 3)])])];
+        eps = std::fmax(eps, lc - la - lb + delta);
+      }
+    for (i32 e = 0; e < ne0; ++e) ws.up_len[uidx(e)] += eps;
+  }
+  // the cover's halfedges: front h (soup halfedge), back nh + h (reversed)
+  ws.up_next.resize(uidx(nch));
+  ws.up_tail.resize(uidx(nch));
+  ws.up_face.resize(uidx(nch));
+  ws.up_twin.assign(uidx(nch), -1);
+  ws.up_he_edge.resize(uidx(nch));
+  ws.up_orient.resize(uidx(nch));
+  ws.up_face_he.resize(uidx(2 * nf));
+  for (i32 f = 0; f < nf; ++f) {
+    ws.up_face_he[uidx(f)] = 3 * f;
+    ws.up_face_he[uidx(nf + f)] = nh + 3 * f;
+    for (i32 c = 0; c < 3; ++c) {
+      const i32 h = 3 * f + c, b = nh + h;
+      ws.up_next[uidx(h)] = 3 * f + (c + 1) % 3;
+      ws.up_tail[uidx(h)] = faces[uidx(h)];
+      ws.up_face[uidx(h)] = f;
+      ws.up_next[uidx(b)] = nh + 3 * f + (c + 2) % 3;
+      ws.up_tail[uidx(b)] = head(h);
+      ws.up_face[uidx(b)] = nf + f;
+      const i32 e = ws.up_edge_of_tec[uidx(ws.edge_of[uidx(h)])];
+      ws.up_orient[uidx(h)] = faces[uidx(h)] == faces[uidx(ws.up_first[uidx(e)])];
+      ws.up_orient[uidx(b)] = !ws.up_orient[uidx(h)];
+    }
+  }
+  auto other = [&](i32 h) { return h < nh ? h + nh : h - nh; };
+  ws.up_edge_he.resize(uidx(ne_total));
+  i32 next_edge = ne0;
+  for (i32 e = 0; e < ne0; ++e) {
+    const i32 h1 = ws.up_first[uidx(e)];
+    const auto te = uidx(ws.edge_of[uidx(h1)]);
+    const i32 rb = ws.up_run[te], re = run_end(te);
+    // fronts in sibling-ring order: first appearance, then the rest in reverse
+    ws.up_sorted.clear();
+    ws.up_sorted.push_back(h1);
+    for (i32 r = re - 1; r > rb; --r) ws.up_sorted.push_back(static_cast<i32>(ws.records[uidx(r)] & 0xffffffffu));
+    const auto m = ws.up_sorted.size();
+    ws.up_cycle.clear();
+    for (const auto h : ws.up_sorted) {
+      ws.up_cycle.push_back(h);
+      ws.up_cycle.push_back(other(h));
+    }
+    // angular keys about the reference halfedge (the sort reads them through the halfedge)
+    {
+      const i32 ta = faces[uidx(h1)], tb = head(h1);
+      Scalar d[3] = {P(0, tb) - P(0, ta), P(1, tb) - P(1, ta), P(2, tb) - P(2, ta)};
+      const Scalar rn = Scalar(1) / sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      for (auto& x : d) x *= rn;
+      Scalar t[3] = {1, 0, 0};
+      if (std::fabs(d[0]) > Scalar(0.9)) t[0] = 0, t[1] = 1;
+      Scalar bx[3] = {t[1] * d[2] - t[2] * d[1], t[2] * d[0] - t[0] * d[2], t[0] * d[1] - t[1] * d[0]};
+      const Scalar rx = Scalar(1) / sqrt(bx[0] * bx[0] + bx[1] * bx[1] + bx[2] * bx[2]);
+      for (auto& x : bx) x *= rx;
+      Scalar by[3] = {d[1] * bx[2] - d[2] * bx[1], d[2] * bx[0] - d[0] * bx[2], d[0] * bx[1] - d[1] * bx[0]};
+      const Scalar ry = Scalar(1) / sqrt(by[0] * by[0] + by[1] * by[1] + by[2] * by[2]);
+      for (auto& x : by) x *= ry;
+      ws.up_key.resize(m);
+      for (std::size_t k = 0; k < m; ++k) {
+        const i32 h = ws.up_sorted[k];
+        const i32 opp = faces[uidx(3 * (h / 3) + (h % 3 + 2) % 3)];
+        Scalar o[3] = {P(0, opp) - P(0, ta), P(1, opp) - P(1, ta), P(2, opp) - P(2, ta)};
+        const Scalar ro = Scalar(1) / sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
+        for (auto& x : o) x *= ro;
+        ws.up_key[k] = std::atan2(by[0] * o[0] + by[1] * o[1] + by[2] * o[2], bx[0] * o[0] + bx[1] * o[1] + bx[2] * o[2]);
+        ws.up_sorted[k] = static_cast<i32>(k);  // sort positions, then map back
+      }
+      std::sort(ws.up_sorted.begin(), ws.up_sorted.end(), [&](i32 a, i32 b) { return ws.up_key[uidx(a)] > ws.up_key[uidx(b)]; });
+      for (auto& x : ws.up_sorted) x = ws.up_cycle[2 * uidx(x)];
+    }
+    ws.up_edge_he[uidx(e)] = h1;
+    i32 curr = ws.up_sorted[0];
+    if (!ws.up_orient[uidx(curr)]) curr = other(curr);
+    for (std::size_t i = 0; i < m; ++i) {
+      i32 nxt = ws.up_sorted[(i + 1) % m];
+      if (ws.up_orient[uidx(curr)] == ws.up_orient[uidx(nxt)]) nxt = other(nxt);
+      i32 id = e;
+      if (ws.up_cycle.size() > 2) {
+        id = next_edge++;
+        // the old edge's reference: the first other halfedge along the ring from the current one
+        const auto start = static_cast<std::size_t>(std::find(ws.up_cycle.begin(), ws.up_cycle.end(), ws.up_edge_he[uidx(e)]) -
+                                                    ws.up_cycle.begin());
+        for (std::size_t q = 0; q < ws.up_cycle.size(); ++q) {
+          const i32 x = ws.up_cycle[(start + q) % ws.up_cycle.size()];
+          if (x != curr && x != nxt) {
+            ws.up_edge_he[uidx(e)] = x;
+            break;
+          }
+        }
+        ws.up_cycle.erase(std::remove_if(ws.up_cycle.begin(), ws.up_cycle.end(), [&](i32 x) { return x == curr || x == nxt; }),
+                          ws.up_cycle.end());
+        ws.up_edge_he[uidx(id)] = curr;
+        ws.up_len[uidx(id)] = ws.up_len[uidx(e)];
+      }
+      ws.up_twin[uidx(curr)] = nxt;
+      ws.up_twin[uidx(nxt)] = curr;
+      ws.up_he_edge[uidx(curr)] = ws.up_he_edge[uidx(nxt)] = id;
+      curr = other(nxt);
+    }
+  }
+  // ---- flips ----
+  auto len = [&](i32 h) { return ws.up_len[uidx(ws.up_he_edge[uidx(h)])]; };
+  auto heron = [](Scalar a, Scalar b, Scalar c) {
+    const Scalar s = (a + b + c) / Scalar(2);
+    return sqrt(std::max(Scalar(0), s * (s - a) * (s - b) * (s - c)));
+  };
+  auto face_area = [&](i32 f) {
+    const i32 h = ws.up_face_he[uidx(f)];
+    const i32 hn = ws.up_next[uidx(h)];
+    return heron(len(h), len(hn), len(ws.up_next[uidx(hn)]));
+  };
+  auto half_cot = [&](i32 h) {
+    const i32 hn = ws.up_next[uidx(h)];
+    const Scalar lij = len(h), ljk = len(hn), lki = len(ws.up_next[uidx(hn)]);
+    return (-lij * lij + ljk * ljk + lki * lki) / (Scalar(4) * face_area(ws.up_face[uidx(h)])) / Scalar(2);
+  };
+  struct V2 {
+    Scalar x, y;
+  };
+  auto layout = [](V2 a, V2 b, Scalar lbc, Scalar lca) {  // third vertex c, counter-clockwise of a->b
+    const Scalar dx = b.x - a.x, dy = b.y - a.y;
+    const Scalar lab = sqrt(dx * dx + dy * dy);
+    const Scalar s = (lab + lbc + lca) / Scalar(2);
+    const Scalar area = sqrt(std::max(Scalar(0), s * (s - lab) * (s - lbc) * (s - lca)));
+    const Scalar h = Scalar(2) * area / lab;
+    const Scalar w = (lab * lab - lbc * lbc + lca * lca) / (Scalar(2) * lab);
+    const Scalar ux = dx / lab, uy = dy / lab;
+    return V2{a.x + w * ux + h * -uy, a.y + w * uy + h * ux};
+  };
+  ws.up_in_queue.assign(uidx(ne_total), 1);
+  ws.queue.resize(uidx(ne_total));
+  for (i32 e = 0; e < ne_total; ++e) ws.queue[uidx(e)] = e;
+  Index flips = 0;
+  const Index max_flips = 64 * static_cast<Index>(nch) + 1000;  // safety net against cycling on NaN
+  for (std::size_t qi = 0; qi < ws.queue.size() && flips < max_flips; ++qi) {
+    const i32 e = ws.queue[qi];
+    ws.up_in_queue[uidx(e)] = 0;
+    const i32 a1 = ws.up_edge_he[uidx(e)], b1 = ws.up_twin[uidx(a1)];
+    if (!(half_cot(a1) + half_cot(b1) < Scalar(-1e-6))) continue;
+    const i32 a2 = ws.up_next[uidx(a1)], a3 = ws.up_next[uidx(a2)], b2 = ws.up_next[uidx(b1)], b3 = ws.up_next[uidx(b2)];
+    if (a2 == b1 || b2 == a1) continue;  // a degree-1 vertex
+    // new length: lay out the two triangles (upstream's construction, same arithmetic)
+    const V2 p3{0, 0}, p0{len(b3), 0};
+    const V2 p2 = layout(p3, p0, len(a1), len(b2));
+    const V2 p1 = layout(p2, p0, len(a2), len(a3));
+    const Scalar new_len = sqrt((p1.x - p3.x) * (p1.x - p3.x) + (p1.y - p3.y) * (p1.y - p3.y));
+    if (!std::isfinite(new_len)) continue;
+    const i32 vc = ws.up_tail[uidx(a3)], vd = ws.up_tail[uidx(b3)];
+    const i32 fa = ws.up_face[uidx(a1)], fb = ws.up_face[uidx(b1)];
+    ws.up_face_he[uidx(fa)] = a1;
+    ws.up_face_he[uidx(fb)] = b1;
+    ws.up_next[uidx(a1)] = b3;
+    ws.up_next[uidx(b3)] = a2;
+    ws.up_next[uidx(a2)] = a1;
+    ws.up_next[uidx(b1)] = a3;
+    ws.up_next[uidx(a3)] = b2;
+    ws.up_next[uidx(b2)] = b1;
+    ws.up_tail[uidx(a1)] = vc;
+    ws.up_tail[uidx(b1)] = vd;
+    ws.up_face[uidx(a3)] = fb;
+    ws.up_face[uidx(b3)] = fa;
+    ws.up_len[uidx(e)] = new_len;
+    ++flips;
+    for (const i32 h : {b3, a2, a3, b2}) {
+      const i32 x = ws.up_he_edge[uidx(h)];
+      if (!ws.up_in_queue[uidx(x)]) {
+        ws.up_in_queue[uidx(x)] = 1;
+        ws.queue.push_back(x);
+      }
+    }
+  }
+  // ---- the flat layout for assembly: face f's halfedges from its first one ----
+  ws.vertex.resize(uidx(3 * 2 * nf));
+  ws.length.resize(uidx(3 * 2 * nf));
+  ws.twin.resize(uidx(3 * 2 * nf));
+  ws.up_slot.resize(uidx(nch));
+  for (i32 f = 0; f < 2 * nf; ++f) {
+    i32 h = ws.up_face_he[uidx(f)];
+    for (i32 c = 0; c < 3; ++c, h = ws.up_next[uidx(h)]) {
+      ws.up_slot[uidx(h)] = 3 * f + c;
+      ws.vertex[uidx(3 * f + c)] = ws.up_tail[uidx(h)];
+      ws.length[uidx(3 * f + c)] = len(h);
+    }
+  }
+  for (i32 h = 0; h < nch; ++h) ws.twin[uidx(ws.up_slot[uidx(h)])] = ws.up_slot[uidx(ws.up_twin[uidx(h)])];
+  return flips;
+}
+
 /// Builds L (weak, PSD, zero row sums) and the lumped mass M from a triangle soup over the
 /// points `P` (3 x n). `faces` holds 3 vertex indices per face, none repeated within a face.
 /// `scale` multiplies every contribution (the cover's 1/2 is applied here on top of it).
-/// `compat_ties` selects upstream's order for exactly coincident incident faces.
+/// `upstream_order`: the cover and the flips as upstream builds them (upstream_cover_and_flips:
+/// compat mode); otherwise tec's own flat-array cover and flip queue.
 template <class Scalar>
 void tufted_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const std::vector<std::int32_t>& faces,
-                      Scalar mollify_factor, Scalar scale, bool compat_ties, TuftedWorkspace<Scalar>& ws,
+                      Scalar mollify_factor, Scalar scale, bool upstream_order, TuftedWorkspace<Scalar>& ws,
                       Eigen::SparseMatrix<Scalar>& L, Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& M,
                       Index& degenerate_points, TuftedStats* stats = nullptr, Index threads = 1) {
   using std::abs;
@@ -180,9 +451,15 @@ void tufted_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const s
   }
   const std::size_t ne = ws.edge_length.size();
 
+  const std::size_t nc = 2 * nf;  // cover faces
+  const auto nch = static_cast<std::int32_t>(3 * nc);
+  Scalar eps = 0;
+  Index flips = 0;
+  if (upstream_order) {
+    flips = upstream_cover_and_flips(P, faces, n, mollify_factor, ws, eps);
+  } else {
   // ---- 2. mollification: the smallest uniform length increase giving strict triangles ----
   const Scalar delta = ne ? mollify_factor * length_sum / static_cast<Scalar>(ne) : Scalar(0);
-  Scalar eps = 0;
   for (std::size_t f = 0; f < nf; ++f) {
     const Scalar l0 = ws.edge_length[uidx(ws.edge_of[3 * f])], l1 = ws.edge_length[uidx(ws.edge_of[3 * f + 1])],
                  l2 = ws.edge_length[uidx(ws.edge_of[3 * f + 2])];
@@ -190,7 +467,6 @@ void tufted_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const s
   }
 
   // ---- 3. tufted cover: front copy 2f, reversed back copy 2f+1, glued around each edge ----
-  const std::size_t nc = 2 * nf;  // cover faces
   ws.vertex.resize(3 * nc);
   ws.length.resize(3 * nc);
   ws.twin.resize(3 * nc);
@@ -250,16 +526,6 @@ void tufted_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const s
           for (; q > 0 && ws.run_angle[uidx(ws.order[q - 1])] < ws.run_angle[uidx(x)]; --q) ws.order[q] = ws.order[q - 1];
           ws.order[q] = x;
         }
-        if (compat_ties) {
-          // upstream: among exactly tied faces, the first occurrence, then the rest in reverse.
-          for (std::size_t s = 0; s < m;) {
-            std::size_t e = s + 1;
-            while (e < m && ws.run_angle[uidx(ws.order[e])] == ws.run_angle[uidx(ws.order[s])]) ++e;
-            if (e - s > 2) std::reverse(ws.order.begin() + static_cast<std::ptrdiff_t>(s) + 1,
-                                        ws.order.begin() + static_cast<std::ptrdiff_t>(e));
-            s = e;
-          }
-        }
         for (std::size_t k = 0; k < m; ++k) ws.order[k] = ws.run[uidx(ws.order[k])];
         std::copy(ws.order.begin(), ws.order.end(), ws.run.begin());
       }
@@ -275,7 +541,6 @@ void tufted_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const s
   }
 
   // ---- 4. intrinsic Delaunay flips ----
-  const auto nch = static_cast<std::int32_t>(3 * nc);
   ws.queued.assign(static_cast<std::size_t>(nch), 0);
   ws.queue.clear();
   for (std::int32_t h = 0; h < nch; ++h)
@@ -288,7 +553,6 @@ void tufted_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const s
     ws.queued[uidx(h)] = 1;
     ws.queue.push_back(h);
   };
-  Index flips = 0;
   const Index max_flips = 64 * static_cast<Index>(nch) + 1000;  // safety net against cycling on NaN
   for (std::size_t qi = 0; qi < ws.queue.size() && flips < max_flips; ++qi) {
     const auto h = ws.queue[qi];
@@ -337,6 +601,7 @@ void tufted_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P, const s
     for (int q = 0; q < 4; ++q) push(new_h[q]);
     ++flips;
   }
+  }  // accurate / mesh path
 
   // ---- 5. assembly: cotan weights and barycentric mass, CSR built directly ----
   const Scalar half_scale = Scalar(0.5) * scale;
