@@ -121,35 +121,29 @@ TEST_CASE("compat mode reproduces upstream's two defects", "[laplacian][spectrum
 }
 
 TEST_CASE("compat mode against upstream robust_laplacian's own matrices on the bunny", "[laplacian][spectrum][compat]") {
-  // Measured (this tree): 2996 points ‖ΔL‖/‖L‖ 9.1e-3, 84 rows differ, max mass error 32%,
-  // eigenvalues 1..30 within 3.1e-3; 9097 points 3.6e-3, 164 rows, 12%, 1.9e-4. (Before the
-  // fan walk started at the nearest projected neighbour and the normal came from upstream's
-  // JacobiSVD: 2.2e-2 / 186 rows / 32% / 8.0e-3 and 1.6e-2 / 361 rows / 82% / 1.3e-2.) The
-  // remaining rows differ in the tufted cover's flips, not in the fans.
-  struct Case {
-    const char* file;
-    double max_rel_l, max_row_fraction, max_mass, max_eig;
-  };
-  for (const auto& c : {Case{"robust_laplacian_bunny_2996.bin", 0.012, 0.035, 0.40, 0.004},
-                        Case{"robust_laplacian_bunny_9097.bin", 0.005, 0.022, 0.16, 3e-4}}) {
-    CAPTURE(c.file);
-    const auto ref = test::load_upstream_laplacian(c.file);
-    const auto lm = point_cloud_laplacian(ref.points, {.mode = LaplacianMode::compat});
+  // compat equals upstream to round-off (measured: 2996 points ‖ΔL‖/‖L‖ 3.6e-16, masses within
+  // 1.5e-15; 9097 points 7.6e-16, 8.3e-15; every row equal). Before the tufted cover and the
+  // flips followed upstream's order: 9.1e-3 / 84 rows / 32% and 3.6e-3 / 164 rows / 12%.
+  for (const char* file : {"robust_laplacian_bunny_2996.bin", "robust_laplacian_bunny_9097.bin"}) {
+    CAPTURE(file);
+    const auto ref = test::load_upstream_laplacian(file);
+    LaplacianWorkspace<double> ws;
+    const auto lm = point_cloud_laplacian(ref.points, {.mode = LaplacianMode::compat}, ws);
     REQUIRE(lm.L.rows() == ref.lm.L.rows());
+    CHECK(lm.L.nonZeros() == ref.lm.L.nonZeros());  // the same sparsity: the same intrinsic triangulation
     const Eigen::SparseMatrix<double> D = lm.L - ref.lm.L;
-    CHECK(D.norm() / ref.lm.L.norm() < c.max_rel_l);
-    Index rows = 0;  // rows (columns) of L that differ beyond round-off
-    for (Index j = 0; j < D.outerSize(); ++j) {
-      double worst = 0;
-      for (Eigen::SparseMatrix<double>::InnerIterator it(D, j); it; ++it) worst = std::max(worst, std::abs(it.value()));
-      rows += worst > 1e-9 * ref.lm.L.coeff(j, j);
-    }
-    CHECK(static_cast<double>(rows) < c.max_row_fraction * static_cast<double>(lm.L.rows()));
-    CHECK(((lm.M - ref.lm.M).array() / ref.lm.M.array()).abs().maxCoeff() < c.max_mass);
-    CHECK(std::abs(lm.M.sum() / ref.lm.M.sum() - 1) < 1e-3);
+    CHECK(D.norm() / ref.lm.L.norm() < 1e-13);
+    double worst_entry = 0;  // relative to the row's diagonal
+    for (Index j = 0; j < D.outerSize(); ++j)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(D, j); it; ++it)
+        worst_entry = std::max(worst_entry, std::abs(it.value()) / ref.lm.L.coeff(j, j));
+    CHECK(worst_entry < 1e-11);
+    CHECK(((lm.M - ref.lm.M).array() / ref.lm.M.array()).abs().maxCoeff() < 1e-12);
+    CHECK(lm.degenerate_points == 0);
+    CHECK(ws.stats.flips > 1000);  // the flip order matters here: 2740 / 9258 flips
     const auto mine = test::smallest_eigenvalues(lm, 31), theirs = test::smallest_eigenvalues(ref.lm, 31);
     double worst = 0;
     for (Index j = 1; j < 31; ++j) worst = std::max(worst, std::abs(mine[j] / theirs[j] - 1));
-    CHECK(worst < c.max_eig);
+    CHECK(worst < 1e-8);  // the eigensolver's tolerance
   }
 }

@@ -227,3 +227,73 @@ TEST_CASE("point_cloud_laplacian: duplicate points and degenerate neighbourhoods
     }
   }
 }
+
+TEST_CASE("accurate mode ties every exact duplicate on the bunny (issue: 96 of 500 copies were isolated)",
+          "[laplacian][errors]") {
+  const auto bunny = test::load_upstream_laplacian("robust_laplacian_bunny_2996.bin").points;
+  const Index n = bunny.cols(), copies = 500;
+  Points P(3, n + copies);
+  P.leftCols(n) = bunny;
+  std::mt19937 rng(5);
+  std::vector<Index> orig(static_cast<std::size_t>(copies));
+  for (Index c = 0; c < copies; ++c) {  // drawn with replacement: some points get two or more copies
+    orig[static_cast<std::size_t>(c)] = std::uniform_int_distribution<Index>(0, n - 1)(rng);
+    P.col(n + c) = P.col(orig[static_cast<std::size_t>(c)]);
+  }
+  const auto lm = point_cloud_laplacian(P);
+  const auto alone = point_cloud_laplacian(bunny);
+  check_structure(lm, 1e-9);
+  CHECK(lm.degenerate_points == 0);
+  Index isolated = 0, untied = 0;
+  for (Index c = 0; c < copies; ++c) {
+    const Index copy = n + c, o = orig[static_cast<std::size_t>(c)];
+    isolated += lm.L.col(copy).nonZeros() == 1;
+    // tied to its original (the group's lowest index) by 10⁶ × the bunny's own diagonal there
+    untied += !(-lm.L.coeff(o, copy) > 0.99e6 * alone.L.coeff(o, o));
+    CHECK(lm.M[copy] == Approx(lm.M[o]).epsilon(1e-12));
+  }
+  CHECK(isolated == 0);
+  CHECK(untied == 0);
+  CHECK(lm.M.minCoeff() > 1e-3 * lm.M.maxCoeff());
+  // the spectrum is the bunny's without the copies
+  const auto with = test::smallest_eigenvalues(lm, 6), without = test::smallest_eigenvalues(alone, 6);
+  for (Index j = 1; j < 6; ++j) CHECK(with[j] == Approx(without[j]).epsilon(1e-6));
+}
+
+TEST_CASE("compat's upstream-order cover and flips equal tec's own where the Delaunay triangulation is unique",
+          "[laplacian][compat]") {
+  // A bumpy, jittered grid mesh with random diagonals: many non-Delaunay edges, no coincident
+  // faces and no cocircular quads, so every flip order ends in the same intrinsic Delaunay
+  // triangulation. The two implementations of the cover and the flips (upstream's halfedge
+  // order for compat, tec's flat arrays otherwise) must then give the same L and M.
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  const int g = 40;
+  Points P(3, g * g);
+  for (int i = 0; i < g; ++i)
+    for (int j = 0; j < g; ++j) {
+      const double x = (i + u(rng)) / g, y = (j + u(rng)) / g;
+      P.col(i * g + j) << x, y, 0.08 * std::sin(7 * x) * std::cos(5 * y);
+    }
+  std::vector<std::int32_t> soup;
+  std::bernoulli_distribution coin(0.5);
+  for (int i = 0; i + 1 < g; ++i)
+    for (int j = 0; j + 1 < g; ++j) {
+      const std::int32_t a = i * g + j, b = a + g, c = b + 1, d = a + 1;
+      if (coin(rng)) soup.insert(soup.end(), {a, b, c, a, c, d});
+      else soup.insert(soup.end(), {a, b, d, b, c, d});
+    }
+  detail::TuftedWorkspace<double> ws;
+  detail::TuftedStats ours_stats, upstream_stats;
+  Eigen::SparseMatrix<double> L0, L1;
+  Eigen::VectorXd M0, M1;
+  Index d0 = 0, d1 = 0;
+  detail::tufted_laplacian(P, soup, 1e-5, 1.0, false, ws, L0, M0, d0, &ours_stats);
+  detail::tufted_laplacian(P, soup, 1e-5, 1.0, true, ws, L1, M1, d1, &upstream_stats);
+  CHECK(ours_stats.flips > 300);
+  CHECK(upstream_stats.flips > 300);
+  CHECK(L0.nonZeros() == L1.nonZeros());
+  CHECK(rel_diff(L0, L1) < 1e-12);
+  CHECK(test::max_abs_diff(M0, M1) < 1e-12 * M0.maxCoeff());
+  CHECK(std::abs(upstream_stats.epsilon - ours_stats.epsilon) <= 1e-15);
+}

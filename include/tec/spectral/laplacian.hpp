@@ -62,10 +62,10 @@
 ///   random samples (random sphere, 3000 points: −5.6% to −7%); upstream's tie order for
 ///   coincident faces; the fan as upstream builds it (normal from a JacobiSVD of the
 ///   neighbourhood, whose sign sets the fan's orientation; the walk starts at the nearest
-///   neighbour in tangent coordinates). For reproducing the paper's numbers. Checked against
-///   upstream's own L and M (tests/spectral/data, two bunny clouds): ‖ΔL‖/‖L‖ 9.1e-3 / 3.6e-3,
-///   eigenvalues 1..30 within 3.1e-3 / 1.9e-4, 97% / 98% of the rows equal to round-off; the
-///   rest differ in the tufted cover's flips (not yet found why), so this is not yet bit-exact.
+///   neighbour in tangent coordinates), and the tufted cover and the flips in upstream's order
+///   (detail::upstream_cover_and_flips). For reproducing the paper's numbers. Equal to upstream's
+///   own L and M to round-off (tests/spectral/data, two bunny clouds: ‖ΔL‖/‖L‖ 3.6e-16 / 7.6e-16,
+///   masses within 1.5e-15 / 8.3e-15; docs/laplacian.md says how it was checked).
 ///
 /// ## Mesh pipeline (`mesh_laplacian`)
 /// The mesh's faces are the soup (as given, no de-duplication, no ÷3); faces with a repeated

@@ -32,8 +32,10 @@ struct FanScratch {
   std::vector<std::int32_t> seq;
   // compat only: upstream's normal comes from a JacobiSVD of the 3 x k neighbourhood (its
   // sign decides the fan's orientation), and its angular sort is std::sort on atan2
-  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> local;
-  Eigen::JacobiSVD<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>> svd;
+  // (3 fixed rows: the same algorithm as upstream's MatrixXd — QR of the transpose with column
+  // pivoting, then 2x2 Jacobi sweeps on the 3 x 3 factor — with fixed-size 3 x 3 work)
+  Eigen::Matrix<Scalar, 3, Eigen::Dynamic> local;
+  Eigen::JacobiSVD<Eigen::Matrix<Scalar, 3, Eigen::Dynamic>> svd;
   std::vector<Scalar> angle;
   void resize(std::size_t k) {
     qx.resize(k);

@@ -163,7 +163,7 @@ std::size_t unique_edges(const std::vector<std::int32_t>& faces, Index n, Tufted
 ///   halfedges 3nf + 3f + c, reversed;
 /// - around each edge, its front copies are listed first-appearance, then the others in
 ///   reverse order of appearance, each followed by its back copy (the sibling ring), then
-///   std::sort by descending atan2 of the opposite vertex in the basis
+///   std::sort by descending angle (atan2's order) of the opposite vertex in the basis
 ///   (x = unit(t × d), y = unit(d × x), t = e_x or e_y if |t·d| > 0.9, d the unit edge
 ///   direction) about the reference halfedge's tail; the copies are glued in that order, each
 ///   glue but the last moving the pair to a new edge (ids appended), the old edge's reference
@@ -293,7 +293,10 @@ Index upstream_cover_and_flips(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& P
         Scalar o[3] = {P(0, opp) - P(0, ta), P(1, opp) - P(1, ta), P(2, opp) - P(2, ta)};
         const Scalar ro = Scalar(1) / sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
         for (auto& x : o) x *= ro;
-        ws.up_key[k] = std::atan2(by[0] * o[0] + by[1] * o[1] + by[2] * o[2], bx[0] * o[0] + bx[1] * o[1] + bx[2] * o[2]);
+        // atan2's order (branch cut and signed zero included) without the trigonometry
+        const Scalar y = by[0] * o[0] + by[1] * o[1] + by[2] * o[2], x = bx[0] * o[0] + bx[1] * o[1] + bx[2] * o[2];
+        const Scalar sxy = std::fabs(x) + std::fabs(y);
+        ws.up_key[k] = !(sxy > Scalar(0)) ? Scalar(0) : std::signbit(y) ? x / sxy - Scalar(1) : Scalar(1) - x / sxy;
         ws.up_sorted[k] = static_cast<i32>(k);  // sort positions, then map back
       }
       std::sort(ws.up_sorted.begin(), ws.up_sorted.end(), [&](i32 a, i32 b) { return ws.up_key[uidx(a)] > ws.up_key[uidx(b)]; });
