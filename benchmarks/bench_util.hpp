@@ -2,6 +2,8 @@
 // Helpers shared by the benchmark binaries: timing, medians, CSV, gnuplot, progress,
 // and a streaming-read bandwidth probe for "fraction of the memory bound" figures.
 
+#include "tool_support.hpp"
+
 #include <tec/spectral/detail/heat_kernel_avx2.hpp>
 #include <tec/spectral/detail/worker_team.hpp>
 
@@ -227,26 +229,21 @@ class Csv {
 };
 
 /// Runs a gnuplot script twice, once per terminal: `<stem>.png` and `<stem>.svg` in `dir`.
-/// `body` is the plotting part of the script (no terminal/output lines). Returns false, with
-/// a message, if gnuplot is missing or fails: the CSV is still there.
+/// `body` is the plotting part of the script (no terminal/output lines; data files named
+/// relative to `dir`). gnuplot runs without a shell, in `dir` (tools::run_gnuplot): relative
+/// folders and quotes in paths work. Returns false, with gnuplot's own message, if it is
+/// missing or fails: the CSV is still there.
 inline bool gnuplot(const std::filesystem::path& dir, const std::string& stem, const std::string& body) {
   bool ok = true;
-  for (const char* kind : {"png", "svg"}) {
-    const auto script = dir / (stem + "." + kind + ".gp");
-    {
-      std::ofstream gp(script);
-      gp << (std::string(kind) == "png" ? "set terminal pngcairo size 900,600 noenhanced\n"
-                                        : "set terminal svg size 900,600 noenhanced\n")
-         << "set output '" << (dir / (stem + "." + kind)).string() << "'\n"
-         << "set datafile separator ','\n"
-         << body << "\n";
-    }
-    const std::string cmd = "cd '" + dir.string() + "' && gnuplot '" + script.string() + "' 2>&1";
-    if (std::system(cmd.c_str()) != 0) {
-      std::cerr << "warning: gnuplot failed for " << script << " (is gnuplot-nox installed?)\n";
+  for (const std::string kind : {"png", "svg"}) {
+    const std::string script = std::string(kind == "png" ? "set terminal pngcairo size 900,600 noenhanced\n"
+                                                         : "set terminal svg size 900,600 noenhanced\n") +
+                               "set output '" + stem + "." + kind + "'\n" + "set datafile separator ','\n" + body + "\n";
+    const tools::PlotResult r = tools::run_gnuplot(dir, stem + "." + kind + ".gp", script, false);
+    if (!r.ok) {
+      std::cerr << "warning: no " << (dir / (stem + "." + kind)).string() << ": " << r.error << "\n";
       ok = false;
     }
-    std::filesystem::remove(script);
   }
   return ok;
 }
@@ -268,10 +265,16 @@ inline std::string format_fixed(double v, int precision = 1) {
   return os.str();
 }
 
-/// A progress line on stderr: "[3/12] what".
+/// A progress line on stderr: "[3/12] what", redrawn in place on a terminal, one plain line
+/// per call otherwise (a log gets no carriage returns).
 inline void progress(std::size_t done, std::size_t total, const std::string& what) {
-  std::cerr << "\r[" << done << "/" << total << "] " << what << "\033[K" << std::flush;
-  if (done == total) std::cerr << '\n';
+  static const bool tty = isatty(fileno(stderr)) != 0;
+  if (tty) {
+    std::cerr << "\r[" << done << "/" << total << "] " << what << "\033[K" << std::flush;
+    if (done == total) std::cerr << '\n';
+  } else {
+    std::cerr << "[" << done << "/" << total << "] " << what << '\n' << std::flush;
+  }
 }
 
 }  // namespace tec::bench

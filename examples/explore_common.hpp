@@ -1,7 +1,10 @@
 // Shared by the exploration example (explore_bunny) and the command-line tool (tec-explore):
 // run an Explorer for a number of ticks, record the trajectory and ε(t), write coloured
-// PLYs, a CSV and gnuplot pictures. Not a public header (examples only).
+// PLYs, a CSV and gnuplot pictures; the checks of a cloud as read (report_cloud_checks).
+// Not a public header (examples only).
 #pragma once
+
+#include "tool_support.hpp"
 
 #include <tec/cloud/cloud.hpp>
 #include <tec/ergodic/ergodic.hpp>
@@ -59,18 +62,28 @@ struct RunRecord {
   std::vector<std::vector<Eigen::Vector3d>> normals;     // per agent, the unit surface normal there
   std::vector<double> epsilon, untouched;                // per tick (index 0 = before the first)
   double seconds = 0;
+  long ticks = 0;            // ticks run (below the steps asked for when interrupted)
+  bool interrupted = false;  // stopped early by SIGINT/SIGTERM (tools::stop_requested)
 };
 
-/// Runs `steps` ticks, printing a progress line on stderr every `every` ticks.
+/// Runs `steps` ticks with a progress display on stderr named `stage` (none when empty).
+/// Stops early, with `interrupted` set, once tools::stop_requested() (a tool's SIGINT/SIGTERM).
 template <class Ex>
-RunRecord run(Ex& ex, int steps, int every = 50) {
+RunRecord run(Ex& ex, long steps, const std::string& stage = "exploring") {
   RunRecord r;
   r.trajectory.resize(static_cast<std::size_t>(ex.n_agents()));
   r.normals.resize(static_cast<std::size_t>(ex.n_agents()));
+  r.epsilon.reserve(static_cast<std::size_t>(steps) + 1);
+  r.untouched.reserve(static_cast<std::size_t>(steps) + 1);
   r.epsilon.push_back(ex.metric());
   r.untouched.push_back(ex.untouched());
+  tools::Progress progress(stage, double(steps), "ticks", !stage.empty());
   const auto t0 = std::chrono::steady_clock::now();
-  for (int t = 1; t <= steps; ++t) {
+  for (long t = 1; t <= steps; ++t) {
+    if (tools::stop_requested()) {
+      r.interrupted = true;
+      break;
+    }
     ex.step();
     for (Index a = 0; a < ex.n_agents(); ++a) {
       r.trajectory[static_cast<std::size_t>(a)].push_back(ex.output(a).position_world);
@@ -78,12 +91,40 @@ RunRecord run(Ex& ex, int steps, int every = 50) {
     }
     r.epsilon.push_back(ex.metric());
     r.untouched.push_back(ex.untouched());
-    if (every > 0 && (t % every == 0 || t == steps))
-      std::fprintf(stderr, "\r  tick %4d/%d  epsilon %.4f  untouched %.4f", t, steps, r.epsilon.back(), r.untouched.back());
+    r.ticks = t;
+    if (t % 10 == 0 || t == steps) {
+      char detail[80];
+      std::snprintf(detail, sizeof detail, "epsilon %.4f, untouched %.4f", r.epsilon.back(), r.untouched.back());
+      progress.update(double(t), detail);
+    }
   }
-  if (every > 0) std::fprintf(stderr, "\n");
+  progress.update(double(r.ticks));
+  progress.finish(r.interrupted ? std::string("interrupted (") + tools::stop_signal_name() + ")" : std::string());
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
+}
+
+/// The checks of a cloud as read, printed as warnings on stderr and returned (for
+/// summary.json). Every tool that reads a cloud calls this, right after reading it.
+/// Today: the PLY reader's report (points dropped for a non-finite coordinate, vertex
+/// properties and elements not used). The library's robust spacing and outlier report,
+/// the disconnected-target check and the millimetre-units check belong here too, so each
+/// tool prints them the same way.
+inline std::vector<std::string> report_cloud_checks(const std::string& file, const PlyReadReport& report,
+                                                    const PointCloud<double>& cloud) {
+  std::vector<std::string> warnings;
+  if (report.dropped_non_finite > 0)
+    warnings.push_back("'" + file + "': " + std::to_string(report.dropped_non_finite) + " of " +
+                       std::to_string(report.vertices_in_file) +
+                       " points dropped for a non-finite (NaN or inf) coordinate; " + std::to_string(cloud.size()) +
+                       " points are used");
+  if (!report.skipped_elements.empty()) {
+    std::string list;
+    for (const auto& e : report.skipped_elements) list += (list.empty() ? "" : ", ") + e;
+    warnings.push_back("'" + file + "': elements not used: " + list);
+  }
+  for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  return warnings;
 }
 
 /// Writes trajectory.ply, trajectory.csv (tick,agent,x,y,z,nx,ny,nz: where the footprint was
@@ -93,6 +134,7 @@ template <class Ex>
 std::vector<std::string> write_outputs(const fs::path& out, const Eigen::Matrix3Xd& X, const Ex& ex, const RunRecord& r) {
   fs::create_directories(out);
   std::vector<std::string> files;
+  if (r.epsilon.empty()) return files;
   Eigen::VectorXd u(X.cols());
   ex.potential_field(u);
   write_ply(out / "heat.ply", colored(X, u, "potential"));
@@ -164,13 +206,9 @@ std::vector<std::string> write_outputs(const fs::path& out, const Eigen::Matrix3
       "set datafile separator ','\nset yrange [0:1.05]\n"
       "plot 'epsilon.csv' u 1:2 w l lw 2 t 'epsilon (Eq. 48, normalised)', '' u 1:3 w l lw 1 dt 2 t 'untouched fraction'\n"
       "unset multiplot\n";
-  {
-    std::ofstream gp(out / "exploration.gp");
-    gp << script;
-  }
-  const std::string cmd = "cd '" + out.string() + "' && gnuplot exploration.gp 2>&1";
-  if (std::system(cmd.c_str()) == 0) files.push_back((out / "exploration.png").string());
-  else std::cerr << "  (gnuplot failed or is missing: no PNG; the PLYs and the CSV are written)\n";
+  const tools::PlotResult plot = tools::run_gnuplot(out, "exploration.gp", script);
+  if (plot.ok) files.push_back((out / "exploration.png").string());
+  else std::cerr << "  no exploration.png (the PLYs and the CSVs are written): " << plot.error << "\n";
   return files;
 }
 

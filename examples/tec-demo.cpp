@@ -14,6 +14,8 @@
 //
 //   tec-demo --data DIR --out DIR [--points N] [--seed S]
 
+#include "tool_cli.hpp"
+
 #include <tec/cloud/cloud.hpp>
 
 #include <Eigen/Core>
@@ -25,6 +27,7 @@
 #include <exception>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -33,66 +36,28 @@ namespace {
 namespace fs = std::filesystem;
 
 struct Arguments {
-  fs::path data;
-  fs::path out;
+  std::string data;
+  std::string out;
   tec::Index points = 2996;
   std::uint64_t seed = tec::bunny_default_seed;
 };
 
-[[noreturn]] void usage(const std::string& problem) {
-  std::cerr << "tec-demo: " << problem << "\n"
-            << "usage: tec-demo --data DIR --out DIR [--points N] [--seed S]\n"
-            << "  --data DIR    tec's data folder (holds bunny.ply)\n"
-            << "  --out DIR     where to write the PLY files (created if missing)\n"
-            << "  --points N    bunny cloud size (default 2996, the paper's smallest Table I size)\n"
-            << "  --seed S      seed of the surface sampling (default 1)\n";
-  std::exit(2);
-}
-
-long long parse_integer(const std::string& text, const char* option) {
-  std::size_t used = 0;
-  long long value = 0;
-  try {
-    value = std::stoll(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || text.empty()) usage(std::string(option) + " expects an integer, got '" + text + "'");
-  return value;
-}
-
-Arguments parse(int argc, char** argv) {
-  Arguments a;
-  bool have_data = false, have_out = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usage(arg + " needs a value");
-      return argv[++i];
-    };
-    if (arg == "--data") {
-      a.data = value();
-      have_data = true;
-    } else if (arg == "--out") {
-      a.out = value();
-      have_out = true;
-    } else if (arg == "--points") {
-      const long long n = parse_integer(value(), "--points");
-      if (n < 1 || n > tec::bunny_default_samples) usage("--points must be in 1.." + std::to_string(tec::bunny_default_samples));
-      a.points = static_cast<tec::Index>(n);
-    } else if (arg == "--seed") {
-      const long long s = parse_integer(value(), "--seed");
-      if (s < 0) usage("--seed must be >= 0");
-      a.seed = static_cast<std::uint64_t>(s);
-    } else if (arg == "-h" || arg == "--help") {
-      usage("help");
-    } else {
-      usage("unknown argument '" + arg + "'");
-    }
-  }
-  if (!have_data) usage("--data DIR is required");
-  if (!have_out) usage("--out DIR is required");
-  return a;
+/// Fills `a`; returns -1 to go on or the exit code (0 after --help/--version, 2 on a bad option).
+int parse(tec::tools::Cli& cli, Arguments& a, int argc, char** argv) {
+  cli.footer("Writes bunny_x.ply, x_mask.pgm, plate/bowl/cup.ply and their _view.ply into --out, and summary.json.");
+  cli.text("--data", a.data, "tec's data folder (holds bunny.ply); required", {}, "DIR");
+  cli.text("--out", a.out, "where to write the PLY files (created once the options are valid); required", {}, "DIR");
+  cli.count<tec::Index>("--points", a.points, "bunny cloud size (the paper's smallest Table I size: 2996)", 1,
+                        tec::Index(tec::bunny_default_samples), "points");
+  cli.count<std::uint64_t>("--seed", a.seed, "seed of the surface sampling", 0, std::numeric_limits<std::uint64_t>::max());
+  if (const int code = cli.parse(argc, argv); code >= 0) return code;
+  if (a.data.empty()) return cli.bad_input("--data DIR is required");
+  if (a.out.empty()) return cli.bad_input("--out DIR is required");
+  std::error_code ec;
+  if (!fs::is_directory(a.data, ec)) return cli.bad_input("--data '" + a.data + "': the data folder does not exist");
+  if (!fs::is_regular_file(fs::path(a.data) / "bunny.ply", ec))
+    return cli.bad_input("--data '" + a.data + "' holds no bunny.ply (tec's data/ folder is meant)");
+  return -1;
 }
 
 std::string box_text(const tec::PointCloudd& c) {
@@ -113,24 +78,15 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-int run(const Arguments& args) {
-  if (!fs::is_directory(args.data)) {
-    std::cerr << "tec-demo: the data folder '" << args.data.string() << "' does not exist\n";
-    return 1;
-  }
-  std::error_code ec;
-  fs::create_directories(args.out, ec);
-  if (ec || !fs::is_directory(args.out)) {
-    std::cerr << "tec-demo: cannot create the output folder '" << args.out.string() << "': " << ec.message() << "\n";
-    return 1;
-  }
+int run(const Arguments& args, const fs::path& out, tec::tools::Summary& record) {
+  const fs::path data(args.data);
   std::vector<std::string> written;
 
   // 1. The bunny.
   auto t0 = std::chrono::steady_clock::now();
-  const tec::TriangleMeshd mesh = tec::bunny_mesh(args.data);
+  const tec::TriangleMeshd mesh = tec::bunny_mesh(data);
   tec::VoxelCountReport<double> report;
-  tec::PointCloudd bunny = tec::bunny_cloud(args.data, args.points, args.seed, &report);
+  tec::PointCloudd bunny = tec::bunny_cloud(data, args.points, args.seed, &report);
   const double bunny_seconds = seconds_since(t0);
 
   // 2. Spacing.
@@ -144,12 +100,12 @@ int run(const Arguments& args) {
   const Eigen::VectorXd p_hat = tec::normalize_target(p);  // throws on an empty target
   tec::paint_target(bunny, p);                             // red where p > 0.5, grey elsewhere
   bunny.set_field("target", p_hat);
-  write(args.out / "bunny_x.ply", bunny, written);
-  tec::write_pgm((args.out / "x_mask.pgm").string(), x);
-  written.push_back((args.out / "x_mask.pgm").string());
+  write(out / "bunny_x.ply", bunny, written);
+  tec::write_pgm((out / "x_mask.pgm").string(), x);
+  written.push_back((out / "x_mask.pgm").string());
 
   std::printf("tec demo: surface acquisition on the bundled Stanford bunny\n");
-  std::printf("  mesh          %s (%ld vertices, %ld triangles)\n", (args.data / "bunny.ply").string().c_str(),
+  std::printf("  mesh          %s (%ld vertices, %ld triangles)\n", (data / "bunny.ply").string().c_str(),
               static_cast<long>(mesh.vertex_count()), static_cast<long>(mesh.face_count()));
   std::printf("  points        %ld (%ld area-uniform samples, seed %llu, voxel leaf %.3f mm, %s, %d search steps, %.2f s)\n",
               static_cast<long>(bunny.size()), static_cast<long>(report.input_points),
@@ -183,26 +139,44 @@ int run(const Arguments& args) {
     const tec::PointCloudd view = tec::partial_view(item.cloud, item.camera, view_options);
     const Eigen::VectorXd full_target = tec::target_from_colors(item.cloud, tec::rules::pure_red());
     const Eigen::VectorXd view_target = tec::target_from_colors(view, tec::rules::pure_red());
-    write(args.out / (std::string(item.name) + ".ply"), item.cloud, written);
-    write(args.out / (std::string(item.name) + "_view.ply"), view, written);
+    write(out / (std::string(item.name) + ".ply"), item.cloud, written);
+    write(out / (std::string(item.name) + "_view.ply"), view, written);
     std::printf("  %-5s  full %5ld points, target %4.1f %%; view %5ld points, target %4.1f %%; %s\n", item.name,
                 static_cast<long>(item.cloud.size()), 100.0 * tec::target_fraction(full_target, 0.5),
                 static_cast<long>(view.size()), 100.0 * tec::target_fraction(view_target, 0.5),
                 box_text(item.cloud).c_str());
   }
   std::printf("wrote\n");
-  for (const auto& w : written) std::printf("  %s\n", w.c_str());
-  return 0;
+  for (const auto& w : written) {
+    std::printf("  %s\n", w.c_str());
+    record.output(w);
+  }
+  record["inputs"] = {{"data", args.data}, {"mesh_vertices", static_cast<long>(mesh.vertex_count())},
+                      {"samples", static_cast<long>(report.input_points)}};
+  record["timings_s"]["bunny"] = bunny_seconds;
+  record.goal("bunny points", double(bunny.size()), "points", std::to_string(args.points), bunny.size() == args.points);
+  record.goal("voxel leaf", 1e3 * report.leaf_size, "mm");
+  record.goal("point spacing h", 1e3 * h, "mm");
+  record.goal("target share (p > 0.5)", 100.0 * tec::target_fraction(p, 0.5), "%");
+  std::printf("  %s\n", record.write(out, "completed", tec::tools::exit_success).string().c_str());
+  return tec::tools::exit_success;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Arguments args = parse(argc, argv);
+  tec::tools::Cli cli("tec-demo", "tec-demo: surface acquisition on bundled data (what scripts/demo runs):\n"
+                                  "tec-demo --data DIR --out DIR [--points N] [--seed S]");
+  Arguments args;
+  if (const int code = parse(cli, args, argc, argv); code >= 0) return code;
   try {
-    return run(args);
+    tec::tools::OutputDir out(args.out);
+    tec::tools::Summary record(cli, argc, argv);
+    return run(args, out.path(), record);
+  } catch (const tec::tools::BadInput& e) {
+    return cli.bad_input(e.what());
   } catch (const std::exception& e) {
-    std::cerr << "tec-demo: " << e.what() << "\n";
-    return 1;
+    std::cerr << "tec-demo: internal error: " << e.what() << "\n";
+    return tec::tools::exit_internal;
   }
 }

@@ -4,6 +4,7 @@
 // runs on one Laplacian and eigenbasis and a summary over them. Run `tec-explore --help`.
 
 #include "explore_common.hpp"
+#include "tool_cli.hpp"
 
 #include <tec/cloud/cloud.hpp>
 #include <tec/ergodic/ergodic.hpp>
@@ -26,76 +27,28 @@
 
 namespace {
 
-const char* help_text =
-    "tec-explore: tactile ergodic surface exploration (Bilaloglu, Loew & Calinon) on a point cloud.\n"
+using tec::tools::BadInput;
+using tec::tools::integer_in;
+using tec::tools::real_in;
+using tec::tools::show;
+using tec::tools::split;
+
+const char* output_help =
+    "Lengths are in metres (after --scale) unless said otherwise. Every number is checked: a value that is not a\n"
+    "number, not finite, out of range or (for counts) not a whole number is an error naming the option.\n"
     "\n"
-    "usage: tec-explore --in CLOUD.ply --out DIR [options]\n"
+    "--target rules (where p > 0; p is normalised to sum 1, Eq. 1):\n"
+    "  red            pure red points (red = 255, green = blue = 0; the authors' rule)\n"
+    "  reddish:R:O    red >= R and green, blue <= O (e.g. reddish:200:80)\n"
+    "  hue:H0:H1      hue in [H0, H1] degrees, saturation >= 0.5, value >= 0.2\n"
+    "  field:NAME     a per-point PLY property (values >= 0) as p\n"
+    "  mask:FILE.pgm  a grey image painted by spherical texture mapping\n"
+    "  planar:FILE.pgm  the same by planar projection along z\n"
+    "  all            the whole surface (uniform coverage)\n"
+    "The target must hold at least one footprint's worth of points, pi r_a^2 / h^2 (the points under a disk of\n"
+    "radius r_a at one point per h^2). With --voxel the rule is evaluated on the raw points and averaged per voxel.\n"
     "\n"
-    "Lengths are in metres (after --scale) unless said otherwise. Every number is checked: a value\n"
-    "that is not a number, not finite, out of range or (for counts) not a whole number is an error.\n"
-    "\n"
-    "Input and target (the exploration target p, Eq. 1; normalised to sum 1):\n"
-    "  --in FILE          PLY point cloud (ascii or binary; colours used by --target rules)\n"
-    "  --scale S          multiply coordinates by S to get metres (default 1; 0.001 for mm)\n"
-    "  --voxel LEAF       voxel-grid filter of edge LEAF metres before anything else (one point per\n"
-    "                     occupied voxel at its centroid; the paper: 0.003). The target rule is\n"
-    "                     evaluated on the raw points and averaged per voxel, so a thin drawn line\n"
-    "                     survives the averaging of its colours. Without --voxel a warning is printed\n"
-    "                     when the spacing h is below 1.5 mm (the method is tuned for about 3 mm).\n"
-    "  --target RULE      where p > 0 (default red):\n"
-    "                       red            pure red points (red = 255, green = blue = 0; the authors' rule)\n"
-    "                       reddish:R:O    red >= R and green, blue <= O (e.g. reddish:200:80)\n"
-    "                       hue:H0:H1      hue in [H0, H1] degrees, saturation >= 0.5, value >= 0.2\n"
-    "                       field:NAME     a per-point PLY property (values >= 0) as p\n"
-    "                       mask:FILE.pgm  a grey image painted by spherical texture mapping\n"
-    "                       planar:FILE.pgm  the same by planar projection along z\n"
-    "                       all            the whole surface (uniform coverage)\n"
-    "                     The target must hold at least one footprint's worth of points,\n"
-    "                     pi r_a^2 / h^2 (the points under a disk of radius r_a at one point per h^2).\n"
-    "Spectral diffusion (Eqs. 19-21):\n"
-    "  --nk K             number of Laplacian eigenpairs nK (default 100; the paper: 25..300)\n"
-    "  --alpha A          diffusion coefficient, time step dt = A h^2, h the point spacing\n"
-    "                     (default 10; small = local, large = global exploration)\n"
-    "  --laplacian MODE   accurate (default) or compat (robust_laplacian's construction, which the\n"
-    "                     authors use)\n"
-    "  --neighbors K      neighbours of the robust point-cloud Laplacian (default 40, the authors')\n"
-    "Agents (Eq. 6, Table II):\n"
-    "  --agents N         number of agents sharing one coverage field (Eq. 3; default 1)\n"
-    "  --radius R         agent footprint radius r_a in metres (default 0.0075; the paper: 7.5 mm\n"
-    "                     cup/bunny, 15 mm plate)\n"
-    "  --disk             flat disk footprint of radius r_a, a flat pad (the default: the authors'\n"
-    "                     code's kernel; with it no start of the scan set stalls, docs/exploration.md)\n"
-    "  --gaussian         the paper's Gaussian footprint phi(r) = exp(-(S r / r_a)^2) (Eq. 30)\n"
-    "  --sharpness S      S of the Gaussian footprint (default 1: eps = 1/r_a; selects --gaussian)\n"
-    "  --vmax V           speed limit per tick in metres (default 0.003, one voxel)\n"
-    "  --amax A           acceleration limit per tick^2 in metres (default 0.003)\n"
-    "                     (benchmarks/exploration_sweep takes --vmax and --amax in millimetres)\n"
-    "  --unit-gradient    drive a = a_max grad u/|grad u| (the authors' code; the default)\n"
-    "  --raw-gradient     Eq. 6 as printed: a = clip(grad u, a_max)\n"
-    "Potential (docs/exploration.md, \"Real scans\"):\n"
-    "  --accumulating     the authors' loop: u <- Phi e^(-lambda dt) Phi^T M u + s each tick (Eq. 19)\n"
-    "                     instead of Eq. 4's screened potential u = Phi (1 + kappa lambda)^-1 Phi^T M s\n"
-    "  --screening N      kappa = N dt for the screened potential (default 10)\n"
-    "  --leash D          pull the agent back to D metres from the cloud past a torn edge and mirror\n"
-    "                     its velocity (default 0.004; 0 = off, the paper's loop)\n"
-    "  --no-transport     keep the raw 3-D velocity after the re-projection onto the surface (the\n"
-    "                     behaviour before the trapping fix, docs/exploration.md; for comparison)\n"
-    "  --first-order      first-order agents (velocity = clipped gradient) instead of Eq. 6\n"
-    "  --nn N             neighbours nN of the tangent-space and gradient fits (default 20, 3..64)\n"
-    "  --nj N             at most nJ points under a footprint (default 500)\n"
-    "Starts and runs:\n"
-    "  --seed S           seed of the agents' random start points (default 1)\n"
-    "  --start-index I    agent 0 starts at point I of the cloud as explored (after --voxel)\n"
-    "  --start x,y,z      agent 0 starts at the cloud point nearest to (x, y, z), given in the PLY's\n"
-    "                     units (multiplied by --scale like the cloud); the point is reported\n"
-    "                     (other agents start at the seeded random points; the start index of every\n"
-    "                     agent is always printed)\n"
-    "  --starts N         N runs with the seeds S, S+1, ..., S+N-1 (S = --seed)\n"
-    "  --seeds a,b,...    one run per listed seed; a run with seed s is the run `--seed s` makes alone.\n"
-    "                     All runs share one Laplacian and eigenbasis; each writes into DIR/seed_<s>/,\n"
-    "                     and DIR/runs.csv and DIR/summary.csv gather them (see Output)\n"
-    "  --steps N          ticks to simulate (default 500)\n"
-    "Output (DIR is created):\n"
+    "Output (DIR is created once the options are valid):\n"
     "  trajectory.csv     one row per agent per tick: tick,agent,x,y,z,nx,ny,nz: the position x'_a\n"
     "                     where the footprint was applied at that tick (on the surface, Eq. 27, in\n"
     "                     metres) and the unit surface normal there (Eq. 28); ticks 1..N\n"
@@ -109,60 +62,11 @@ const char* help_text =
     "                     ticks 100, 200, 300, 500 (those <= N) and N\n"
     "  summary.csv        (--starts/--seeds) tick,runs,epsilon_mean,epsilon_std,untouched_mean,\n"
     "                     untouched_std at those ticks (std: sample standard deviation, n - 1)\n"
-    "  --help             this text\n"
-    "\n"
-    "Exit codes: 0 done, 2 bad input (the message names the option or the file), 1 other errors.\n";
+    "  summary.json       the run's record: inputs, options, versions, timings, the figures above\n"
+    "                     (docs/cli.md); status completed or interrupted\n"
+    "Progress goes to stderr: a bar on a terminal, a line per tenth of the run otherwise.\n";
 
-[[noreturn]] void fail(const std::string& problem) {
-  std::cerr << "tec-explore: " << problem << "\n(run tec-explore --help for the options)\n";
-  std::exit(2);
-}
-
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t k = s.find(sep, start);
-    out.push_back(s.substr(start, k == std::string::npos ? std::string::npos : k - start));
-    if (k == std::string::npos) break;
-    start = k + 1;
-  }
-  return out;
-}
-
-// ---- strict numbers: the whole text, finite, in range; the message names the option ------
-
-std::string show(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", v);
-  return b;
-}
-
-/// A finite number in [lo, hi] ((lo, hi] when `open_lo`). std::from_chars: no leading
-/// blanks, no "inf"/"nan" accepted as numbers, the whole text must be used.
-double real_in(const std::string& text, const std::string& what, double lo, double hi, bool open_lo = false) {
-  const std::string range = (open_lo ? "(" : "[") + show(lo) + ", " + show(hi) + "]";
-  double v = 0;
-  const char* end = text.data() + text.size();
-  const auto r = std::from_chars(text.data(), end, v);
-  if (text.empty() || r.ec != std::errc() || r.ptr != end || !std::isfinite(v))
-    fail(what + " expects a finite number in " + range + ", got '" + text + "'");
-  if (v < lo || v > hi || (open_lo && v == lo)) fail(what + " = " + text + " is outside " + range);
-  return v;
-}
-
-/// A whole number in [lo, hi] (no exponent, no fraction, no overflow).
-template <class Int>
-Int integer_in(const std::string& text, const std::string& what, Int lo, Int hi) {
-  const std::string range = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-  Int v = 0;
-  const char* end = text.data() + text.size();
-  const auto r = std::from_chars(text.data(), end, v);
-  if (text.empty() || r.ec != std::errc() || r.ptr != end)
-    fail(what + " expects a whole number in " + range + ", got '" + text + "'");
-  if (v < lo || v > hi) fail(what + " = " + text + " is outside " + range);
-  return v;
-}
+[[noreturn]] void fail(const std::string& problem) { throw BadInput(problem); }
 
 Eigen::Vector3d point_in(const std::string& text, const std::string& what) {
   const auto parts = split(text, ',');
@@ -202,7 +106,12 @@ Eigen::VectorXd make_target(const tec::PointCloud<double>& cloud, const std::str
     return f->values;
   }
   if ((kind == "mask" || kind == "planar") && parts.size() == 2) {
-    const tec::GreyImage mask = tec::read_pgm(parts[1]);
+    tec::GreyImage mask;
+    try {
+      mask = tec::read_pgm(parts[1]);
+    } catch (const tec::Error& e) {
+      fail("--target " + rule + ": cannot read the mask: " + e.what());
+    }
     return kind == "mask" ? tec::spherical_target(cloud, mask) : tec::planar_target(cloud, mask);
   }
   if (kind == "all" && parts.size() == 1) return Eigen::VectorXd::Ones(cloud.size());
@@ -305,74 +214,82 @@ int main(int argc, char** argv) try {
   std::vector<unsigned long long> seeds;  // --seeds
   std::optional<long long> start_index;
   std::optional<Eigen::Vector3d> start_point;
-  bool disk = true, first_order = false, unit = true, transport = true, sharpness_set = false, accumulating = false;
+  bool disk = true, first_order = false, unit = true, raw = false, transport = true, accumulating = false;
   double screening = 10, leash = 0.004;
-  bool disk_flag = false, gaussian_flag = false;
+  bool disk_flag = false, gaussian_flag = false, quiet = false;
   constexpr double huge = 1e6;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) fail(a + " needs a value");
-      return argv[++i];
-    };
-    auto positive = [&](double hi) { return real_in(value(), a, 0.0, hi, true); };
-    auto count = [&](long lo, long hi) { return integer_in<long>(value(), a, lo, hi); };
-    if (a == "--help" || a == "-h") {
-      std::cout << help_text;
-      return 0;
-    } else if (a == "--in") in = value();
-    else if (a == "--out") out = value();
-    else if (a == "--target") rule = value();
-    else if (a == "--scale") scale = positive(huge);
-    else if (a == "--voxel") voxel = positive(10.0);
-    else if (a == "--nk") nk = count(2, 100000);
-    else if (a == "--alpha") alpha = positive(huge);
-    else if (a == "--laplacian") {
-      laplacian = value();
-      if (laplacian != "accurate" && laplacian != "compat")
-        fail("--laplacian expects accurate or compat, got '" + laplacian + "'");
-    } else if (a == "--neighbors") neighbors = count(3, 1000);
-    else if (a == "--agents") agents = count(1, 10000);
-    else if (a == "--radius") radius = positive(10.0);
-    else if (a == "--sharpness") {
-      sharpness = positive(100.0);
-      sharpness_set = true;
-    } else if (a == "--disk") disk_flag = true;
-    else if (a == "--gaussian") gaussian_flag = true;
-    else if (a == "--raw-gradient") unit = false;
-    else if (a == "--accumulating") accumulating = true;
-    else if (a == "--screening") screening = positive(1e6);
-    else if (a == "--leash") leash = real_in(value(), a, 0.0, 1.0, false);
-    else if (a == "--vmax") vmax = positive(10.0);
-    else if (a == "--amax") amax = positive(10.0);
-    else if (a == "--unit-gradient") unit = true;
-    else if (a == "--no-transport") transport = false;
-    else if (a == "--first-order") first_order = true;
-    else if (a == "--nn") nn = count(3, long(tec::max_gradient_neighbours));
-    else if (a == "--nj") nj = count(3, 10000000);
-    else if (a == "--steps") steps = count(1, 10000000);
-    else if (a == "--seed") seed = integer_in<unsigned long long>(value(), a, 0, std::numeric_limits<unsigned long long>::max());
-    else if (a == "--starts") n_starts = count(1, 100000);
-    else if (a == "--seeds") {
-      seeds.clear();
-      for (const auto& s : split(value(), ','))
-        seeds.push_back(integer_in<unsigned long long>(s, "--seeds (each seed)", 0, std::numeric_limits<unsigned long long>::max()));
-      for (std::size_t k = 0; k < seeds.size(); ++k)
-        for (std::size_t j = 0; j < k; ++j)
-          if (seeds[j] == seeds[k]) fail("--seeds lists the seed " + std::to_string(seeds[k]) + " twice");
-    } else if (a == "--start-index") start_index = integer_in<long long>(value(), a, 0, std::numeric_limits<long long>::max());
-    else if (a == "--start") start_point = point_in(value(), a);
-    else fail("unknown option '" + a + "'");
-  }
+  constexpr auto seed_max = std::numeric_limits<unsigned long long>::max();
+
+  tec::tools::Cli cli("tec-explore",
+                      "tec-explore: tactile ergodic surface exploration (Bilaloglu, Loew & Calinon) on a point cloud,\n"
+                      "as a kinematic simulation: tec-explore --in CLOUD.ply --out DIR [options]");
+  cli.footer(output_help);
+  cli.group("Input and target (the exploration target p, Eq. 1)");
+  cli.text("--in", in, "PLY point cloud (ascii or binary; colours used by --target rules); required", {}, "FILE");
+  cli.text("--out", out, "output folder (created once the options are valid); required", {}, "DIR");
+  cli.real("--scale", scale, "factor from the PLY's units to metres (0.001 for mm)", "", 0, huge, true);
+  cli.real("--voxel", voxel, "voxel-grid filter of this edge before anything else (one point per occupied voxel at its "
+                             "centroid; the paper: 0.003; 0 = off)", "m", 0, 10);
+  cli.text("--target", rule, "where p > 0: red, reddish:R:O, hue:H0:H1, field:NAME, mask:FILE.pgm, planar:FILE.pgm, all "
+                             "(below)", {}, "RULE");
+  cli.group("Spectral diffusion (Eqs. 19-21)");
+  cli.count<long>("--nk", nk, "number of Laplacian eigenpairs nK (the paper: 25..300)", 2, 100000);
+  cli.real("--alpha", alpha, "diffusion coefficient: time step dt = alpha h^2, h the point spacing (small = local, "
+                             "large = global exploration)", "", 0, huge, true);
+  cli.text("--laplacian", laplacian, "accurate, or compat (robust_laplacian's construction, which the authors use)",
+           {"accurate", "compat"}, "MODE");
+  cli.count<long>("--neighbors", neighbors, "neighbours of the robust point-cloud Laplacian (the authors': 40)", 3, 1000);
+  cli.group("Agents (Eq. 6, Table II)");
+  cli.count<long>("--agents", agents, "number of agents sharing one coverage field (Eq. 3)", 1, 10000);
+  cli.real("--radius", radius, "agent footprint radius r_a (the paper: 7.5 mm cup/bunny, 15 mm plate)", "m", 0, 10, true);
+  cli.flag("--disk", disk_flag, "flat disk footprint of radius r_a, a flat pad (the default: the authors' code's kernel; "
+                                "with it no start of the scan set stalls, docs/exploration.md)");
+  cli.flag("--gaussian", gaussian_flag, "the paper's Gaussian footprint phi(r) = exp(-(S r / r_a)^2) (Eq. 30)");
+  cli.real("--sharpness", sharpness, "S of the Gaussian footprint (1: eps = 1/r_a; selects --gaussian)", "", 0, 100, true);
+  cli.real("--vmax", vmax, "speed limit per tick (one voxel; benchmarks/exploration_sweep takes mm)", "m", 0, 10, true);
+  cli.real("--amax", amax, "acceleration limit per tick^2", "m", 0, 10, true);
+  cli.flag("--unit-gradient", unit, "drive a = a_max grad u/|grad u| (the authors' code; the default)");
+  cli.flag("--raw-gradient", raw, "Eq. 6 as printed: a = clip(grad u, a_max)");
+  cli.group("Potential (docs/exploration.md, \"Real scans\")");
+  cli.flag("--accumulating", accumulating, "the authors' loop: u <- Phi e^(-lambda dt) Phi^T M u + s each tick (Eq. 19) "
+                                           "instead of Eq. 4's screened potential u = Phi (1 + kappa lambda)^-1 Phi^T M s");
+  cli.real("--screening", screening, "kappa = N dt for the screened potential", "ticks", 0, 1e6, true);
+  cli.real("--leash", leash, "pull the agent back to D from the cloud past a torn edge and mirror its velocity (0 = off, "
+                             "the paper's loop)", "m", 0, 1);
+  cli.flag("--no-transport", transport, "keep the raw 3-D velocity after the re-projection onto the surface (the behaviour "
+                                        "before the trapping fix, docs/exploration.md; for comparison)", false);
+  cli.flag("--first-order", first_order, "first-order agents (velocity = clipped gradient) instead of Eq. 6");
+  cli.count<long>("--nn", nn, "neighbours nN of the tangent-space and gradient fits", 3, long(tec::max_gradient_neighbours));
+  cli.count<long>("--nj", nj, "at most nJ points under a footprint (>= --nn)", 3, 10000000);
+  cli.group("Starts and runs");
+  cli.count<unsigned long long>("--seed", seed, "seed of the agents' random start points", 0, seed_max);
+  cli.custom("--start-index", [&](const std::string& t) {
+    start_index = integer_in<long long>(t, "--start-index", 0, std::numeric_limits<long long>::max()); },
+             "agent 0 starts at point I of the cloud as explored (after --voxel)", "I");
+  cli.custom("--start", [&](const std::string& t) { start_point = point_in(t, "--start"); },
+             "agent 0 starts at the cloud point nearest to (x, y, z), in the PLY's units (times --scale); the point is "
+             "reported (other agents start at seeded random points; every agent's start index is printed)", "X,Y,Z");
+  cli.count<long>("--starts", n_starts, "N runs with the seeds S, S+1, ..., S+N-1 (S = --seed; 0 = one run)", 0, 100000);
+  cli.custom("--seeds", [&](const std::string& t) {
+    seeds.clear();
+    for (const auto& x : split(t, ',')) seeds.push_back(integer_in<unsigned long long>(x, "--seeds (each seed)", 0, seed_max));
+    for (std::size_t k = 0; k < seeds.size(); ++k)
+      for (std::size_t j = 0; j < k; ++j)
+        if (seeds[j] == seeds[k]) fail("--seeds lists the seed " + std::to_string(seeds[k]) + " twice"); },
+             "one run per listed seed (a run with seed s is the run `--seed s` makes alone). All runs share one "
+             "Laplacian and eigenbasis; each writes into DIR/seed_<s>/, and DIR/runs.csv and DIR/summary.csv gather them",
+             "A,B,...");
+  cli.count<long>("--steps", steps, "ticks to simulate", 1, 10000000, "ticks");
+  cli.flag("--quiet", quiet, "no progress display");
+  if (const int code = cli.parse(argc, argv); code >= 0) return code;
+
   if (in.empty()) fail("--in CLOUD.ply is required");
   if (out.empty()) fail("--out DIR is required");
-  if (disk_flag && sharpness_set) fail("--sharpness shapes the Gaussian footprint; it does not apply with --disk");
+  if (disk_flag && cli.given("--sharpness")) fail("--sharpness shapes the Gaussian footprint; it does not apply with --disk");
   if (disk_flag && gaussian_flag) fail("--disk and --gaussian exclude each other");
-  disk = !(gaussian_flag || sharpness_set);
-  for (int i = 1; i < argc; ++i)
-    if (std::string(argv[i]) == "--raw-gradient")
-      for (int j = 1; j < argc; ++j)
-        if (std::string(argv[j]) == "--unit-gradient") fail("--raw-gradient and --unit-gradient exclude each other");
+  disk = !(gaussian_flag || cli.given("--sharpness"));
+  if (raw && cli.given("--unit-gradient")) fail("--raw-gradient and --unit-gradient exclude each other");
+  unit = !raw;
   if (nj < nn) fail("--nj " + std::to_string(nj) + " must be at least --nn " + std::to_string(nn));
   if (start_index && start_point) fail("--start-index and --start both set agent 0's start: give one");
   if (n_starts > 0 && !seeds.empty()) fail("--starts and --seeds both choose the runs: give one");
@@ -380,11 +297,18 @@ int main(int argc, char** argv) try {
   if (study && (start_index || start_point))
     fail("--start/--start-index fix agent 0's start, --starts/--seeds vary it: give one or the other");
   if (n_starts > 0) {
-    if (seed > std::numeric_limits<unsigned long long>::max() - static_cast<unsigned long long>(n_starts))
+    if (seed > seed_max - static_cast<unsigned long long>(n_starts))
       fail("--seed " + std::to_string(seed) + " + --starts " + std::to_string(n_starts) + " overflows the seed");
     for (long k = 0; k < n_starts; ++k) seeds.push_back(seed + static_cast<unsigned long long>(k));
   }
   if (seeds.empty()) seeds.push_back(seed);
+  {
+    std::error_code ec;
+    if (!std::filesystem::exists(in, ec)) fail("--in '" + in + "': no such file");
+    if (std::filesystem::is_directory(in, ec)) fail("--in '" + in + "' is a folder, not a PLY file");
+  }
+  tec::tools::install_stop_handler();
+  tec::tools::Summary record(cli, argc, argv);
 
   using clock = std::chrono::steady_clock;
   auto t0 = clock::now();
@@ -394,11 +318,15 @@ int main(int argc, char** argv) try {
   tec::PlyReadOptions read_options;
   read_options.read_extra_fields = true;  // for --target field:NAME
   tec::PointCloud<double> cloud;
+  tec::PlyReadReport read_report;
   try {
-    cloud = tec::read_ply<double>(in, nullptr, read_options);
+    cloud = tec::read_ply<double>(in, &read_report, read_options);
   } catch (const tec::Error& e) {
     fail("cannot read '" + in + "': " + e.what());
   }
+  const double read_seconds = since();
+  const std::vector<std::string> cloud_warnings = tec::examples::report_cloud_checks(in, read_report, cloud);
+  const long points_read = static_cast<long>(cloud.size());
   cloud.positions *= scale;
   Eigen::VectorXd p = make_target(cloud, rule, in);
   for (tec::Index i = 0; i < p.size(); ++i)
@@ -472,14 +400,35 @@ int main(int argc, char** argv) try {
                 cloud.positions(2, *fixed), 1e3 * std::sqrt(nb.sq_distances[0]));
   }
 
+  // ---- every option and the cloud are valid: the output folder, then the heavy work --------
+  tec::tools::OutputDir out_folder(out);
+  const std::filesystem::path out_dir = out_folder.path();
+  record["inputs"] = {{"cloud", in},
+                      {"points_in_file", static_cast<long>(read_report.vertices_in_file)},
+                      {"dropped_non_finite", static_cast<long>(read_report.dropped_non_finite)},
+                      {"points_read", points_read},
+                      {"points_explored", static_cast<long>(cloud.size())},
+                      {"spacing_h_m", h},
+                      {"target_rule", rule},
+                      {"target_points", n_target},
+                      {"warnings", cloud_warnings}};
+  record["timings_s"]["read"] = read_seconds;
+
   // ---- one Laplacian and eigenbasis for every run ------------------------------------------
   std::fprintf(stderr, "pre-processing: %s Laplacian (%ld neighbours) and %ld eigenpairs...\n", laplacian.c_str(), neighbors, nk);
+  const double pre0 = since();
   const auto lm = tec::point_cloud_laplacian(
       cloud.positions,
       {.n_neighbors = neighbors, .mode = laplacian == "compat" ? tec::LaplacianMode::compat : tec::LaplacianMode::accurate});
   const tec::Eigenbasisd basis = tec::compute_eigenbasis(lm, nk);
-  std::printf("pre-processing: %.2f s (%s Laplacian, lambda_1 = %.4g, lambda_%ld = %.4g 1/m^2)\n", since(),
-              laplacian.c_str(), basis.eigenvalues()[1], nk - 1, basis.eigenvalues()[nk - 1]);
+  const tec::Index n_pairs = basis.eigenvalues().size();
+  if (n_pairs < 2) throw std::runtime_error("the eigensolver returned " + std::to_string(n_pairs) + " eigenpairs of " + std::to_string(nk));
+  const double lambda_max = basis.eigenvalues()[n_pairs - 1];
+  record["timings_s"]["preprocessing"] = since() - pre0;
+  std::printf("pre-processing: %.2f s (%s Laplacian, lambda_1 = %.4g, lambda_%ld = %.4g 1/m^2)\n", since() - pre0,
+              laplacian.c_str(), basis.eigenvalues()[1], static_cast<long>(n_pairs - 1), lambda_max);
+  record["inputs"]["lambda_1"] = basis.eigenvalues()[1];
+  record["inputs"]["lambda_max"] = lambda_max;
 
   const tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(alpha, h));
   tec::ExplorerOptions<double> opt;
@@ -493,7 +442,7 @@ int main(int argc, char** argv) try {
   opt.potential = accumulating ? tec::PotentialModel::accumulating : tec::PotentialModel::screened;
   opt.screening_ticks = screening;
   opt.surface_leash = leash;
-  check_basis(settings, basis.eigenvalues()[nk - 1]);
+  check_basis(settings, lambda_max);
   const Eigen::Matrix3Xd* normals = cloud.has_normals() ? &cloud.normals : nullptr;
   std::printf("exploring: %ld agent(s), %ld ticks, nK = %ld, alpha = %g (dt = %.3g m^2), r_a = %g m, %s footprint, "
               "%s drive, %s velocity, %s potential, leash %g m, %zu run(s)\n",
@@ -507,8 +456,13 @@ int main(int argc, char** argv) try {
     if (t < steps) report_ticks.push_back(t);
   report_ticks.push_back(steps);
   std::vector<RunSummary> runs;
-  const std::filesystem::path out_dir(out);
+  bool interrupted = false;
+  tec::tools::Json runs_json = tec::tools::Json::array();
   for (const unsigned long long s : seeds) {
+    if (tec::tools::stop_requested()) {
+      interrupted = true;
+      break;
+    }
     std::vector<tec::Index> start_indices = tec::random_start_points(cloud.size(), agents, s);
     if (fixed) start_indices[0] = *fixed;
     std::vector<Eigen::Vector3d> starts;
@@ -518,25 +472,65 @@ int main(int argc, char** argv) try {
       std::printf(" %ld", static_cast<long>(i));
     }
     std::printf(" (agent 0 at %g, %g, %g m)\n", starts[0].x(), starts[0].y(), starts[0].z());
+    std::fflush(stdout);
     const std::filesystem::path dir = study ? out_dir / ("seed_" + std::to_string(s)) : out_dir;
     RunSummary summary{s, start_indices[0], {}, {}};
     auto go = [&](auto footprint) {
       tec::Explorer<double, decltype(footprint)> ex(tree, heat, p, footprint, opt, starts, normals);
-      const auto rec = tec::examples::run(ex, int(steps), study ? 0 : 10);
-      std::printf("  done: %.1f us per tick; epsilon %.4f -> %.4f; untouched fraction %.4f -> %.4f\n",
-                  1e6 * rec.seconds / double(steps), rec.epsilon.front(), rec.epsilon.back(), rec.untouched.front(),
-                  rec.untouched.back());
+      const std::string stage = quiet ? "" : study ? "seed " + std::to_string(s) : "exploring";
+      const auto rec = tec::examples::run(ex, steps, stage);
+      const double us_per_tick = rec.ticks > 0 ? 1e6 * rec.seconds / double(rec.ticks) : 0.0;
+      std::printf("  %s: %ld ticks, %.1f us per tick; epsilon %.4f -> %.4f; untouched fraction %.4f -> %.4f\n",
+                  rec.interrupted ? "interrupted" : "done", rec.ticks, us_per_tick, rec.epsilon.front(),
+                  rec.epsilon.back(), rec.untouched.front(), rec.untouched.back());
+      tec::tools::Json at = tec::tools::Json::array();
       for (const long t : report_ticks) {
+        if (t > rec.ticks) break;
         summary.epsilon.push_back(rec.epsilon[std::size_t(t)]);
         summary.untouched.push_back(rec.untouched[std::size_t(t)]);
+        at.push_back({{"tick", t}, {"epsilon", rec.epsilon[std::size_t(t)]}, {"untouched_fraction", rec.untouched[std::size_t(t)]}});
       }
-      for (const auto& f : tec::examples::write_outputs(dir, cloud.positions, ex, rec)) std::printf("  wrote %s\n", f.c_str());
+      runs_json.push_back({{"seed", s},
+                           {"start_index", static_cast<long>(start_indices[0])},
+                           {"ticks", rec.ticks},
+                           {"interrupted", rec.interrupted},
+                           {"explore_seconds", rec.seconds},
+                           {"us_per_tick", us_per_tick},
+                           {"epsilon_final", rec.epsilon.back()},
+                           {"untouched_final", rec.untouched.back()},
+                           {"at_ticks", at}});
+      for (const auto& f : tec::examples::write_outputs(dir, cloud.positions, ex, rec)) {
+        std::printf("  wrote %s\n", f.c_str());
+        record.output(f);
+      }
+      interrupted = interrupted || rec.interrupted;
     };
     if (disk) go(tec::DiskFootprintd(radius));
     else go(tec::GaussianFootprintd(radius, sharpness));
-    runs.push_back(std::move(summary));
+    // An interrupted run holds fewer report ticks than the others: kept in runs.json, not averaged.
+    if (summary.epsilon.size() == report_ticks.size()) runs.push_back(std::move(summary));
+    if (interrupted) break;
   }
-  if (!study) return 0;
+  record["runs"] = runs_json;
+  record["report_ticks"] = report_ticks;
+  auto finish = [&](int code) {
+    const std::string status = interrupted ? "interrupted" : "completed";
+    const auto file = record.write(out_dir, status, code);
+    std::printf("  wrote %s (%s)\n", file.string().c_str(), status.c_str());
+    std::fflush(stdout);
+    if (interrupted)
+      std::fprintf(stderr, "tec-explore: interrupted by %s: the outputs so far are written\n", tec::tools::stop_signal_name());
+    return code;
+  };
+  const int done_code = interrupted ? tec::tools::interrupted_exit_code() : tec::tools::exit_success;
+  if (!study) {
+    if (!runs_json.empty()) {
+      record.goal("epsilon at the last tick (Eq. 48, normalised)", runs_json[0]["epsilon_final"].get<double>(), "");
+      record.goal("untouched fraction of the target at the last tick", runs_json[0]["untouched_final"].get<double>(), "");
+      record.goal("exploration step (mean)", runs_json[0]["us_per_tick"].get<double>(), "us");
+    }
+    return finish(done_code);
+  }
 
   // ---- the study's summary ---------------------------------------------------------------
   {
@@ -545,12 +539,12 @@ int main(int argc, char** argv) try {
     for (const auto& r : runs)
       for (std::size_t k = 0; k < report_ticks.size(); ++k)
         csv << r.seed << ',' << r.start << ',' << report_ticks[k] << ',' << r.epsilon[k] << ',' << r.untouched[k] << '\n';
-    if (!csv) fail("cannot write " + (out_dir / "runs.csv").string());
+    if (!csv) throw std::runtime_error("cannot write " + (out_dir / "runs.csv").string());
   }
   std::ofstream csv(out_dir / "summary.csv");
   csv << "tick,runs,epsilon_mean,epsilon_std,untouched_mean,untouched_std\n";
   std::printf("summary over %zu runs (mean +- sample std):\n", runs.size());
-  for (std::size_t k = 0; k < report_ticks.size(); ++k) {
+  for (std::size_t k = 0; k < report_ticks.size() && !runs.empty(); ++k) {
     std::vector<double> e, u;
     for (const auto& r : runs) {
       e.push_back(r.epsilon[k]);
@@ -560,14 +554,25 @@ int main(int argc, char** argv) try {
         << sample_std(u) << '\n';
     std::printf("  tick %5ld: epsilon %.4f +- %.4f, untouched fraction %.4f +- %.4f\n", report_ticks[k], mean(e),
                 sample_std(e), mean(u), sample_std(u));
+    const std::string at = " at tick " + std::to_string(report_ticks[k]);
+    record.goal("epsilon mean" + at, mean(e), "");
+    record.goal("epsilon sample std" + at, sample_std(e), "");
+    record.goal("untouched fraction mean" + at, mean(u), "");
+    record.goal("untouched fraction sample std" + at, sample_std(u), "");
   }
-  if (!csv) fail("cannot write " + (out_dir / "summary.csv").string());
+  csv.close();
+  if (!csv) throw std::runtime_error("cannot write " + (out_dir / "summary.csv").string());
   std::printf("  wrote %s and %s\n", (out_dir / "runs.csv").string().c_str(), (out_dir / "summary.csv").string().c_str());
-  return 0;
-} catch (const tec::Error& e) {
+  record.output((out_dir / "runs.csv").string());
+  record.output((out_dir / "summary.csv").string());
+  return finish(done_code);
+} catch (const BadInput& e) {
+  std::cerr << "tec-explore: " << e.what() << "\n(run tec-explore --help for the options)\n";
+  return tec::tools::exit_bad_input;
+} catch (const tec::InvalidArgument& e) {
   std::cerr << "tec-explore: " << e.what() << "\n";
-  return 1;
+  return tec::tools::exit_bad_input;
 } catch (const std::exception& e) {
-  std::cerr << "tec-explore: " << e.what() << "\n";
-  return 1;
+  std::cerr << "tec-explore: internal error: " << e.what() << "\n";
+  return tec::tools::exit_internal;
 }

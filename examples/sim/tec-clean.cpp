@@ -5,6 +5,7 @@
 // Writes CSVs, gnuplot pictures and PLY snapshots of the dirt into the output folder, and
 // prints the goals of the closed-loop issue with the measured values.
 #include <bench_util.hpp>
+#include <tool_cli.hpp>
 
 #include <tec/cloud/kdtree.hpp>
 #include <tec/cloud/ply.hpp>
@@ -14,6 +15,8 @@
 #include <tec/hw/run.hpp>
 
 #include <algorithm>
+#include <exception>
+#include <optional>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -23,55 +26,6 @@
 
 namespace {
 
-const char* usage =
-    "usage: tec-clean [options]\n"
-    "  --object plate|bowl|cup   what to clean (default plate)\n"
-    "  --out DIR                 output folder (default out/clean)\n"
-    "  --force N                 desired contact force along the tool axis (default 5)\n"
-    "  --time-limit S            simulated seconds before it stops (default 240)\n"
-    "  --n-eigen K               eigenfunctions nK (default 100)\n"
-    "  --alpha A                 diffusion time step dt = alpha h^2 (default 10)\n"
-    "  --remeasure-steps N       exploration steps between re-measurements (default 200)\n"
-    "  --agent-speed V           agent speed on the surface, m/s (default 0.03; bowl 0.02)\n"
-    "  --agent-radius R          footprint radius r_a, m (default 0.015)\n"
-    "  --sensor-noise SIGMA      F/T force noise, N (default 0)\n"
-    "  --force-pid KP,KI,KD      wrench PID gains on f_z (default 6,40,0; the paper's 0.5,5,0.5, see docs/closed-loop.md)\n"
-    "  --force-ff C              fraction of the desired force fed forward (default 1; 0 = the paper's pure PID)\n"
-    "  --force-filter HZ         low-pass on the measured force before the PID (default 20; 0 = off)\n"
-    "  --force-damping D         Ns/m on the tool-axis velocity while the force loop is on (default 400; 0 = off)\n"
-    "  --friction-comp MU        friction feed-forward coefficient (default 0.3; 0 = off)\n"
-    "  --rot-gains K,D           rotational line stiffness (Nm/rad) and damping (Nms/rad) (default the paper's 30,10;\n"
-    "                            bowl 60,10)\n"
-    "  --spin-stiffness K        Nm/rad holding the tool's spin about its axis (default 0 = free, as the paper)\n"
-    "  --fit-neighbours N        neighbours of the explorer's tangent fit nN (default 20, as the paper)\n"
-    "  --follow-distance D       re-seed the agent at the tool when it is D m off the line (default 0 = never: on a\n"
-    "                            slope the re-seeded line follows a sliding pad, a runaway to the force ceiling)\n"
-    "  --angular-ff, --no-angular-ff  feed the target line's smoothed turn rate through the rotational damping\n"
-    "                            (default: on for the bowl and the cup, off on the plate)\n"
-    "  --new-normal              fit the line's normal again where the agent went (with --normal-radius 0)\n"
-    "  --normal-radius R         the line's normal: the cloud's normals averaged over R m about the agent\n"
-    "                            (default 0.012; 0 = the step's own tangent fit, as the paper)\n"
-    "  --retract-turn T          s to turn the tool vertical in the retract (default 0: keep its orientation)\n"
-    "  --view TILT,AZ[,D]        picture: camera D m (default 0.42) from the object, its view tilted TILT deg from\n"
-    "                            straight down towards azimuth AZ deg\n"
-    "                            (default 0,0; cup 35,180,0.35: over the rim onto the inner wall nearer the robot)\n"
-    "  --object-at X,Y           put the object's centre at (X, Y) on the table (m, robot base frame)\n"
-    "  --facet DEG               facet angle of the curved objects' collision tiles (default 6; bowl 4)\n"
-    "  --angular-ff-time T       s, low-pass on the line's turn rate for the angular feed-forward (default 0.5;\n"
-    "                            bowl 0.1)\n"
-    "  --tool-tilt DEG           sponge holder turned DEG about the flange y axis (default 0: straight; bowl 45:\n"
-    "                            it keeps the wrist away from its singularity on the bowl's far wall)\n"
-    "  --max-tilt DEG            the target line tilts at most DEG from vertical (default 0 = no limit; bowl 55)\n"
-    "  --limit-zone M,G          joint-limit zone of the line law: margin M rad, repulsion G x tau_max at the limit\n"
-    "                            (default 0.3,1.0)\n"
-    "  --posture K,D             null-space posture stiffness (Nm/rad) and damping (Nms/rad) (default 5,0.5;\n"
-    "                            bowl 10,3)\n"
-    "  --retract-distance D      m straight up before the move to the picture pose (default 0.10: clears a bowl's rim,\n"
-    "                            so the joint move does not drag the pad through it)\n"
-    "  --move-object-at T        move the object rigidly by 3 cm / 10 deg at time T (robustness)\n"
-    "  --background              pre-process on a worker thread (as a real robot must)\n"
-    "  --quiet                   no progress line\n";
-
 // Force-loop defaults are the pipeline's (CleaningOptions::line_gains).
 const tec::control::ImpedanceGains<double, 7> default_gains = tec::pipeline::CleaningOptions<double, 7>{}.line_gains;
 const double default_angular_ff_time = tec::pipeline::CleaningOptions<double, 7>{}.angular_feedforward_time;
@@ -80,11 +34,11 @@ const double default_limit_gain = tec::pipeline::CleaningOptions<double, 7>{}.jo
 
 struct Args {
   std::string object = "plate", out = "out/clean";
-  double force = 5, time_limit = 240, alpha = 10, agent_speed = -1, agent_radius = 0.015, sensor_noise = 0, move_at = -1;
+  double force = 5, time_limit = 240, alpha = 10, agent_speed = std::nan(""), agent_radius = 0.015, sensor_noise = 0, move_at = -1;
   int n_eigen = 100, remeasure = 200, n_fit = 20;
   double kp = default_gains.pid.kp, ki = default_gains.pid.ki, kd = default_gains.pid.kd, force_ff = default_gains.pid.desired_feedforward,
          force_filter = default_gains.pid.measurement_cutoff_hz, force_damping = default_gains.force_damping;
-  double friction = 0.3, k_rot = std::nan(""), d_rot = 10, spin = 0, follow = 0, retract = -1;
+  double friction = 0.3, k_rot = std::nan(""), d_rot = 10, spin = 0, follow = 0, retract = 0.10;
   bool new_normal = false;
   double normal_radius = tec::pipeline::CleaningOptions<double, 7>{}.line_normal_radius;
   double retract_turn = 0, view_tilt = -1, view_azimuth = 0, view_distance = 0.42;
@@ -92,73 +46,96 @@ struct Args {
   double k_null = std::nan(""), d_null = 0.5, object_x = std::nan(""), object_y = 0, tool_tilt_deg = std::nan(""), facet_deg = std::nan(""),
          max_tilt_deg = std::nan(""), angular_ff_time = std::nan(""), limit_margin = default_limit_margin, limit_gain = default_limit_gain;
   int angular_ff = -1;  // -1: on for the curved objects (bowl, cup), off on the plate
-  bool quiet = false, background = false;
+  bool quiet = false, background = false, angular_ff_on = false, angular_ff_off = false;
 };
 
-Args parse(int argc, char** argv) {
-  Args a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw tec::InvalidArgument("option " + k + " needs a value");
-      return argv[++i];
-    };
-    // An "A,B" option into two numbers.
-    auto two = [&](double& x, double& y, const char* what) {
-      const std::string v = value();
-      if (std::sscanf(v.c_str(), "%lf,%lf", &x, &y) != 2) throw tec::InvalidArgument(k + " wants " + what + ", got '" + v + "'");
-    };
-    if (k == "--help" || k == "-h") {
-      std::cout << usage;
-      std::exit(0);
-    } else if (k == "--object") a.object = value();
-    else if (k == "--out") a.out = value();
-    else if (k == "--force") a.force = std::stod(value());
-    else if (k == "--time-limit") a.time_limit = std::stod(value());
-    else if (k == "--n-eigen") a.n_eigen = std::stoi(value());
-    else if (k == "--alpha") a.alpha = std::stod(value());
-    else if (k == "--remeasure-steps") a.remeasure = std::stoi(value());
-    else if (k == "--agent-speed") a.agent_speed = std::stod(value());
-    else if (k == "--agent-radius") a.agent_radius = std::stod(value());
-    else if (k == "--sensor-noise") a.sensor_noise = std::stod(value());
-    else if (k == "--move-object-at") a.move_at = std::stod(value());
-    else if (k == "--background") a.background = true;
-    else if (k == "--angular-ff") a.angular_ff = 1;
-    else if (k == "--no-angular-ff") a.angular_ff = 0;
-    else if (k == "--new-normal") a.new_normal = true;
-    else if (k == "--normal-radius") a.normal_radius = std::stod(value());
-    else if (k == "--retract-turn") a.retract_turn = std::stod(value());
-    else if (k == "--view") {
-      const std::string v = value();
-      if (std::sscanf(v.c_str(), "%lf,%lf,%lf", &a.view_tilt, &a.view_azimuth, &a.view_distance) < 2)
-        throw tec::InvalidArgument("--view wants TILT,AZIMUTH[,DISTANCE]");
-    }
-    else if (k == "--tool-tilt") a.tool_tilt_deg = std::stod(value());
-    else if (k == "--facet") a.facet_deg = std::stod(value());
-    else if (k == "--max-tilt") a.max_tilt_deg = std::stod(value());
-    else if (k == "--limit-zone") two(a.limit_margin, a.limit_gain, "MARGIN,GAIN");
-    else if (k == "--angular-ff-time") a.angular_ff_time = std::stod(value());
-    else if (k == "--object-at") two(a.object_x, a.object_y, "X,Y");
-    else if (k == "--posture") two(a.k_null, a.d_null, "K,D");
-    else if (k == "--retract-distance") a.retract = std::stod(value());
-    else if (k == "--follow-distance") a.follow = std::stod(value());
-    else if (k == "--fit-neighbours") a.n_fit = std::stoi(value());
-    else if (k == "--spin-stiffness") a.spin = std::stod(value());
-    else if (k == "--rot-gains") two(a.k_rot, a.d_rot, "K,D");
-    else if (k == "--friction-comp") a.friction = std::stod(value());
-    else if (k == "--force-pid") {
-      const std::string v = value();
-      if (std::sscanf(v.c_str(), "%lf,%lf,%lf", &a.kp, &a.ki, &a.kd) != 3) throw tec::InvalidArgument("--force-pid wants KP,KI,KD");
-    }
-    else if (k == "--force-ff") a.force_ff = std::stod(value());
-    else if (k == "--force-damping") a.force_damping = std::stod(value());
-    else if (k == "--force-filter") a.force_filter = std::stod(value());
-    else if (k == "--quiet") a.quiet = true;
-    else throw tec::InvalidArgument("unknown option " + k + " (see --help)");
-  }
-  if (a.object != "plate" && a.object != "bowl" && a.object != "cup") throw tec::InvalidArgument("--object must be plate, bowl or cup");
-  if (a.retract < 0) a.retract = 0.10;
-  if (a.agent_speed < 0) a.agent_speed = a.object == "bowl" ? 0.02 : 0.03;
+using tec::tools::BadInput;
+
+/// Fills `a` from the command line (and --config). Returns -1 to go on, or the exit code.
+int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
+  auto pair = [&](const std::string& name, double& x, double& y, const char* nx, const char* ny, double lo, double hi,
+                  const std::string& help, const std::string& dflt) {
+    cli.custom(name, [&x, &y, name, nx, ny, lo, hi](const std::string& t) {
+      const auto v = tec::tools::reals_in(t, name, {nx, ny}, 2, lo, hi);
+      x = v[0], y = v[1]; }, help + " [each in [" + tec::tools::show(lo) + ", " + tec::tools::show(hi) + "]]",
+               std::string(nx) + "," + ny, dflt);
+  };
+  cli.footer(
+      "The run: the wrist camera sees the dirt, the surface is acquired and pre-processed (L, M, Phi), the arm presses\n"
+      "its sponge and explores with the line-tracking impedance law, re-measures the dirt every --remeasure-steps\n"
+      "exploration steps, and stops when it is clean or at --time-limit. Outputs in --out: control.csv, truth.csv,\n"
+      "exploration.csv, measurements.csv, events.csv, normals.csv, joints.csv, dirt_before/during_*/after.ply,\n"
+      "model_final_target.ply, force/dirt/tracking/epsilon/path .png/.svg, summary.json (docs/cli.md).\n"
+      "On SIGINT/SIGTERM the arm holds its pose for 0.3 s (simulated), the run finishes and every output is written.");
+  cli.group("Task");
+  cli.text("--object", a.object, "what to clean", {"plate", "bowl", "cup"}, "NAME");
+  cli.text("--out", a.out, "output folder (created once the options are valid)", {}, "DIR");
+  cli.real("--force", a.force, "desired contact force along the tool axis (below the 30 N ceiling)", "N", 0, 29, true);
+  cli.real("--time-limit", a.time_limit, "simulated seconds before it stops", "s", 0, 3600, true);
+  cli.real("--move-object-at", a.move_at, "move the object rigidly by 3 cm / 10 deg at this time (robustness)", "s", 0, 3600, true)
+      ->default_str("never");
+  cli.real("--sensor-noise", a.sensor_noise, "F/T force noise sigma", "N", 0, 100);
+  cli.flag("--background", a.background, "pre-process on a worker thread (as a real robot must)");
+  cli.flag("--quiet", a.quiet, "no progress display");
+  cli.group("Scene and camera");
+  cli.custom("--view", [&a](const std::string& t) {
+    const auto v = tec::tools::reals_in(t, "--view", {"TILT", "AZ", "D"}, 2, -360, 360);
+    if (v[0] < 0 || v[0] > 90) throw BadInput("--view (TILT) = " + tec::tools::show(v[0]) + " is outside [0, 90] deg");
+    if (v.size() == 3 && !(v[2] > 0 && v[2] <= 2)) throw BadInput("--view (D) = " + tec::tools::show(v[2]) + " is outside (0, 2] m");
+    a.view_tilt = v[0], a.view_azimuth = v[1];
+    if (v.size() == 3) a.view_distance = v[2]; },
+             "picture: camera D m (default 0.42) from the object, its view tilted TILT deg from straight down towards "
+             "azimuth AZ deg (cup: 35,180,0.35, over the rim onto the inner wall nearer the robot)", "TILT,AZ[,D]", "0,0");
+  pair("--object-at", a.object_x, a.object_y, "X", "Y", -2, 2, "put the object's centre at (X, Y) on the table (m, robot base frame)", "");
+  cli.real("--facet", a.facet_deg, "facet angle of the curved objects' collision tiles (bowl 4)", "deg", 0, 45, true)->default_str("6");
+  cli.real("--tool-tilt", a.tool_tilt_deg, "sponge holder turned about the flange y axis (bowl 45: it keeps the wrist away "
+                                           "from its singularity on the bowl's far wall)", "deg", -90, 90)->default_str("0");
+  cli.group("Exploration (Eqs. 19-21, Table II)");
+  cli.count<int>("--n-eigen", a.n_eigen, "eigenfunctions nK", 2, 2000);
+  cli.real("--alpha", a.alpha, "diffusion time step dt = alpha h^2", "", 0, 1e6, true);
+  cli.count<int>("--remeasure-steps", a.remeasure, "exploration steps between re-measurements", 0, 10000000);
+  cli.real("--agent-speed", a.agent_speed, "agent speed on the surface (bowl 0.02)", "m/s", 0, 1, true)->default_str("0.03");
+  cli.real("--agent-radius", a.agent_radius, "footprint radius r_a", "m", 0, 0.2, true);
+  cli.count<int>("--fit-neighbours", a.n_fit, "neighbours of the explorer's tangent fit nN (the paper: 20)", 3, 64);
+  cli.real("--follow-distance", a.follow, "re-seed the agent at the tool when it is this far off the line (0 = never: on a "
+                                          "slope the re-seeded line follows a sliding pad, a runaway to the force ceiling)", "m", 0, 1);
+  cli.flag("--new-normal", a.new_normal, "fit the line's normal again where the agent went (with --normal-radius 0)");
+  cli.real("--normal-radius", a.normal_radius, "the line's normal: the cloud's normals averaged over this radius about the "
+                                               "agent (0 = the step's own tangent fit, as the paper)", "m", 0, 0.2);
+  cli.group("Force loop (docs/closed-loop.md)");
+  cli.custom("--force-pid", [&a](const std::string& t) {
+    const auto v = tec::tools::reals_in(t, "--force-pid", {"KP", "KI", "KD"}, 3, 0, 1e4);
+    a.kp = v[0], a.ki = v[1], a.kd = v[2]; },
+             "wrench PID gains on f_z (the paper's 0.5,5,0.5, see docs/closed-loop.md) [each in [0, 10000]]", "KP,KI,KD",
+             tec::tools::show(a.kp) + "," + tec::tools::show(a.ki) + "," + tec::tools::show(a.kd));
+  cli.real("--force-ff", a.force_ff, "fraction of the desired force fed forward (0 = the paper's pure PID)", "", 0, 2);
+  cli.real("--force-filter", a.force_filter, "low-pass on the measured force before the PID (0 = off)", "Hz", 0, 500);
+  cli.real("--force-damping", a.force_damping, "damping of the tool-axis velocity while the force loop is on (0 = off)", "Ns/m", 0, 1e5);
+  cli.real("--friction-comp", a.friction, "friction feed-forward coefficient (0 = off)", "", 0, 2);
+  cli.group("Orientation, posture and limits");
+  pair("--rot-gains", a.k_rot, a.d_rot, "K", "D", 0, 1e4, "rotational line stiffness (Nm/rad) and damping (Nms/rad) (the "
+       "paper's 30,10; bowl 60,10)", "30,10");
+  cli.real("--spin-stiffness", a.spin, "holding the tool's spin about its axis (0 = free, as the paper)", "Nm/rad", 0, 1000);
+  cli.flag("--angular-ff", a.angular_ff_on, "feed the target line's smoothed turn rate through the rotational damping "
+                                            "(default: on for the bowl and the cup, off on the plate)");
+  cli.flag("--no-angular-ff", a.angular_ff_off, "no angular feed-forward");
+  cli.real("--angular-ff-time", a.angular_ff_time, "low-pass on the line's turn rate for the angular feed-forward (bowl 0.1)", "s",
+           0, 10)->default_str(tec::tools::show(default_angular_ff_time));
+  cli.real("--max-tilt", a.max_tilt_deg, "the target line tilts at most this from vertical (0 = no limit; bowl 55)", "deg", 0, 90)
+      ->default_str("0");
+  pair("--limit-zone", a.limit_margin, a.limit_gain, "M", "G", 0, 10, "joint-limit zone of the line law: margin M rad, "
+       "repulsion G x tau_max at the limit", tec::tools::show(a.limit_margin) + "," + tec::tools::show(a.limit_gain));
+  pair("--posture", a.k_null, a.d_null, "K", "D", 0, 1000, "null-space posture stiffness (Nm/rad) and damping (Nms/rad) "
+       "(bowl 10,3)", "5,0.5");
+  cli.group("Retract");
+  cli.real("--retract-distance", a.retract, "straight up before the move to the picture pose (clears a bowl's rim, so the "
+                                            "joint move does not drag the pad through it)", "m", 0, 1);
+  cli.real("--retract-turn", a.retract_turn, "time to turn the tool vertical in the retract (0: keep its orientation)", "s", 0, 60);
+  if (const int code = cli.parse(argc, argv); code >= 0) return code;
+  if (a.angular_ff_on && a.angular_ff_off) return cli.bad_input("--angular-ff and --no-angular-ff exclude each other");
+  a.angular_ff = a.angular_ff_on ? 1 : a.angular_ff_off ? 0 : -1;
+  if (a.limit_margin > 1) return cli.bad_input("--limit-zone (M) = " + tec::tools::show(a.limit_margin) + " is outside [0, 1] rad");
+  if (std::isnan(a.agent_speed)) a.agent_speed = a.object == "bowl" ? 0.02 : 0.03;
   // The bowl's set-up (docs/closed-loop.md, "Bowl"): an angled sponge holder, stiffer
   // orientation and posture, a quicker turn-rate feed-forward, finer collision tiles and the
   // line's tilt capped at 55°. Measured from nine bowl positions: every one clean.
@@ -169,7 +146,7 @@ Args parse(int argc, char** argv) {
   if (std::isnan(a.facet_deg)) a.facet_deg = bowl ? 4 : 6;
   if (std::isnan(a.max_tilt_deg)) a.max_tilt_deg = bowl ? 55 : 0;
   if (std::isnan(a.angular_ff_time)) a.angular_ff_time = bowl ? 0.1 : default_angular_ff_time;
-  return a;
+  return -1;
 }
 
 double percentile(std::vector<double> v, double q) {
@@ -181,10 +158,25 @@ double percentile(std::vector<double> v, double q) {
 }  // namespace
 
 int main(int argc, char** argv) try {
-  const Args args = parse(argc, argv);
+  tec::tools::Cli cli("tec-clean", "tec-clean: the whole tactile cleaning pipeline on the simulated Panda (MuJoCo)");
+  Args parsed;
+  if (const int code = parse(cli, parsed, argc, argv); code >= 0) return code;
+  const Args& args = parsed;
   namespace fs = std::filesystem;
-  const fs::path out(args.out);
-  fs::create_directories(out);
+  // Every option is valid: make the output folder (checked writable) before any heavy work.
+  tec::tools::OutputDir out_folder(args.out);
+  const fs::path out = out_folder.path();
+  tec::tools::install_stop_handler();
+  tec::tools::Summary record(cli, argc, argv);
+  // Until the task exists, a rejection (the library's checks of the set-up) leaves no empty
+  // folder behind.
+  struct AbandonOnThrow {
+    tec::tools::OutputDir& dir;
+    bool armed = true;
+    ~AbandonOnThrow() {
+      if (armed && std::uncaught_exceptions() > 0) dir.abandon();
+    }
+  } abandon_on_throw{out_folder};
 
   tec::sim::CleaningWorldOptions wopt;
   wopt.scene.object = args.object == "plate" ? tec::sim::ObjectKind::plate : args.object == "bowl" ? tec::sim::ObjectKind::bowl : tec::sim::ObjectKind::cup;
@@ -245,6 +237,9 @@ int main(int argc, char** argv) try {
   opt.acquisition.workspace = Eigen::AlignedBox3d(object_pose.translation() + Eigen::Vector3d(-0.2, -0.2, -0.01),
                                                   object_pose.translation() + Eigen::Vector3d(0.2, 0.2, 0.15));
   tec::pipeline::CleaningTask<7, tec::sim::MujocoWrenchSensor, tec::sim::RayCastCamera<double>> task(chain, world.sensor(), world.camera(), opt);
+  // The safe stop on SIGINT/SIGTERM: hold the joints where they are, then finish the run.
+  tec::control::JointImpedanceController<double, 7> stopper(chain, opt.joint_gains);
+  abandon_on_throw.armed = false;
 
   // PLY of the dirt before.
   tec::write_ply(out / "dirt_before.ply", world.dirt().world_cloud(world.scene().data()));
@@ -278,6 +273,7 @@ int main(int argc, char** argv) try {
                                                     "contact_off_exact_mm", "min_limit_margin_rad", "joint"});
   std::vector<double> tool_exact_explore, contact_exact_explore, line_exact_explore;
   tec::bench::Csv joints_csv(out / "joints.csv", {"time", "stage", "q1", "q2", "q3", "q4", "q5", "q6", "q7"});
+  tec::tools::Progress progress("simulating", args.time_limit, "s (simulated)", !args.quiet);
   world.set_observer([&] {
     const auto& t = world.truth();
     const tec::pipeline::Stage st = task.stage();
@@ -331,18 +327,37 @@ int main(int argc, char** argv) try {
       // A tracker would report this; the pipeline reuses L, M, Φ and only moves the frame.
       task.set_object_pose(p * object_pose.inverse());
     }
-    if (!args.quiet && t.time - last_print >= 1.0) {
+    if (t.time - last_print >= 0.2) {
       last_print = t.time;
-      std::fprintf(stderr, "\r  t %6.1f s  %-16s dirt left %5.1f %%  force %5.2f N  measurements %d   ", t.time, tec::pipeline::to_string(st),
-                   100 * world.dirt().remaining_fraction(), t.normal_force, task.report().measurements);
+      char detail[128];
+      std::snprintf(detail, sizeof detail, "%s, dirt left %.1f %%, force %.2f N, %d measurements", tec::pipeline::to_string(st),
+                    100 * world.dirt().remaining_fraction(), t.normal_force, task.report().measurements);
+      progress.update(t.time, detail);
     }
     if (task.report().measurements != last_measurements) {
       last_measurements = task.report().measurements;
       tec::write_ply(out / ("dirt_during_" + std::to_string(snapshot++) + ".ply"), world.dirt().world_cloud(world.scene().data()));
     }
   });
+  // After SIGINT/SIGTERM: hold the joints where they are (rate-limited from the last command)
+  // for 0.3 s, then finish; the outputs are written as after any run.
+  double stop_time = -1;
   auto law = [&](const tec::hw::RobotState<double, 7>& s, tec::hw::TorqueCommand<double, 7>& c) {
-    task(s, c);
+    if (tec::tools::stop_requested()) {
+      if (stop_time < 0) {
+        stop_time = s.time;
+        stopper.reset(tau_prev);
+        try {
+          stopper.hold(s.q.cwiseMax(chain.limits().q_min).cwiseMin(chain.limits().q_max));
+        } catch (const tec::InvalidArgument&) {
+          // A non-finite joint reading: the controller's own safe stop (damping) takes over in step().
+        }
+      }
+      stopper.step(s.q, s.dq, s.period, c.tau, s.tau_offset);
+      c.finished = s.time - stop_time >= 0.3;
+    } else {
+      task(s, c);
+    }
     last_q = s.q;
     ++ticks;
     if (!c.tau.allFinite()) ++nan_commands;
@@ -362,7 +377,8 @@ int main(int argc, char** argv) try {
   ro.max_ticks = static_cast<std::uint64_t>((args.time_limit + 60) * 1000);
   const auto result = tec::hw::run(robot, law, ro);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  if (!args.quiet) std::fprintf(stderr, "\n");
+  const bool interrupted = stop_time >= 0;
+  progress.finish(interrupted ? std::string("interrupted (") + tec::tools::stop_signal_name() + "), holding and finishing" : "");
   tec::write_ply(out / "dirt_after.ply", world.dirt().world_cloud(world.scene().data()));
 
   const auto& rep = task.report();
@@ -438,8 +454,9 @@ int main(int argc, char** argv) try {
                       "plot 'exploration.csv' u 5:6 w l t 'tool path', 'exploration.csv' u 2:3 w p pt 7 ps 0.3 t 'agent'\n");
   }
 
-  std::printf("tec-clean: %s, desired force %.1f N, outcome %s (%s)\n", args.object.c_str(), args.force, tec::pipeline::to_string(rep.outcome),
-              rep.message.c_str());
+  std::printf("tec-clean: %s, desired force %.1f N, outcome %s (%s)\n", args.object.c_str(), args.force,
+              interrupted ? "interrupted" : tec::pipeline::to_string(rep.outcome),
+              interrupted ? tec::tools::stop_signal_name() : rep.message.c_str());
   std::printf("  model: %ld points, Laplacian %.1f ms, eigenbasis (nK = %d) %.1f ms, acquisition %.1f ms\n", long(rep.model_points),
               1e3 * rep.laplacian_seconds, args.n_eigen, 1e3 * rep.eigen_seconds, 1e3 * rep.acquisition_seconds);
   std::printf("  simulated %.1f s in %.1f s wall (%.1fx real time), %lu ticks, %d measurements, %d contacts, %d contact losses, %lu exploration steps\n",
@@ -468,8 +485,76 @@ int main(int argc, char** argv) try {
   std::printf("  exploration step (median)              %6.1f us\n", percentile(step_tick_us, 0.5));
   std::printf("  wrench samples dropped / not usable    %lu / %lu ticks\n", (unsigned long)rep.dropped_samples, (unsigned long)rep.wrench_issue_ticks);
   std::printf("  outputs in %s\n", out.string().c_str());
-  return rep.outcome == tec::pipeline::Outcome::failed ? 1 : 0;
-} catch (const std::exception& e) {
+
+  // summary.json: the goal table above, the set-up and the timings.
+  const double sim_time = world.scene().data()->time;
+  record["inputs"] = {{"object", args.object},
+                      {"model_points", static_cast<long>(rep.model_points)},
+                      {"agent_speed_m_s", args.agent_speed},
+                      {"tool_tilt_deg", args.tool_tilt_deg},
+                      {"facet_deg", args.facet_deg},
+                      {"max_tilt_deg", args.max_tilt_deg},
+                      {"angular_feedforward", opt.angular_feedforward}};
+  record["timings_s"]["laplacian"] = rep.laplacian_seconds;
+  record["timings_s"]["eigenbasis"] = rep.eigen_seconds;
+  record["timings_s"]["acquisition"] = rep.acquisition_seconds;
+  record["timings_s"]["simulated"] = sim_time;
+  record["timings_s"]["simulation_wall"] = wall;
+  record["run"] = {{"outcome", tec::pipeline::to_string(rep.outcome)},
+                   {"message", rep.message},
+                   {"interrupted_at_s", interrupted ? tec::tools::Json(stop_time) : tec::tools::Json(nullptr)},
+                   {"ticks", result.ticks},
+                   {"measurements", rep.measurements},
+                   {"contacts", rep.contacts},
+                   {"contact_losses", rep.contact_losses},
+                   {"exploration_steps", rep.exploration_steps},
+                   {"reseeds", rep.reseeds},
+                   {"normal_turns_rejected", rep.normal_turns_rejected},
+                   {"log_truncated", rep.ticks_log.size() == rep.ticks_log.capacity()}};
+  const double f = args.force;
+  record.goal("force RMS error after 0.5 s (sensor)", rms, "N", "<= " + tec::tools::show(0.1 * f) + " N (10 %)", rms <= 0.1 * f);
+  record.goal("force RMS error (true contact force)", true_rms, "N");
+  record.goal("max true contact force", max_true_force, "N", "< 30 N ceiling", max_true_force < 30);
+  const double angle_true = percentile(true_angle_explore, 0.5);
+  record.goal("median angle tool axis / true normal", angle_true, "deg", "<= 3 deg", angle_true <= 3);
+  record.goal("median angle tool axis / target line", percentile(angle_cmd, 0.5), "deg");
+  record.goal("median angle tool axis / exact normal", percentile(tool_exact_explore, 0.5), "deg");
+  record.goal("median angle contact / exact normal", percentile(contact_exact_explore, 0.5), "deg");
+  record.goal("median angle target line / exact normal", percentile(line_exact_explore, 0.5), "deg");
+  const double dist_median = percentile(dist, 0.5);
+  record.goal("median distance off the line", dist_median, "mm", "<= 2 mm", dist_median <= 2);
+  record.goal("dirt removed", removed, "%", ">= 95 %", removed >= 95);
+  record.goal("time to 95 % of the dirt removed", t95, "s");
+  record.goal("max torque rate", max_rate, "Nm/s", "<= 1000 Nm/s", max_rate <= 1000 + 1e-9);
+  record.goal("explore ticks at the torque-rate limit",
+              explore_ticks ? 100.0 * double(rate_limited_ticks) / double(explore_ticks) : 0.0, "%");
+  record.goal("non-finite commands", double(nan_commands), "", "0", nan_commands == 0);
+  record.goal("joint-limit hits", double(limit_hits), "", "0", limit_hits == 0);
+  const double tick_median = percentile(tick_us, 0.5), tick_p99 = percentile(tick_us, 0.99);
+  record.goal("law per tick in explore (median)", tick_median, "us", "<= 1000 us", tick_median <= 1000);
+  record.goal("law per tick in explore (p99)", tick_p99, "us", "<= 1000 us", tick_p99 <= 1000);
+  record.goal("exploration step (median)", percentile(step_tick_us, 0.5), "us");
+  record.goal("wrench samples dropped", double(rep.dropped_samples), "ticks");
+  record.goal("wrench samples not usable", double(rep.wrench_issue_ticks), "ticks");
+  for (const auto& entry : fs::directory_iterator(out))
+    if (entry.is_regular_file() && entry.path().filename() != "summary.json") record.output(entry.path().string());
+
+  const bool failed = rep.outcome == tec::pipeline::Outcome::failed;
+  const int code = interrupted ? tec::tools::interrupted_exit_code() : failed ? tec::tools::exit_failed_run : tec::tools::exit_success;
+  const std::string status = interrupted ? "interrupted" : failed ? "failed" : "completed";
+  std::printf("  wrote %s (%s)\n", record.write(out, status, code).string().c_str(), status.c_str());
+  std::fflush(stdout);
+  if (interrupted)
+    std::fprintf(stderr, "tec-clean: interrupted by %s at t = %.2f s: the arm held its pose and every output is written\n",
+                 tec::tools::stop_signal_name(), stop_time);
+  return code;
+} catch (const BadInput& e) {
+  std::fprintf(stderr, "tec-clean: %s\n(run tec-clean --help for the options)\n", e.what());
+  return tec::tools::exit_bad_input;
+} catch (const tec::InvalidArgument& e) {
   std::fprintf(stderr, "tec-clean: %s\n", e.what());
-  return 2;
+  return tec::tools::exit_bad_input;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "tec-clean: internal error: %s\n", e.what());
+  return tec::tools::exit_internal;
 }
