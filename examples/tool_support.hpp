@@ -273,7 +273,8 @@ struct PlotResult {
 /// Runs `gnuplot SCRIPT` with `dir` as the working folder (fork/exec, no shell: paths with
 /// quotes or spaces and relative folders work; the script names its files relative to `dir`).
 /// The script is written to dir/script_name and left there (re-run it with `gnuplot` in that
-/// folder) unless `keep_script` is false. Returns gnuplot's output when it fails.
+/// folder) unless `keep_script` is false and gnuplot succeeded. Returns gnuplot's output
+/// when it fails.
 inline PlotResult run_gnuplot(const std::filesystem::path& dir, const std::string& script_name, const std::string& script,
                               bool keep_script = true) {
   namespace fs = std::filesystem;
@@ -320,9 +321,10 @@ inline PlotResult run_gnuplot(const std::filesystem::path& dir, const std::strin
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
-  if (!keep_script) fs::remove(file, ec);
+  const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  if (!keep_script && ok) fs::remove(file, ec);  // kept on failure: the message names it
   while (!output.empty() && (output.back() == '\n' || output.back() == ' ')) output.pop_back();
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return {true, {}};
+  if (ok) return {true, {}};
   if (WIFEXITED(status) && WEXITSTATUS(status) == 127 && output.empty())
     return {false, "gnuplot is not on PATH (Debian: gnuplot-nox)"};
   if (WIFEXITED(status) && WEXITSTATUS(status) == 126 && output.empty())
