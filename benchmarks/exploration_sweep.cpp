@@ -87,6 +87,7 @@ struct Job {
 };
 
 struct Outcome {
+  bool ran = false;  // false: not run (the sweep was interrupted first)
   double epsilon = 0, untouched = 0, us_per_tick = 0;
   std::vector<double> eps_t;
 };
@@ -125,6 +126,7 @@ Outcome run_with(const Object& o, const tec::Eigenbasisd& basis, const Job& j, b
     if (record) out.eps_t.push_back(ex.metric());
   }
   out.us_per_tick = 1e6 * tec::bench::seconds_since(t0) / j.steps;
+  out.ran = true;
   out.epsilon = ex.metric();
   out.untouched = ex.untouched();
   return out;
@@ -285,8 +287,13 @@ int main(int argc, char** argv) {
   std::atomic<std::size_t> next{0}, done{0};
   std::mutex io;
   const auto t0 = tec::bench::Clock::now();
+  // SIGINT/SIGTERM: the workers finish their current exploration and take no more; what ran
+  // is written, the rest is left out of every table and mean (docs/cli.md).
+  tec::tools::install_stop_handler();
+  tec::tools::Progress progress("explorations", double(jobs.size()), "runs");
   auto worker = [&] {
     for (;;) {
+      if (tec::tools::stop_requested()) return;
       const std::size_t i = next.fetch_add(1);
       if (i >= jobs.size()) return;
       const Job& j = jobs[i];
@@ -295,22 +302,23 @@ int main(int argc, char** argv) {
       const bool record = j.nK == nK_max && j.alpha == 10.0;
       outcomes[i] = run(objects[static_cast<std::size_t>(j.object)], bases[static_cast<std::size_t>(j.object)][nk_index], j, record);
       const std::size_t d = done.fetch_add(1) + 1;
-      if (d % 20 == 0 || d == jobs.size()) {
-        std::lock_guard<std::mutex> lock(io);
-        std::fprintf(stderr, "\r[%zu/%zu] explorations, %.0f s", d, jobs.size(), tec::bench::seconds_since(t0));
-      }
+      std::lock_guard<std::mutex> lock(io);
+      progress.update(double(d));
     }
   };
+
   const unsigned n_threads = std::max(1u, std::min(2u, std::thread::hardware_concurrency()));
   std::vector<std::thread> pool;
   for (unsigned t = 0; t < n_threads; ++t) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
-  std::fprintf(stderr, "\n");
+  const bool interrupted = tec::tools::stop_requested();
+  progress.finish(interrupted ? std::string("interrupted (") + tec::tools::stop_signal_name() + ")" : "");
   const double wall = tec::bench::seconds_since(t0);
 
   tec::bench::Csv fin(dir / "sweep_final.csv", {"object", "steps", "nK", "alpha", "start", "epsilon", "untouched", "us_per_tick"});
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     const Job& j = jobs[i];
+    if (!outcomes[i].ran) continue;
     fin.row(objects[static_cast<std::size_t>(j.object)].name, j.steps, j.nK, j.alpha, j.start, outcomes[i].epsilon,
             outcomes[i].untouched, outcomes[i].us_per_tick);
   }
@@ -331,10 +339,14 @@ int main(int argc, char** argv) {
         for (const double alpha : alphas) {
           std::vector<double> e, u;
           for (std::size_t i = 0; i < jobs.size(); ++i)
-            if (jobs[i].object == o && jobs[i].steps == steps && jobs[i].nK == nK && jobs[i].alpha == alpha) {
+            if (outcomes[i].ran && jobs[i].object == o && jobs[i].steps == steps && jobs[i].nK == nK && jobs[i].alpha == alpha) {
               e.push_back(outcomes[i].epsilon);
               u.push_back(outcomes[i].untouched);
             }
+          if (e.empty()) {
+            std::printf("   %-15s ", "(not run)");
+            continue;
+          }
           std::printf("   %.3f+-%.3f ", mean(e), stdev(e));
           if (steps == objects[static_cast<std::size_t>(o)].steps.front()) {
             table_mean[key(o, nK, alpha)] = mean(e);
@@ -353,7 +365,7 @@ int main(int argc, char** argv) {
       for (const int steps : objects[static_cast<std::size_t>(o)].steps) {
         std::vector<const Outcome*> runs;
         for (std::size_t i = 0; i < jobs.size(); ++i)
-          if (jobs[i].object == o && jobs[i].steps == steps && jobs[i].nK == nK_max && jobs[i].alpha == 10.0) {
+          if (outcomes[i].ran && jobs[i].object == o && jobs[i].steps == steps && jobs[i].nK == nK_max && jobs[i].alpha == 10.0) {
             runs.push_back(&outcomes[i]);
             for (std::size_t t = 0; t < outcomes[i].eps_t.size(); ++t)
               et.row(objects[static_cast<std::size_t>(o)].name, steps, jobs[i].start, t, outcomes[i].eps_t[t]);
@@ -422,5 +434,10 @@ int main(int argc, char** argv) {
     }
   tec::bench::gnuplot(dir, "sweep_epsilon_t", et_plot);
   std::printf("wrote the CSVs and sweep_nk, sweep_alpha, sweep_epsilon_t (.png/.svg) in %s\n", dir.string().c_str());
+  if (interrupted) {
+    std::fprintf(stderr, "exploration_sweep: interrupted by %s after %zu of %zu explorations: the tables hold those\n",
+                 tec::tools::stop_signal_name(), std::size_t(done), jobs.size());
+    return tec::tools::interrupted_exit_code();
+  }
   return 0;
 }

@@ -296,6 +296,7 @@ inline int run(const std::filesystem::path& dir, bool with_set, const std::vecto
   std::atomic<std::size_t> next{0}, done{0};
   std::mutex io;
   const auto t0 = tec::bench::Clock::now();
+  tec::tools::Progress progress("scan runs", double(jobs.size()), "runs");
   auto worker = [&] {
     for (;;) {
       const std::size_t i = next.fetch_add(1);
@@ -304,14 +305,14 @@ inline int run(const std::filesystem::path& dir, bool with_set, const std::vecto
       runs[i] = j.method == 0 ? run_tec(*scans[j.scan], j.radius, st, j.start) : run_ref(*scans[j.scan], j.radius, st, j.start);
       const std::size_t d = done.fetch_add(1) + 1;
       std::lock_guard<std::mutex> lock(io);
-      std::fprintf(stderr, "\r[%zu/%zu] runs, %.0f s", d, jobs.size(), tec::bench::seconds_since(t0));
+      progress.update(double(d));
     }
   };
   const unsigned n_threads = std::max(1u, std::min(2u, std::thread::hardware_concurrency()));
   std::vector<std::thread> pool;
   for (unsigned t = 0; t < n_threads; ++t) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
-  std::fprintf(stderr, "\n");
+  progress.finish();
   const double wall = tec::bench::seconds_since(t0);
 
   const char* method_name[2] = {"tec", "reference"};
