@@ -28,14 +28,57 @@ inline long allocation_count() { return allocation_counter().load(std::memory_or
 // operators and warns about new/free mismatches where it inlines them.
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 
+// Every form is replaced (plain, array, nothrow, aligned, sized): a form left to the runtime
+// would pair the runtime's allocation with this file's free (or the reverse), which
+// AddressSanitizer reports as alloc-dealloc-mismatch.
+namespace tec::test::detail {
+inline void* counted_allocation(std::size_t size) noexcept {
+  allocation_counter().fetch_add(1, std::memory_order_relaxed);
+  return std::malloc(size == 0 ? 1 : size);
+}
+inline void* counted_aligned_allocation(std::size_t size, std::align_val_t alignment) noexcept {
+  allocation_counter().fetch_add(1, std::memory_order_relaxed);
+  const auto align = static_cast<std::size_t>(alignment);
+  // aligned_alloc wants a size that is a multiple of the alignment.
+  const std::size_t rounded = size == 0 ? align : (size + align - 1) / align * align;
+  if (rounded < size) return nullptr;  // the rounding overflowed
+  return std::aligned_alloc(align, rounded);
+}
+}  // namespace tec::test::detail
+
 void* operator new(std::size_t size) {
-  tec::test::allocation_counter().fetch_add(1, std::memory_order_relaxed);
-  if (size == 0) size = 1;
-  if (void* p = std::malloc(size)) return p;
+  if (void* p = tec::test::detail::counted_allocation(size)) return p;
   throw std::bad_alloc();
 }
 void* operator new[](std::size_t size) { return operator new(size); }
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  return tec::test::detail::counted_allocation(size);
+}
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
+  return tec::test::detail::counted_allocation(size);
+}
+void* operator new(std::size_t size, std::align_val_t alignment) {
+  if (void* p = tec::test::detail::counted_aligned_allocation(size, alignment)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size, std::align_val_t alignment) {
+  return operator new(size, alignment);
+}
+void* operator new(std::size_t size, std::align_val_t alignment, const std::nothrow_t&) noexcept {
+  return tec::test::detail::counted_aligned_allocation(size, alignment);
+}
+void* operator new[](std::size_t size, std::align_val_t alignment, const std::nothrow_t&) noexcept {
+  return tec::test::detail::counted_aligned_allocation(size, alignment);
+}
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
