@@ -1,6 +1,7 @@
 // tec::KdTree against brute force: random clouds, tied distances (grids, duplicates),
 // boundaries (k > n, r = 0, far queries), copies, threads, and allocation-free reuse.
 
+#include <tec/cloud/checks.hpp>
 #include <tec/cloud/kdtree.hpp>
 
 #include <catch2/catch.hpp>
@@ -374,6 +375,73 @@ TEMPLATE_TEST_CASE("KdTree queries with a warmed Neighbors do not allocate", "[c
   tec::Neighbors<S> fresh;
   tree.knn(qs[0], 30, fresh);
   CHECK(tec::test::allocation_count() > after);
+}
+
+TEMPLATE_TEST_CASE("point_spacing leaves isolated outliers out and reports them", "[cloud][kdtree]", float, double) {
+  using S = TestType;
+  const auto p = random_cloud<S>(400, 43);
+  const S clean = tec::point_spacing(tec::KdTree<S>(p));
+  const auto plain = tec::spacing_report(tec::KdTree<S>(p));
+  CHECK(plain.outliers.empty());
+  CHECK(plain.message().empty());
+  CHECK(plain.spacing == plain.mean_all);  // no outlier: the plain mean, bit for bit
+  // One point far away (10 m, and near the float limit): before, h moved by 8.9/3.9 and 2.6e35.
+  for (const S far : {S(10), S(3e38)}) {
+    Positions<S> q(3, p.cols() + 1);
+    q.leftCols(p.cols()) = p;
+    q.col(p.cols()) << far, S(0), S(0);
+    const auto r = tec::spacing_report(tec::KdTree<S>(q));
+    INFO("far = " << far);
+    CHECK(std::isfinite(static_cast<double>(r.spacing)));
+    CHECK(static_cast<double>(r.spacing) == Approx(static_cast<double>(clean)).epsilon(0.02));
+    REQUIRE(r.outliers.size() == 1);
+    CHECK(r.outliers[0] == p.cols());
+    CHECK(r.mean_all > S(2) * r.spacing);
+    const std::string m = r.message();
+    CHECK(m.find("1 of 401 points are isolated") != std::string::npos);
+    CHECK(m.find("(points 400)") != std::string::npos);
+    CHECK(m.find("Remove them from the cloud") != std::string::npos);
+    CHECK(tec::point_spacing(tec::KdTree<S>(q)) == r.spacing);
+  }
+  CHECK_THROWS_AS(tec::spacing_report(tec::KdTree<S>(p), 3, S(1)), tec::InvalidArgument);
+}
+
+TEST_CASE("knn_components, check_target_reachable and check_units name the problem and what to do", "[cloud][kdtree]") {
+  // Two clusters 10 apart (each 2 wide), the target on the second.
+  const auto a = random_cloud<double>(200, 5);
+  Positions<double> two(3, 400);
+  two.leftCols(200) = a;
+  two.rightCols(200) = a.colwise() + Eigen::Vector3d(10.0, 0, 0);
+  const tec::KdTree<double> tree(two);
+  const auto parts = tec::knn_components(tree, 10);
+  REQUIRE(parts.count() == 2);
+  CHECK(parts.sizes == std::vector<Index>{200, 200});
+  CHECK(parts.label[0] != parts.label[399]);
+  CHECK(parts.label[0] == parts.label[199]);
+  CHECK(tec::knn_components(tec::KdTree<double>(a), 10).count() == 1);
+  Eigen::VectorXd target = Eigen::VectorXd::Zero(400);
+  target.tail(50).setConstant(2.0);
+  const std::vector<Index> first{0}, second{300}, both{1, 250};
+  const std::string m = tec::check_target_reachable(parts, target, first);
+  INFO(m);
+  CHECK(m.find("2 disconnected parts") != std::string::npos);
+  CHECK(m.find("100 % of the target lies on 1 part no agent starts on") != std::string::npos);
+  CHECK(m.find("Start an agent on each part") != std::string::npos);
+  CHECK(tec::check_target_reachable(parts, target, second).empty());
+  CHECK(tec::check_target_reachable(parts, target, both).empty());
+  CHECK_THROWS_AS(tec::check_target_reachable(parts, target, std::vector<Index>{400}), tec::InvalidArgument);
+  CHECK_THROWS_AS(tec::check_target_reachable(parts, Eigen::VectorXd::Ones(3), first), tec::InvalidArgument);
+  // Units: a cloud in millimetres (h = 3.9) with the default radius in metres.
+  const std::string mm = tec::check_units(3.9, 0.0075);
+  INFO(mm);
+  CHECK(mm.find("the footprint radius 0.0075 is below the point spacing h = 3.9") != std::string::npos);
+  CHECK(mm.find("if the cloud is in millimetres, scale it by 0.001") != std::string::npos);
+  CHECK(tec::check_units(0.0039, 0.0075).find("under twice") != std::string::npos);
+  CHECK(tec::check_units(0.0039, 0.0075).find("at least 0.0078") != std::string::npos);
+  CHECK(tec::check_units(0.0039, 0.012).empty());
+  CHECK(tec::check_units(0.0039f, 0.012f).empty());
+  CHECK_THROWS_AS(tec::check_units(0.0, 0.01), tec::InvalidArgument);
+  CHECK_THROWS_AS(tec::check_units(0.004, std::numeric_limits<double>::quiet_NaN()), tec::InvalidArgument);
 }
 
 TEMPLATE_TEST_CASE("point_spacing is the mean distance to the k nearest other points", "[cloud][kdtree]", float,

@@ -171,3 +171,51 @@ TEST_CASE("PLY hostile counts fail fast without allocating", "[cloud][ply]") {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   CHECK(seconds < 5.0);
 }
+
+TEST_CASE("PLY of unknown size: a record count whose byte size wraps 2^64 is refused", "[cloud][ply]") {
+  // Before: 2^62 records of 4 bytes skipped 2^64 mod 2^64 = 0 bytes from a pipe, and the
+  // file was accepted.
+  struct NoSeek : std::streambuf {
+    std::string data;
+    explicit NoSeek(std::string s) : data(std::move(s)) { setg(data.data(), data.data(), data.data() + data.size()); }
+  };
+  Bytes b;
+  b.text("ply\nformat binary_little_endian 1.0\nelement junk 4611686018427387904\nproperty float a\n" + xyz + "end_header\n");
+  b.put(1.f).put(2.f).put(3.f);
+  NoSeek buf(b.s);
+  std::istream in(&buf);
+  const auto msg = tec::test::ply::parse_error([&] { tec::read_ply(in, "pipe.ply"); });
+  CHECK_THAT(msg, Contains("pipe.ply:byte") && Contains("element 'junk' declares 4611686018427387904 records of 4 bytes") &&
+                      Contains("more than 2^64 bytes"));
+}
+
+TEST_CASE("PLY read report: data after the last element and dropped points are reported, with sentences", "[cloud][ply]") {
+  // A header that declares 2 vertices over a body of 3: the third is ignored (the rule), and said.
+  Bytes b;
+  b.text("ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n"
+         "end_header\n");
+  for (int i = 0; i < 9; ++i) b.put(float(i));
+  tec::PlyReadReport report;
+  CHECK(tec::test::ply::read_string(b.s, &report).size() == 2);
+  CHECK(report.trailing_bytes == 12);
+  CHECK(report.trailing_vertex_records == 1);
+  auto warnings = tec::ply_read_warnings(report, "short.ply");
+  REQUIRE(warnings.size() == 1);
+  CHECK(warnings[0] == "short.ply: 12 bytes after the last element were ignored (room for 1 more vertex records: the header "
+                       "declares 2 vertices, is that count too small?)");
+  // Ascii: the extra line counts, blank lines and line ends do not.
+  CHECK(tec::test::ply::read_string(ascii(xyz + "end_header\n1 2 3\n4 5 6\n\n"), &report).size() == 1);
+  CHECK(report.trailing_bytes == 3);
+  CHECK(report.trailing_vertex_records == 0);
+  CHECK_THAT(tec::ply_read_warnings(report, "a.ply").at(0), Contains("3 bytes after the last element were ignored (does the header"));
+  CHECK(tec::test::ply::read_string(ascii(xyz + "end_header\n1 2 3\n\n \n"), &report).size() == 1);
+  CHECK(report.trailing_bytes == 0);
+  CHECK(tec::ply_read_warnings(report, "a.ply").empty());
+  // Dropped non-finite points.
+  const std::string three = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  CHECK(tec::test::ply::read_string(ascii(three + "1 2 3\nnan 0 0\n0 inf 0\n"), &report).size() == 1);
+  CHECK(report.dropped_non_finite == 2);
+  warnings = tec::ply_read_warnings(report, "holes.ply");
+  REQUIRE(warnings.size() == 1);
+  CHECK(warnings[0] == "holes.ply: 2 of 3 points dropped for a non-finite coordinate (NaN or inf)");
+}

@@ -132,8 +132,20 @@ TEST_CASE("PLY round trip through files, and write options leave attributes out"
   CHECK(tec::read_ply(path).empty());
 
   CHECK_THROWS_AS(tec::write_ply(dir.path / "missing" / "x.ply", cloud), tec::Error);
-  const auto msg = tec::test::ply::parse_error([&] { tec::read_ply(dir.path / "nope.ply"); });
-  CHECK_THAT(msg, Contains("nope.ply") && Contains("cannot open"));
+  // A missing file, a directory, an unwritable place: FileError naming the file and the reason.
+  const std::string nope = (dir.path / "nope.ply").string();
+  CHECK_THROWS_WITH(tec::read_ply(dir.path / "nope.ply"), "read_ply: cannot open '" + nope + "' for reading: No such file or directory");
+  CHECK_THROWS_AS(tec::read_ply(dir.path / "nope.ply"), tec::FileError);
+  CHECK_THROWS_WITH(tec::read_ply(dir.path), "read_ply: cannot open '" + dir.path.string() + "' for reading: Is a directory");
+  CHECK_THROWS_WITH(tec::read_ply_mesh(dir.path / "nope.ply"), Contains("nope.ply' for reading: No such file or directory"));
+  CHECK_THROWS_WITH(tec::write_ply(dir.path / "missing" / "x.ply", cloud),
+                    "write_ply: cannot open '" + (dir.path / "missing" / "x.ply").string() + "' for writing: No such file or directory");
+  try {
+    (void)tec::read_ply(dir.path / "nope.ply");
+  } catch (const tec::FileError& e) {
+    CHECK(e.file() == nope);
+    CHECK(e.code() == std::errc::no_such_file_or_directory);
+  }
 }
 
 TEST_CASE("PLY writer rejects unusable field names and inconsistent clouds", "[cloud][ply]") {

@@ -2,6 +2,7 @@
 #include <tec/cloud/mask.hpp>
 #include <tec/cloud/target.hpp>
 
+#include "support/allocation_counter.hpp"
 #include "support/approx.hpp"
 
 #include <catch2/catch.hpp>
@@ -198,8 +199,32 @@ TEST_CASE("PGM: bad files raise ParseError naming the file, place and problem") 
   big_sample += char(0x02);
   big_sample += char(0x00);  // 512 > 300
   CHECK(parse_error(big_sample).find("exceeds maxval 300") != std::string::npos);
-  CHECK_THROWS_AS(tec::read_pgm("/nonexistent/dir/file.pgm"), tec::Error);
-  CHECK_THROWS_AS(tec::write_pgm("/nonexistent/dir/file.pgm", tec::GreyImage(1, 1)), tec::Error);
+  CHECK_THROWS_AS(tec::read_pgm("/nonexistent/dir/file.pgm"), tec::FileError);
+  CHECK_THROWS_WITH(tec::read_pgm("/nonexistent/dir/file.pgm"),
+                    "read_pgm: cannot open '/nonexistent/dir/file.pgm' for reading: No such file or directory");
+  CHECK_THROWS_WITH(tec::read_pgm("/"), "read_pgm: cannot open '/' for reading: Is a directory");
+  CHECK_THROWS_AS(tec::write_pgm("/nonexistent/dir/file.pgm", tec::GreyImage(1, 1)), tec::FileError);
+  CHECK_THROWS_WITH(tec::write_pgm("/nonexistent/dir/file.pgm", tec::GreyImage(1, 1)),
+                    "write_pgm: cannot open '/nonexistent/dir/file.pgm' for writing: No such file or directory");
+}
+
+TEST_CASE("PGM: a huge declared size in a tiny file fails before the image is allocated") {
+  // Before: 16384 x 16384 from a 20-byte file allocated the 1 GB image, then found the data short.
+  for (const std::string data : {std::string("P5\n16384 16384\n255\n") + "abc", std::string("P2\n16384 16384\n255\n1 2 3\n"),
+                                 std::string("P5\n16384 16384\n65535\n"), std::string("P2 16384 16384 1 ")}) {
+    INFO(data);
+    tec::test::reset_largest_allocation();
+    std::string message;
+    try {
+      (void)tec::parse_pgm(data, "huge.pgm");
+    } catch (const tec::ParseError& e) {
+      message = e.what();
+    }
+    CHECK(message.find("huge.pgm") != std::string::npos);
+    CHECK(message.find("truncated pixel data") != std::string::npos);
+    CHECK(message.find("16384 x 16384") != std::string::npos);
+    CHECK(tec::test::largest_allocation() < 4096);
+  }
 }
 
 TEST_CASE("colour rules: the authors' pure red, reddish, RGB boxes, hue ranges") {

@@ -14,6 +14,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <memory>
 #include <new>
 #include <numbers>
@@ -144,6 +145,39 @@ TEST_CASE("a tick allocates nothing (operator new and EIGEN_RUNTIME_NO_MALLOC)")
     CHECK(tec::test::allocation_count() - before == 0);
     CHECK(times.total() > 0.0);
   }
+}
+
+TEST_CASE("NaN and inf positions and poses are refused: the step neither throws nor allocates, the agents stay put") {
+  // Before: set_agent_position_world stored a NaN and the next step()'s kd-tree query threw
+  // inside a noexcept function (std::terminate).
+  Setup s(2);
+  auto ex = s.make(tec::DiffusionMode::incremental);
+  for (int t = 0; t < 5; ++t) ex->step();
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d before = ex->agent_position(0);
+  const long allocations = tec::test::allocation_count();
+  CHECK_FALSE(ex->set_agent_position_world(0, Eigen::Vector3d(nan, 0, 0)));
+  CHECK_FALSE(ex->set_agent_position_world(0, Eigen::Vector3d(0, inf, 0)));
+  CHECK_FALSE(ex->set_agent_position_world(0, Eigen::Vector3d(0, 0, -inf)));
+  CHECK_FALSE(ex->set_agent_position_world(2, s.sc.X.col(0)));   // not an agent
+  CHECK_FALSE(ex->set_agent_position_world(-1, s.sc.X.col(0)));
+  CHECK(ex->agent_position(0) == before);
+  Eigen::Isometry3d bad = Eigen::Isometry3d::Identity();
+  bad.translation().x() = nan;
+  CHECK_FALSE(ex->set_object_pose(bad));
+  bad = Eigen::Isometry3d::Identity();
+  bad.linear()(1, 1) = inf;
+  CHECK_FALSE(ex->set_object_pose(bad));
+  CHECK(ex->object_pose().matrix() == Eigen::Isometry3d::Identity().matrix());
+  for (int t = 0; t < 20; ++t) ex->step();
+  CHECK(tec::test::allocation_count() - allocations == 0);
+  for (Index k = 0; k < ex->n_agents(); ++k) {
+    CHECK(ex->agent_position(k).allFinite());
+    CHECK(ex->output(k).position_world.allFinite());
+  }
+  CHECK(ex->non_finite_restarts() == 0);
+  CHECK(ex->set_agent_position_world(0, s.sc.X.col(4)));   // finite: accepted
+  CHECK((ex->agent_position(0) - s.sc.X.col(4)).norm() < 1e-15);
 }
 
 // The explorer keeps a pointer to the tree: a temporary tree must not compile. Movable, not copyable.

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <vector>
 #include <functional>
+#include <limits>
 
 using namespace tec;
 using Task = pipeline::CleaningTask<7, sim::MujocoWrenchSensor, sim::RayCastCamera<double>>;
@@ -155,6 +156,62 @@ TEST_CASE("Explore ticks do not allocate (exploration step, line law, logging, M
   INFO("explore ticks observed " << explore_ticks);
   REQUIRE(explore_ticks > 2000);
   CHECK(allocating == 0);
+}
+
+TEST_CASE("A NaN or inf joint reading fails the task safely (no throw, no terminate): first tick, and mid-exploration") {
+  // Before: CleaningTask::hold and the first tick's joint move started from the NaN reading,
+  // and JointImpedanceController::start threw, inside the noexcept hold (std::terminate).
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  {
+    sim::CleaningWorld world(small_plate());
+    const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+    Task task(chain, world.sensor(), world.camera(), quick_options(world, chain));
+    hw::RobotState<double, 7> s;
+    hw::TorqueCommand<double, 7> c;
+    REQUIRE(world.robot().read(s));
+    s.q(2) = nan;
+    task(s, c);
+    CHECK(task.stage() == pipeline::Stage::failed);
+    CHECK(task.report().outcome == pipeline::Outcome::failed);
+    CHECK_THAT(task.report().message, Catch::Contains("non-finite joint reading (q or dq) in stage move_to_picture"));
+    CHECK(c.finished);
+    CHECK(c.tau.allFinite());
+    s.q(2) = 0.1;  // readings back: the task holds where the arm is, still failed
+    s.dq(0) = inf;
+    task(s, c);
+    CHECK(c.tau.allFinite());
+    s.dq(0) = 0;
+    task(s, c);
+    CHECK(c.tau.allFinite());
+    CHECK(task.stage() == pipeline::Stage::failed);
+  }
+  sim::CleaningWorld world(small_plate());
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  opt.remeasure_steps = 0;
+  Task task(chain, world.sensor(), world.camera(), opt);
+  std::uint64_t explore_ticks = 0, after_fault = 0, non_finite = 0;
+  auto law = [&](const hw::RobotState<double, 7>& measured, hw::TorqueCommand<double, 7>& c) {
+    hw::RobotState<double, 7> s = measured;
+    if (task.stage() == pipeline::Stage::explore) ++explore_ticks;
+    if (explore_ticks >= 300) {  // the joint encoders fail mid-exploration
+      s.q(4) = nan;
+      s.dq(1) = -inf;
+      ++after_fault;
+    }
+    task(s, c);
+    if (!c.tau.allFinite()) ++non_finite;
+  };
+  hw::RunOptions ro;
+  ro.max_ticks = 16000;
+  const auto result = hw::run(world.robot(), law, ro);
+  REQUIRE(explore_ticks >= 300);
+  CHECK(result.reason == hw::StopReason::law_finished);
+  CHECK(after_fault == 1);  // the task finished at the first bad reading
+  CHECK(non_finite == 0);
+  CHECK(task.report().outcome == pipeline::Outcome::failed);
+  CHECK_THAT(task.report().message, Catch::Contains("non-finite joint reading (q or dq) in stage explore"));
+  CHECK(task.explorer()->non_finite_restarts() == 0);
 }
 
 TEST_CASE("Force-sensor noise, bias and dropped samples: the force loop keeps the contact and the run reports the drops") {

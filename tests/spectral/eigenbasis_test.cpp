@@ -1,6 +1,7 @@
 // Eigenbasis: exact spectra of grid Laplacians (with multiplicities), a dense reference,
 // M-orthonormality and residuals, spectrum slicing with its inertia check, several
 // components, bad input and non-convergence.
+#include <tec/spectral/checks.hpp>
 #include <tec/spectral/eigenbasis.hpp>
 
 #include "spectral/fem_grid.hpp"
@@ -151,6 +152,35 @@ TEST_CASE("two components give two zero eigenvalues, each constant on one compon
     CHECK(max_rel_eig_error(b, g.exact) < 1e-9);
     CHECK(check(g.L, g.M, b).orth < 1e-13);
   }
+}
+
+TEST_CASE("check_target_reachable: near-zero eigenvalues beyond the first and the target on the other part") {
+  const auto one = grid_laplacian<double>(15, 12);
+  const auto g = tec::test::two_components(one);
+  const Index n = one.L.rows();  // points 0..n-1: part A, n..2n-1: part B
+  const auto b = tec::compute_eigenbasis(g.L, g.M, 24);
+  CHECK(tec::near_zero_eigenvalues(b) == 2);
+  CHECK(tec::near_zero_eigenvalues(tec::compute_eigenbasis(one.L, one.M, 12)) == 1);
+  Eigen::VectorXd target = Eigen::VectorXd::Zero(2 * n);
+  target.segment(n + 10, 20).setOnes();  // all of it on part B
+  const std::vector<Index> on_a{3}, on_b{n + 40}, both{5, n + 7}, twice_a{2, 50};
+  const std::string msg = tec::check_target_reachable(b, target, on_a);
+  INFO(msg);
+  CHECK(msg.find("2 eigenvalues near 0") != std::string::npos);
+  CHECK(msg.find("at least 2 disconnected parts") != std::string::npos);
+  CHECK(msg.find("100 % of the target lies on parts no agent starts on") != std::string::npos);
+  CHECK(msg.find("Start an agent on each part") != std::string::npos);
+  CHECK(tec::check_target_reachable(b, target, twice_a).find("100 %") != std::string::npos);
+  CHECK(tec::check_target_reachable(b, target, on_b).empty());
+  CHECK(tec::check_target_reachable(b, target, both).empty());
+  // Half on each part, one agent on A: half out of reach (the parts have equal mass).
+  target.segment(10, 20).setOnes();
+  CHECK(tec::check_target_reachable(b, target, on_a).find(" 50 % of the target") != std::string::npos);
+  // A connected basis never complains.
+  const auto c = tec::compute_eigenbasis(one.L, one.M, 12);
+  CHECK(tec::check_target_reachable(c, Eigen::VectorXd::Ones(n), std::vector<Index>{0}).empty());
+  CHECK_THROWS_AS(tec::check_target_reachable(b, Eigen::VectorXd::Ones(3), on_a), tec::InvalidArgument);
+  CHECK_THROWS_AS(tec::check_target_reachable(b, target, std::vector<Index>{2 * n}), tec::InvalidArgument);
 }
 
 TEST_CASE("float instantiation") {

@@ -22,6 +22,14 @@ inline std::atomic<long>& allocation_counter() {
 /// Global allocations so far in this process.
 inline long allocation_count() { return allocation_counter().load(std::memory_order_relaxed); }
 
+inline std::atomic<std::size_t>& largest_allocation_slot() {
+  static std::atomic<std::size_t> largest{0};
+  return largest;
+}
+/// The largest single allocation (bytes) since the last reset_largest_allocation().
+inline std::size_t largest_allocation() { return largest_allocation_slot().load(std::memory_order_relaxed); }
+inline void reset_largest_allocation() { largest_allocation_slot().store(0, std::memory_order_relaxed); }
+
 }  // namespace tec::test
 
 // The replacements pair malloc with free; g++ cannot see that they replace the global
@@ -32,12 +40,20 @@ inline long allocation_count() { return allocation_counter().load(std::memory_or
 // would pair the runtime's allocation with this file's free (or the reverse), which
 // AddressSanitizer reports as alloc-dealloc-mismatch.
 namespace tec::test::detail {
+inline void note_size(std::size_t size) noexcept {
+  auto& largest = largest_allocation_slot();
+  std::size_t seen = largest.load(std::memory_order_relaxed);
+  while (size > seen && !largest.compare_exchange_weak(seen, size, std::memory_order_relaxed)) {
+  }
+}
 inline void* counted_allocation(std::size_t size) noexcept {
   allocation_counter().fetch_add(1, std::memory_order_relaxed);
+  note_size(size);
   return std::malloc(size == 0 ? 1 : size);
 }
 inline void* counted_aligned_allocation(std::size_t size, std::align_val_t alignment) noexcept {
   allocation_counter().fetch_add(1, std::memory_order_relaxed);
+  note_size(size);
   const auto align = static_cast<std::size_t>(alignment);
   // aligned_alloc wants a size that is a multiple of the alignment.
   const std::size_t rounded = size == 0 ? align : (size + align - 1) / align * align;

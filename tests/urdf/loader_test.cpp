@@ -364,7 +364,10 @@ TEST_CASE("URDF load errors name the problem and the input") {
 
   // Files.
   CHECK_THROWS_AS(robot::load_urdf_file<double>("/nonexistent/robot.urdf"), Error);
-  CHECK(error_of([] { (void)robot::load_urdf_file<double>("/nonexistent/robot.urdf"); }).find("/nonexistent/robot.urdf") != std::string::npos);
+  CHECK(error_of([] { (void)robot::load_urdf_file<double>("/nonexistent/robot.urdf"); }) ==
+        "load_urdf_file: cannot open '/nonexistent/robot.urdf' for reading: No such file or directory");
+  CHECK_THROWS_AS(robot::load_urdf_file<double>("/"), tec::FileError);
+  CHECK(error_of([] { (void)robot::load_urdf_file<double>("/"); }).find("'/' for reading: Is a directory") != std::string::npos);
   const std::string not_xml = error_of([&] { (void)load("this is not a URDF"); });
   CHECK(not_xml.find("does not parse") != std::string::npos);
   const std::string no_limits = error_of([&] { (void)load(robot_xml(link("a") + link("b") + joint("j", "revolute", "a", "b"))); });

@@ -2,6 +2,7 @@
 /// \file
 /// Umbrella header of tec/cloud (§V-A1 surface acquisition).
 
+#include <tec/cloud/checks.hpp>
 #include <tec/cloud/filters.hpp>
 #include <tec/cloud/kdtree.hpp>
 #include <tec/cloud/mask.hpp>

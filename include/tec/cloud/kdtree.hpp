@@ -37,7 +37,7 @@
 /// nb.reserve(500);
 /// tree.hybrid(agent, 7.5e-3, 500, 20, nb);         // r_a, nJ, nN
 /// for (tec::Index j = 0; j < nb.size(); ++j) use(nb.indices[j], std::sqrt(nb.sq_distances[j]));
-/// const double h = tec::point_spacing(tree);       // mean distance to the 3 nearest
+/// const double h = tec::point_spacing(tree);       // mean distance to the 3 nearest (outliers left out)
 /// \endcode
 
 #include <tec/cloud/detail/kdtree_nanoflann.hpp>
@@ -58,6 +58,7 @@
 #include <sstream>
 #include <string>
 #include <utility>
+#include <vector>
 #include <vector>
 
 namespace tec {
@@ -252,36 +253,112 @@ using KdTreed = KdTree<double>;
 using Neighborsf = Neighbors<float>;
 using Neighborsd = Neighbors<double>;
 
-/// Point spacing h (method step 3): the mean over all points of the mean Euclidean distance
-/// to their k nearest *other* points (the point itself is excluded by index, so duplicates
-/// count as distance 0). Authors: k = 3. If the tree has fewer than k + 1 points, all other
-/// points are used.
-/// \throws InvalidArgument if k < 1 or the tree has fewer than 2 points.
-/// Complexity: n kNN queries, O(n log n).
+/// The point spacing h with the points that would distort it (see `spacing_report`).
 template <RealScalar Scalar>
-[[nodiscard]] Scalar point_spacing(const KdTree<Scalar>& tree, Index k = 3) {
+struct SpacingReport {
+  Scalar spacing = 0;   ///< h: the mean local spacing over the points that are not outliers
+  Scalar median = 0;    ///< the median local spacing
+  Scalar mean_all = 0;  ///< the mean over all points, outliers included (the plain definition)
+  Scalar largest = 0;   ///< the largest local spacing (inf if a distance overflowed)
+  Scalar outlier_factor = 10;  ///< an outlier's local spacing exceeds outlier_factor × median
+  Index points = 0;
+  Index k = 3;
+  std::vector<Index> outliers;  ///< the isolated points (ascending index), left out of h
+
+  /// One sentence for the user when there are outliers (else ""): how many, how far, what
+  /// h is without them and what to do.
+  [[nodiscard]] std::string message() const {
+    if (outliers.empty()) return {};
+    std::ostringstream os;
+    os << outliers.size() << " of " << points << " points are isolated (their mean distance to the " << k
+       << " nearest others is above " << outlier_factor << " x the median " << median << ", up to " << largest
+       << "); the spacing h = " << spacing << " leaves them out (with them it would be " << mean_all
+       << "). Remove them from the cloud (a crop, or tec::statistical_outlier_removal): "
+          "they are not part of the surface";
+    if (outliers.size() <= 5) {
+      os << " (points";
+      for (const Index i : outliers) os << ' ' << i;
+      os << ')';
+    }
+    return os.str();
+  }
+};
+
+/// Point spacing h (method step 3) with outliers left out: each point's local spacing is
+/// the mean Euclidean distance to its k nearest *other* points (the point itself excluded by
+/// index, so duplicates count as distance 0; all other points if there are fewer than k);
+/// points whose local spacing exceeds `outlier_factor` × the median local spacing are
+/// outliers (isolated points: one stray point 10 m away would otherwise move h from 3.9 to
+/// 8.9 mm, one at 3e38 to 2.6e35), and h is the mean over the others. For a cloud without
+/// outliers h is exactly the plain mean of the authors' definition (k = 3). A median of 0
+/// (mostly duplicates) flags nothing.
+/// \throws InvalidArgument if k < 1, outlier_factor is not > 1, or the tree has fewer than 2 points.
+/// Complexity: n kNN queries, O(n log n); O(n) memory.
+template <RealScalar Scalar>
+[[nodiscard]] SpacingReport<Scalar> spacing_report(const KdTree<Scalar>& tree, Index k = 3, Scalar outlier_factor = 10) {
   if (k < 1) throw InvalidArgument("point_spacing: k = " + std::to_string(k) + " must be >= 1");
+  if (!(outlier_factor > Scalar(1)))
+    throw InvalidArgument("point_spacing: outlier_factor = " + std::to_string(double(outlier_factor)) + " must be > 1");
   const Index n = tree.size();
   if (n < 2) throw InvalidArgument("point_spacing: needs at least 2 points, the tree has " + std::to_string(n));
   const Index others = std::min(k, n - 1);
   Neighbors<Scalar> nb;
   nb.reserve(others + 1);
-  Scalar sum(0), compensation(0);  // Kahan summation over the points
+  std::vector<Scalar> local(static_cast<std::size_t>(n));
   for (Index i = 0; i < n; ++i) {
     tree.knn(tree.positions().col(i), others + 1, nb);
-    Scalar local(0);
+    Scalar sum(0);
     Index used = 0;
     for (Index j = 0; j < nb.size() && used < others; ++j) {
       if (nb.indices[static_cast<std::size_t>(j)] == i) continue;
-      local += std::sqrt(nb.sq_distances[static_cast<std::size_t>(j)]);
+      sum += std::sqrt(nb.sq_distances[static_cast<std::size_t>(j)]);
       ++used;
     }
-    const Scalar term = local / static_cast<Scalar>(others) - compensation;
-    const Scalar t = sum + term;
-    compensation = (t - sum) - term;
-    sum = t;
+    local[static_cast<std::size_t>(i)] = sum / static_cast<Scalar>(others);
   }
-  return sum / static_cast<Scalar>(n);
+  SpacingReport<Scalar> r;
+  r.points = n;
+  r.k = k;
+  r.outlier_factor = outlier_factor;
+  {
+    std::vector<Scalar> sorted = local;
+    const auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(n / 2);
+    std::nth_element(sorted.begin(), mid, sorted.end());
+    r.median = *mid;
+    if (n % 2 == 0) r.median = (r.median + *std::max_element(sorted.begin(), mid)) / Scalar(2);
+  }
+  const Scalar limit = r.median > Scalar(0) ? outlier_factor * r.median : std::numeric_limits<Scalar>::infinity();
+  // Kahan sums in point order (the value for a clean cloud is the plain mean's, bit for bit).
+  auto kahan = [](Scalar& sum, Scalar& c, Scalar x) {
+    const Scalar y = x - c;
+    const Scalar t = sum + y;
+    c = (t - sum) - y;
+    sum = t;
+  };
+  Scalar kept(0), kept_c(0), all(0), all_c(0);
+  Index n_kept = 0;
+  for (Index i = 0; i < n; ++i) {
+    const Scalar l = local[static_cast<std::size_t>(i)];
+    r.largest = std::max(r.largest, l);
+    kahan(all, all_c, l);
+    if (l > limit) {
+      r.outliers.push_back(i);
+      continue;
+    }
+    kahan(kept, kept_c, l);
+    ++n_kept;
+  }
+  r.mean_all = all / static_cast<Scalar>(n);
+  r.spacing = kept / static_cast<Scalar>(n_kept);  // n_kept >= n/2: the median point is kept
+  return r;
+}
+
+/// Point spacing h (method step 3): `spacing_report(tree, k).spacing`, the mean distance of
+/// each point to its k nearest other points, isolated outliers left out (see there).
+/// Authors: k = 3. \throws InvalidArgument if k < 1 or the tree has fewer than 2 points.
+template <RealScalar Scalar>
+[[nodiscard]] Scalar point_spacing(const KdTree<Scalar>& tree, Index k = 3) {
+  return spacing_report(tree, k).spacing;
 }
 
 }  // namespace tec

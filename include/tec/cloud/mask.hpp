@@ -25,6 +25,7 @@
 /// \endcode
 
 #include <tec/core/error.hpp>
+#include <tec/core/file.hpp>
 #include <tec/core/types.hpp>
 
 #include <algorithm>
@@ -318,21 +319,30 @@ enum class PgmFormat {
   if (maxval == 0) throw fail(pos, "maxval must be in 1..65535, got 0");
   if (w * h > (1LL << 28)) throw fail(pos, "the image " + std::to_string(w) + " x " + std::to_string(h) + " is too large");
 
-  GreyImage image(static_cast<Index>(w), static_cast<Index>(h));
   const auto count = static_cast<std::size_t>(w * h);
   const auto scale = 1.0f / static_cast<float>(maxval);
+  const std::size_t bytes_per_sample = maxval > 255 ? 2 : 1;
+  // The size is checked against the bytes that are there before the image is allocated
+  // (a 20-byte file declaring 16384 x 16384 must not cost 1 GB first).
   if (binary) {
     // Exactly one whitespace character separates maxval from the raster.
     if (pos >= data.size()) throw ParseError(name, "byte " + std::to_string(pos), "expected the pixel data, found the end of the file");
-    ++pos;
-    const std::size_t bytes_per_sample = maxval > 255 ? 2 : 1;
     const std::size_t needed = count * bytes_per_sample;
-    if (data.size() - pos < needed)
+    if (data.size() - pos - 1 < needed)
       throw ParseError(name, "byte " + std::to_string(data.size()),
                        "truncated pixel data: expected " + std::to_string(needed) + " bytes (" +
                            std::to_string(w) + " x " + std::to_string(h) + " samples of " +
-                           std::to_string(bytes_per_sample) + " byte) from byte " + std::to_string(pos) +
-                           ", the file ends after " + std::to_string(data.size() - pos));
+                           std::to_string(bytes_per_sample) + " byte) from byte " + std::to_string(pos + 1) +
+                           ", the file ends after " + std::to_string(data.size() - pos - 1));
+  } else if ((data.size() - pos + 1) / 2 < count) {
+    // Each ascii sample needs a digit and a separator (the last one no separator).
+    throw fail(data.size(), "truncated pixel data: " + std::to_string(w) + " x " + std::to_string(h) + " = " +
+                                std::to_string(count) + " samples need at least " + std::to_string(2 * count - 1) +
+                                " bytes, " + std::to_string(data.size() - pos) + " remain");
+  }
+  GreyImage image(static_cast<Index>(w), static_cast<Index>(h));
+  if (binary) {
+    ++pos;
     for (std::size_t k = 0; k < count; ++k) {
       const std::size_t at = pos + k * bytes_per_sample;
       unsigned value = static_cast<unsigned char>(data[at]);
@@ -360,8 +370,7 @@ enum class PgmFormat {
 /// Reads a PGM file (P2 or P5), see `parse_pgm`. Throws tec::Error if the file cannot be
 /// opened, ParseError if it is not a valid PGM.
 [[nodiscard]] inline GreyImage read_pgm(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw RuntimeError("read_pgm: cannot open '" + path + "'");
+  std::ifstream in = detail::open_for_reading(path, "read_pgm");
   const std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   return parse_pgm(data, path);
 }
@@ -414,8 +423,7 @@ enum class PgmFormat {
 inline void write_pgm(const std::string& path, const GreyImage& image,
                       PgmFormat format = PgmFormat::binary, int maxval = 255) {
   const std::string bytes = format_pgm(image, format, maxval);
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw RuntimeError("write_pgm: cannot open '" + path + "' for writing");
+  std::ofstream out = detail::open_for_writing(path, "write_pgm");
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   if (!out) throw RuntimeError("write_pgm: writing '" + path + "' failed");
 }

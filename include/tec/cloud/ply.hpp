@@ -72,6 +72,7 @@
 #include <tec/cloud/point_cloud.hpp>
 #include <tec/cloud/triangle_mesh.hpp>
 #include <tec/core/error.hpp>
+#include <tec/core/file.hpp>
 #include <tec/core/types.hpp>
 
 #include <Eigen/Core>
@@ -97,10 +98,37 @@ struct PlyReadReport {
   PlyFormat format = PlyFormat::ascii;
   Index vertices_in_file = 0;    ///< the vertex count the header declares
   Index dropped_non_finite = 0;  ///< points dropped for a non-finite coordinate
+  /// Bytes after the last declared element, which the reader ignores (ascii: not counting
+  /// blanks and line ends). Non-zero when the header declares fewer records than the body
+  /// holds (or the file has trailing junk).
+  std::uint64_t trailing_bytes = 0;
+  /// When the vertex element is the last one and binary with fixed-size records: how many
+  /// whole vertex records the trailing bytes would hold (trailing_bytes / record size), else 0.
+  std::uint64_t trailing_vertex_records = 0;
   std::vector<std::string> skipped_properties;  ///< vertex properties not mapped to an attribute
   std::vector<std::string> skipped_elements;    ///< e.g. "face", "camera"
   std::vector<std::string> comments;  ///< comment lines' text; obj_info lines as "obj_info <text>"
 };
+
+/// The report's findings a user should hear about, one sentence each (empty: nothing to say):
+/// dropped non-finite points, and data after the last element (a vertex count in the header
+/// smaller than the body). `name` names the file in the sentences.
+[[nodiscard]] inline std::vector<std::string> ply_read_warnings(const PlyReadReport& r, const std::string& name) {
+  std::vector<std::string> out;
+  if (r.dropped_non_finite > 0)
+    out.push_back(name + ": " + std::to_string(r.dropped_non_finite) + " of " + std::to_string(r.vertices_in_file) +
+                  " points dropped for a non-finite coordinate (NaN or inf)");
+  if (r.trailing_bytes > 0) {
+    std::string s = name + ": " + std::to_string(r.trailing_bytes) + " bytes after the last element were ignored";
+    if (r.trailing_vertex_records > 0)
+      s += " (room for " + std::to_string(r.trailing_vertex_records) + " more vertex records: the header declares " +
+           std::to_string(r.vertices_in_file) + " vertices, is that count too small?)";
+    else
+      s += " (does the header declare fewer records than the file holds?)";
+    out.push_back(std::move(s));
+  }
+  return out;
+}
 
 struct PlyReadOptions {
   /// Other scalar vertex properties become PointCloud::fields (by their PLY name).
@@ -122,16 +150,14 @@ inline void fill_report(PlyReadReport* report, const Header& h, auto& body) {
   report->format = h.format;
   report->vertices_in_file = static_cast<Index>(body.vertices_in_file);
   report->dropped_non_finite = static_cast<Index>(body.dropped);
+  report->trailing_bytes = body.trailing_bytes;
+  report->trailing_vertex_records = body.vertex_record_bytes ? body.trailing_bytes / body.vertex_record_bytes : 0;
   report->skipped_properties = std::move(body.skipped_properties);
   report->skipped_elements = std::move(body.skipped_elements);
   report->comments = h.comments;
 }
 
-inline std::ifstream open_input(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw ParseError(file.string(), "byte 0", "cannot open the file for reading");
-  return in;
-}
+inline std::ifstream open_input(const std::filesystem::path& file) { return open_for_reading(file, "read_ply"); }
 
 /// Appends one value to a binary record, in the byte order of `swap`.
 template <class T>
@@ -325,8 +351,7 @@ void write_ply(std::ostream& out, const PointCloud<Scalar>& cloud, const PlyWrit
 /// Writes a point cloud as a PLY file (see the stream overload).
 template <RealScalar Scalar>
 void write_ply(const std::filesystem::path& file, const PointCloud<Scalar>& cloud, const PlyWriteOptions& options = {}) {
-  std::ofstream out(file, std::ios::binary | std::ios::trunc);
-  if (!out) throw RuntimeError("write_ply: cannot open '" + file.string() + "' for writing");
+  std::ofstream out = detail::open_for_writing(file, "write_ply");
   write_ply(out, cloud, options);
   out.close();
   if (!out) throw RuntimeError("write_ply: writing '" + file.string() + "' failed");
@@ -375,8 +400,7 @@ void write_ply(std::ostream& out, const TriangleMesh<Scalar>& mesh, PlyFormat fo
 template <RealScalar Scalar>
 void write_ply(const std::filesystem::path& file, const TriangleMesh<Scalar>& mesh,
                PlyFormat format = PlyFormat::binary_little_endian) {
-  std::ofstream out(file, std::ios::binary | std::ios::trunc);
-  if (!out) throw RuntimeError("write_ply: cannot open '" + file.string() + "' for writing");
+  std::ofstream out = detail::open_for_writing(file, "write_ply");
   write_ply(out, mesh, format);
   out.close();
   if (!out) throw RuntimeError("write_ply: writing '" + file.string() + "' failed");

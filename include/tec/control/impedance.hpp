@@ -279,7 +279,11 @@ class LineImpedanceController {
   void reset(const Vector& tau_current) noexcept {
     fault_ = Fault::none;
     pid_.reset();
-    tau_prev_ = detail::all_finite(tau_current) ? tau_current : Vector(Vector::Zero(tau_prev_.size()));
+    // No temporary (a Dynamic-size Vector would allocate here) and no resize.
+    if (tau_current.size() == tau_prev_.size() && detail::all_finite(tau_current))
+      tau_prev_ = tau_current;
+    else
+      tau_prev_.setZero();
   }
   void reset() noexcept { reset(zero_); }
   /// Change W_d (tool frame [τ; f]) between ticks, e.g. to ramp the pressing force up or down.

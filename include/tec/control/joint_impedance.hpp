@@ -144,7 +144,11 @@ class JointImpedanceController {
   /// Clear a latched fault; the rate limit starts from `tau_current` (what the robot applies).
   void reset(const Vector& tau_current) noexcept {
     fault_ = Fault::none;
-    tau_prev_ = detail::all_finite(tau_current) ? tau_current : Vector(Vector::Zero(tau_prev_.size()));
+    // No temporary (a Dynamic-size Vector would allocate here) and no resize.
+    if (tau_current.size() == tau_prev_.size() && detail::all_finite(tau_current))
+      tau_prev_ = tau_current;
+    else
+      tau_prev_.setZero();
   }
 
   [[nodiscard]] bool arrived() const noexcept { return arrived_; }

@@ -12,6 +12,7 @@
 /// | `InvalidArgument`    | `tec::Error`, `std::invalid_argument`  | a parameter outside its domain    |
 /// | `RuntimeError`       | `tec::Error`, `std::runtime_error`     | data, files, environment          |
 /// | `ParseError`         | `RuntimeError`                         | a file that does not parse        |
+/// | `FileError`          | `RuntimeError`                         | a file that cannot be opened      |
 /// | `NumericalError`     | `RuntimeError`                         | a solver or factorisation failure |
 ///
 /// `tec::Error` itself is an abstract mix-in (it is not a `std::exception`: a class deriving
@@ -21,6 +22,7 @@
 #include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 #include <utility>
 
 namespace tec {
@@ -67,6 +69,24 @@ class ParseError : public RuntimeError {
  private:
   std::string file_;
   std::string where_;
+};
+
+/// A file that cannot be opened, read or written. `what()` names the file and the reason
+/// (the system's text for errno): "read_ply: cannot open 'scan.ply' for reading: No such
+/// file or directory". `code()` is the reason as a std::error_code (generic category).
+class FileError : public RuntimeError {
+ public:
+  /// `purpose`: "for reading", "for writing" (may be empty).
+  FileError(const std::string& who, std::string file, const std::string& purpose, std::error_code code)
+      : RuntimeError(who + ": cannot open '" + file + "'" + (purpose.empty() ? "" : " " + purpose) + ": " + code.message()),
+        file_(std::move(file)),
+        code_(code) {}
+  [[nodiscard]] const std::string& file() const noexcept { return file_; }
+  [[nodiscard]] std::error_code code() const noexcept { return code_; }
+
+ private:
+  std::string file_;
+  std::error_code code_;
 };
 
 /// An iterative method that did not reach its tolerance, or a factorisation that failed.

@@ -292,6 +292,7 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
     hints_.resize(static_cast<std::size_t>(na));
     prev_normal_.resize(static_cast<std::size_t>(na), Vector3<Scalar>::Zero());
     fit_nb_.resize(static_cast<std::size_t>(na));
+    last_finite_.assign(starts.begin(), starts.end());
     const Vector3<Scalar> centroid = tree.positions().rowwise().mean();
     for (Index a = 0; a < na; ++a) {
       auto& ag = agents_[static_cast<std::size_t>(a)];
@@ -376,16 +377,25 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
   }
 
   /// Moves the object rigidly: world_T_object. Outputs' `*_world` members follow; nothing
-  /// is recomputed. O(N).
-  void set_object_pose(const Isometry& world_T_object) noexcept {
+  /// is recomputed. O(N). A pose with a non-finite entry is refused (returns false; the
+  /// previous pose stays): a tracker's NaN must not reach the agents.
+  bool set_object_pose(const Isometry& world_T_object) noexcept {
+    if (!world_T_object.matrix().allFinite()) return false;
     pose_ = world_T_object;
     for (Index a = 0; a < n_agents(); ++a) update_world(a);
+    return true;
   }
   [[nodiscard]] const Isometry& object_pose() const noexcept { return pose_; }
 
   /// Re-seeds agent a at a world position (e.g. the measured contact point); velocity kept.
-  void set_agent_position_world(Index a, const Vector3<Scalar>& x_world) noexcept {
-    agents_[static_cast<std::size_t>(a)].position = pose_.inverse() * x_world;
+  /// Refused (returns false, the agent stays where it is) when a is not an agent or the
+  /// position is not finite: a NaN from the robot's kinematics must not reach the kd-tree.
+  bool set_agent_position_world(Index a, const Vector3<Scalar>& x_world) noexcept {
+    if (a < 0 || a >= n_agents()) return false;
+    const Vector3<Scalar> x = pose_.inverse() * x_world;
+    if (!x.allFinite()) return false;
+    agents_[static_cast<std::size_t>(a)].position = x;
+    return true;
   }
   /// Agent a's (unprojected) state position and velocity, object frame.
   [[nodiscard]] const Vector3<Scalar>& agent_position(Index a) const noexcept {
@@ -401,6 +411,13 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
 
   /// One tick for every agent (see the file comment). Allocation-free, noexcept. With
   /// `times`, adds each phase's duration (steady_clock) to it.
+  ///
+  /// Safe state on non-finite numbers: an agent whose position or velocity is not finite at
+  /// the start of a tick (the setters refuse NaN, so this takes arithmetic overflow, e.g. a
+  /// cloud with coordinates near the float limit) restarts at its last finite surface point
+  /// at rest, and `non_finite_restarts()` counts it; a tangent fit whose x'_a is not finite
+  /// falls back to the nearest point with `output(a).ok == false`. The kd-tree (which throws
+  /// on a non-finite query) only ever sees finite points.
   void step(ExplorerPhaseTimes* times = nullptr) noexcept {
     using Clock = std::chrono::steady_clock;
     auto t0 = Clock::now();
@@ -416,9 +433,15 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
     for (Index a = 0; a < n_agents(); ++a) {
       const std::size_t k = static_cast<std::size_t>(a);
       auto& ag = agents_[k];
+      if (!ag.position.allFinite() || !ag.velocity.allFinite()) {
+        ag.position = last_finite_[k];
+        ag.velocity.setZero();
+        ++non_finite_restarts_;
+      }
       tree_->knn(ag.position, opt_.n_fit, fit_nb_[k]);
       lap(times ? times->neighbours : dummy_);
       frames_[k] = tangent_frame(X, fit_nb_[k].indices, ag.position, hints_[k]);
+      if (!frames_[k].origin.allFinite() || !frames_[k].normal.allFinite()) fall_back_to_nearest(frames_[k], fit_nb_[k], hints_[k]);
       prev_normal_[k] = hints_[k];
       hints_[k] = frames_[k].normal;
       lap(times ? times->fit : dummy_);
@@ -515,10 +538,15 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
         ag.position = m.position;
         ag.velocity = m.velocity;
       }
+      if (frames_[k].origin.allFinite()) last_finite_[k] = frames_[k].origin;
       lap(times ? times->dynamics : dummy_);
     }
     ++ticks_;
   }
+
+  /// Agents restarted by `step()` because their state was not finite (see `step`), since
+  /// construction. 0 in every normal run.
+  [[nodiscard]] Index non_finite_restarts() const noexcept { return non_finite_restarts_; }
 
   /// u at point i after the last tick (u₀ = p̂ before the first). O(nK) (incremental,
   /// source_support) or O(1) (dense). (Incremental mode, between `set_target` without a
@@ -621,6 +649,18 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
     return n > Scalar(1e-6) ? Vector3<Scalar>(along / n) : Vector3<Scalar>::Zero();
   }
 
+  // A fit whose x'_a or normal overflowed: x'_a at the nearest point, the hint (or +z) as
+  // the normal, ok = false (the contract of a degenerate fit, <tec/ergodic/tangent.hpp>).
+  void fall_back_to_nearest(TangentFrame<Scalar>& f, const Neighbors<Scalar>& nb, const Vector3<Scalar>& hint) const noexcept {
+    const auto& X = tree_->positions();
+    f.ok = false;
+    f.origin = nb.indices.empty() ? Vector3<Scalar>(X.col(0)) : Vector3<Scalar>(X.col(nb.indices[0]));
+    const Scalar n = hint.norm();
+    f.normal = (n > Scalar(0) && std::isfinite(static_cast<double>(n))) ? Vector3<Scalar>(hint / n) : Vector3<Scalar>::UnitZ();
+    tangent_basis(f.normal, f.t1, f.t2);
+    f.normal_line = cga::Line<Scalar>(f.origin, f.normal);
+  }
+
   void update_world(Index a) noexcept {
     auto& out = outputs_[static_cast<std::size_t>(a)];
     out.position_world = pose_ * out.position;
@@ -638,10 +678,11 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
   std::vector<AgentOutput<Scalar>> outputs_;
   std::vector<TangentFrame<Scalar>> frames_;
   std::vector<Vector3<Scalar>> hints_, prev_normal_;
+  std::vector<Vector3<Scalar>> last_finite_;  // each agent's last finite x'_a (a start at first)
   std::vector<Neighbors<Scalar>> fit_nb_;
   Neighbors<Scalar> cover_nb_;
   Isometry pose_;
-  Index ticks_ = 0, rows_ = 0;
+  Index ticks_ = 0, rows_ = 0, non_finite_restarts_ = 0;
   bool fresh_ = true;  // incremental mode: u = p̂ exactly (no tick since the potential reset)
   double dummy_ = 0;
 };

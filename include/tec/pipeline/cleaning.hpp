@@ -390,6 +390,17 @@ class CleaningTask {
   void operator()(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
     const auto t0 = std::chrono::steady_clock::now();
     now_ = s.time;
+    // A non-finite joint reading is a sensor fault: the task fails (outcome failed, the
+    // message names the stage) and holds in the joint controller's safe stop (damping on the
+    // finite velocities plus the offset) until the readings are finite again. No joint move
+    // starts from a NaN (JointImpedanceController::start would throw).
+    if (!s.q.allFinite() || !s.dq.allFinite()) {
+      if (stage_ != Stage::failed) {
+        fail(std::string("non-finite joint reading (q or dq) in stage ") + to_string(stage_));
+        holding_ = false;
+      }
+      first_tick_ = false;
+    }
     if (first_tick_) {
       first_tick_ = false;
       start_time_ = s.time;
@@ -448,9 +459,12 @@ class CleaningTask {
   /// The object's pose for the explorer (world_T_object; identity: the frame of the first
   /// capture). A tracker (registration, a motion-capture system) calls this when the object
   /// moves rigidly; nothing is recomputed (§VI-A: rigid motions keep L, M and Φ).
-  void set_object_pose(const Isometry& world_T_object) noexcept {
+  /// A pose with a non-finite entry is refused (returns false; the previous pose stays).
+  bool set_object_pose(const Isometry& world_T_object) noexcept {
+    if (!world_T_object.matrix().allFinite()) return false;
     object_pose_ = world_T_object;
     if (explorer_) explorer_->set_object_pose(world_T_object);
+    return true;
   }
   [[nodiscard]] const Isometry& object_pose() const noexcept { return object_pose_; }
 
@@ -499,8 +513,11 @@ class CleaningTask {
     wrench_ = control::measured_wrench(last_sample_, time);
   }
   // ---- joint-space stages ----
+  // With a non-finite q no hold starts (JointImpedanceController::hold throws on it): the
+  // joint controller's step then latches non_finite_state and commands its safe stop, and
+  // the hold starts at the first finite reading.
   void hold(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) noexcept {
-    if (!holding_) {
+    if (!holding_ && s.q.allFinite()) {
       joint_.reset(tau_last_);
       joint_.hold(clamp_to_limits(s.q));
       holding_ = true;
@@ -814,16 +831,16 @@ class CleaningTask {
     // Re-seed the agent where the robot is when the robot has fallen behind (stuck on
     // friction, pushed off): the coverage then follows the sponge, not a runaway agent.
     const Scalar lag = line_.last_line_error().template tail<3>().norm();
-    if (opt_.follow_robot && lag > opt_.follow_distance) {
-      explorer_->set_agent_position_world(0, tool);
-      ++report_.reseeds;
-    }
+    // (A non-finite tool position is refused by the explorer: the agent stays.)
+    if (opt_.follow_robot && lag > opt_.follow_distance && explorer_->set_agent_position_world(0, tool)) ++report_.reseeds;
     const Vector3<Scalar> before = object_pose_ * explorer_->agent_position(0);
     explorer_->step();
     const float us = std::chrono::duration<float, std::micro>(std::chrono::steady_clock::now() - t0).count();
     const auto& out = explorer_->output(0);
     line_from_ = line_now_;
-    if (out.ok) {
+    // The kd-tree queries below throw on a non-finite point: an agent state that overflowed
+    // (restarted by the explorer's next step) gives no line update this period.
+    if (out.ok && explorer_->agent_position(0).allFinite()) {
       // The step's outputs (x'_a, L_a⊥) are at the position it started from (where the robot
       // is); the robot must go where the agent went: the normal line through the agent's new
       // position (it moved ≤ v_max in the tangent plane, so the normal there is the same).

@@ -50,6 +50,7 @@
 /// \endcode
 
 #include <tec/core/error.hpp>
+#include <tec/core/file.hpp>
 #include <tec/robot/inertia.hpp>
 #include <tec/robot/serial_chain.hpp>
 
@@ -340,8 +341,7 @@ template <RealScalar Scalar, int Dof = Eigen::Dynamic>
 /// Reads and parses a URDF file (see chain_from_urdf).
 template <RealScalar Scalar, int Dof = Eigen::Dynamic>
 [[nodiscard]] UrdfChain<Scalar, Dof> load_urdf_file(const std::string& path, const UrdfOptions& options = {}) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw RuntimeError("URDF file '" + path + "' cannot be opened");
+  std::ifstream in = tec::detail::open_for_reading(path, "load_urdf_file");
   const std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad()) throw RuntimeError("URDF file '" + path + "' cannot be read");
   return load_urdf_string<Scalar, Dof>(xml, options, "file '" + path + "'");

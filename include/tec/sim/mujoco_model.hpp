@@ -32,6 +32,7 @@
 /// \endcode
 
 #include <tec/core/error.hpp>
+#include <tec/core/file.hpp>
 
 #include <mujoco/mujoco.h>
 
@@ -89,8 +90,11 @@ inline constexpr int pad_conaffinity = 2;      ///< the pad: contype 0, conaffin
 /// Owns an mjModel and its mjData (see the file docs).
 class MujocoModel {
  public:
-  /// Loads an MJCF file; throws ParseError(file, "", MuJoCo's message) when it does not load.
+  /// Loads an MJCF file; throws FileError (file and reason) when it cannot be opened,
+  /// ParseError(file, "", MuJoCo's message) when it does not load.
   [[nodiscard]] static MujocoModel from_file(const std::string& path) {
+    // MuJoCo's own message for a missing file does not say why; name the reason first.
+    if (const auto why = tec::detail::reading_obstacle(path)) throw FileError("MujocoModel::from_file", path, "for reading", why);
     std::array<char, 1024> err{};
     mjModel* m = mj_loadXML(path.c_str(), nullptr, err.data(), static_cast<int>(err.size()));
     if (m == nullptr) throw ParseError(path, "", std::string("MuJoCo cannot load it: ") + err.data());

@@ -4,6 +4,7 @@
 /// and mesh Laplacian, the eigenbasis and the heat integrators.
 
 #include <tec/spectral/laplacian.hpp>
+#include <tec/spectral/checks.hpp>
 #include <tec/spectral/concepts.hpp>
 #include <tec/spectral/eigenbasis.hpp>
 #include <tec/spectral/heat.hpp>

@@ -14,6 +14,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -193,6 +194,8 @@ class BodyReader {
   /// Reads past `n` list items of type `t`.
   void skip_items(Type t, std::uint64_t n, const Where& w) {
     if (!ascii_) {
+      if (n > std::numeric_limits<std::uint64_t>::max() / type_size(t))
+        fail("the " + std::to_string(n) + " list items of " + describe(w) + " would be more than 2^64 bytes");
       if (!src_.skip(n * type_size(t)))
         fail("unexpected end of file inside the " + std::to_string(n) + " list items of " + describe(w));
       return;
@@ -202,6 +205,11 @@ class BodyReader {
 
   /// Binary only: reads past `count` records of fixed size `bytes` in one go.
   void skip_records(std::uint64_t count, std::uint64_t bytes, const Element& e) {
+    // count × bytes must not wrap (a pipe has no size to check the count against first:
+    // 2^62 records of 4 bytes would wrap to a skip of 0 bytes and be accepted).
+    if (bytes != 0 && count > std::numeric_limits<std::uint64_t>::max() / bytes)
+      fail("element " + quote(e.name) + " declares " + std::to_string(count) + " records of " + std::to_string(bytes) +
+           " bytes: more than 2^64 bytes, no file holds that (wrong count?)");
     if (!src_.skip(count * bytes))
       fail("unexpected end of file inside element " + quote(e.name) + "; expected " + std::to_string(count) +
            " records of " + std::to_string(bytes) + " bytes");
@@ -262,6 +270,8 @@ struct Body {
   bool has_normals = false, has_colors = false, has_alpha = false;
   std::uint64_t vertices_in_file = 0;
   std::uint64_t dropped = 0;
+  std::uint64_t trailing_bytes = 0;   // after the last element (ascii: blanks and newlines not counted)
+  std::uint64_t vertex_record_bytes = 0;  // binary, vertex the last element, fixed-size records; else 0
   std::vector<std::string> skipped_properties, skipped_elements;
   // mesh only
   std::vector<std::int32_t> new_index;  // per vertex in the file: index in the cloud, or -1
@@ -524,6 +534,22 @@ Body<Scalar> read_body(ByteSource& src, const Header& h, const std::string& file
       in.end_record(w);
     }
   }
+  // What follows the last element is ignored (the documented rule), but measured: a header
+  // that declares fewer vertices than the body holds shows up here.
+  for (;;) {
+    if (src.available() == 0 && !src.ensure(1)) break;
+    const char* d = src.data();
+    const std::size_t n = src.available();
+    if (ascii) {
+      for (std::size_t i = 0; i < n; ++i)
+        if (d[i] != '\n' && !is_blank(d[i])) ++out.trailing_bytes;
+    } else {
+      out.trailing_bytes += n;
+    }
+    src.advance(n);
+  }
+  if (!ascii && &h.elements.back() == vertex && !vertex->has_lists())
+    out.vertex_record_bytes = vertex->min_record_bytes(false);
   out.finish();
   return out;
 }
