@@ -44,7 +44,7 @@ def seed(name, fmt, n_elements, n_props, records, rng):
                               "vertex_indices" if k == 0 and e % 4 == 0 else "q%d" % k, (ct, cc)))
             else:
                 props.append((t, c, "q%d" % k, None))
-        elements.append(("face" if e % 4 == 0 else "elem%d" % e, 1 + e % 3, props))
+        elements.append(("face" if e == 0 else "elem%d" % e, 1 + e % 3, props))
     header = "ply\nformat %s 1.0\ncomment structured seed: %d elements, %d vertex properties\n" % (
         fmt, n_elements + 1, len(vprops))
     for ename, count, props in elements:
