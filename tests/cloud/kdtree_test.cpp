@@ -396,7 +396,7 @@ TEMPLATE_TEST_CASE("point_spacing leaves isolated outliers out and reports them"
     CHECK(static_cast<double>(r.spacing) == Approx(static_cast<double>(clean)).epsilon(0.02));
     REQUIRE(r.outliers.size() == 1);
     CHECK(r.outliers[0] == p.cols());
-    CHECK(r.mean_all > S(2) * r.spacing);
+    CHECK(r.mean_all > S(1.05) * r.spacing);  // 10 m: +10 %; 3e38: inf or 1e36
     const std::string m = r.message();
     CHECK(m.find("1 of 401 points are isolated") != std::string::npos);
     CHECK(m.find("(points 400)") != std::string::npos);

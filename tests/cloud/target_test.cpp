@@ -210,7 +210,7 @@ TEST_CASE("PGM: bad files raise ParseError naming the file, place and problem") 
 
 TEST_CASE("PGM: a huge declared size in a tiny file fails before the image is allocated") {
   // Before: 16384 x 16384 from a 20-byte file allocated the 1 GB image, then found the data short.
-  for (const std::string data : {std::string("P5\n16384 16384\n255\n") + "abc", std::string("P2\n16384 16384\n255\n1 2 3\n"),
+  for (const std::string& data : {std::string("P5\n16384 16384\n255\n") + "abc", std::string("P2\n16384 16384\n255\n1 2 3\n"),
                                  std::string("P5\n16384 16384\n65535\n"), std::string("P2 16384 16384 1 ")}) {
     INFO(data);
     tec::test::reset_largest_allocation();

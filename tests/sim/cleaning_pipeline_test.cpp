@@ -189,6 +189,8 @@ TEST_CASE("A NaN or inf joint reading fails the task safely (no throw, no termin
   const auto chain = robot::panda<double>(world.robot().flange_M_tool());
   auto opt = quick_options(world, chain);
   opt.remeasure_steps = 0;
+  // The model is built on the background thread (scripts/sanitize runs this case under TSan).
+  opt.preprocessing = pipeline::Preprocessing::background;
   Task task(chain, world.sensor(), world.camera(), opt);
   std::uint64_t explore_ticks = 0, after_fault = 0, non_finite = 0;
   auto law = [&](const hw::RobotState<double, 7>& measured, hw::TorqueCommand<double, 7>& c) {
