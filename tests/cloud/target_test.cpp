@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <set>
@@ -206,6 +207,27 @@ TEST_CASE("PGM: bad files raise ParseError naming the file, place and problem") 
   CHECK_THROWS_AS(tec::write_pgm("/nonexistent/dir/file.pgm", tec::GreyImage(1, 1)), tec::FileError);
   CHECK_THROWS_WITH(tec::write_pgm("/nonexistent/dir/file.pgm", tec::GreyImage(1, 1)),
                     "write_pgm: cannot open '/nonexistent/dir/file.pgm' for writing: No such file or directory");
+}
+
+TEST_CASE("PGM fuzz corpus (tests/fuzz/corpus/pgm/): every file parses or raises ParseError, without a large allocation") {
+  const std::filesystem::path corpus = std::filesystem::path(TEC_DATA_DIR) / ".." / "tests" / "fuzz" / "corpus" / "pgm";
+  tec::Index files = 0, parsed = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(corpus)) {
+    if (!entry.is_regular_file()) continue;
+    ++files;
+    INFO(entry.path().string());
+    tec::test::reset_largest_allocation();
+    try {
+      const tec::GreyImage image = tec::read_pgm(entry.path().string());
+      CHECK(static_cast<tec::Index>(image.pixels.size()) == image.width * image.height);
+      ++parsed;
+    } catch (const tec::ParseError& e) {
+      CHECK(std::string(e.what()).find(entry.path().filename().string()) != std::string::npos);
+    }
+    CHECK(tec::test::largest_allocation() < (std::size_t{1} << 20));
+  }
+  CHECK(files >= 5);
+  CHECK(parsed >= 3);
 }
 
 TEST_CASE("PGM: a huge declared size in a tiny file fails before the image is allocated") {

@@ -191,6 +191,9 @@ TEST_CASE("A NaN or inf joint reading fails the task safely (no throw, no termin
   opt.remeasure_steps = 0;
   // The model is built on the background thread (scripts/sanitize runs this case under TSan).
   opt.preprocessing = pipeline::Preprocessing::background;
+  // The hold ticks run while the worker builds the model, as many as its wall time allows
+  // (nothing paces the simulation): no time limit may end the run before exploring.
+  opt.time_limit = 1e5;
   Task task(chain, world.sensor(), world.camera(), opt);
   std::uint64_t explore_ticks = 0, after_fault = 0, non_finite = 0;
   auto law = [&](const hw::RobotState<double, 7>& measured, hw::TorqueCommand<double, 7>& c) {
@@ -205,7 +208,7 @@ TEST_CASE("A NaN or inf joint reading fails the task safely (no throw, no termin
     if (!c.tau.allFinite()) ++non_finite;
   };
   hw::RunOptions ro;
-  ro.max_ticks = 16000;
+  ro.max_ticks = 2000000;  // ends at the fault, once exploring
   const auto result = hw::run(world.robot(), law, ro);
   REQUIRE(explore_ticks >= 300);
   CHECK(result.reason == hw::StopReason::law_finished);

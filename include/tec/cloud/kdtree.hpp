@@ -314,7 +314,10 @@ template <RealScalar Scalar>
       sum += std::sqrt(nb.sq_distances[static_cast<std::size_t>(j)]);
       ++used;
     }
-    local[static_cast<std::size_t>(i)] = sum / static_cast<Scalar>(others);
+    // Fewer neighbours than asked: their squared distances overflowed to inf (coordinates
+    // near the type's limit), so the point is as isolated as can be.
+    local[static_cast<std::size_t>(i)] =
+        used < others ? std::numeric_limits<Scalar>::infinity() : sum / static_cast<Scalar>(others);
   }
   SpacingReport<Scalar> r;
   r.points = n;
