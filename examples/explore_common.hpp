@@ -112,12 +112,9 @@ RunRecord run(Ex& ex, long steps, const std::string& stage = "exploring") {
 /// tool prints them the same way.
 inline std::vector<std::string> report_cloud_checks(const std::string& file, const PlyReadReport& report,
                                                     const PointCloud<double>& cloud) {
-  std::vector<std::string> warnings;
+  std::vector<std::string> warnings = ply_read_warnings(report, "'" + file + "'");
   if (report.dropped_non_finite > 0)
-    warnings.push_back("'" + file + "': " + std::to_string(report.dropped_non_finite) + " of " +
-                       std::to_string(report.vertices_in_file) +
-                       " points dropped for a non-finite (NaN or inf) coordinate; " + std::to_string(cloud.size()) +
-                       " points are used");
+    warnings.front() += "; " + std::to_string(cloud.size()) + " points are used";
   if (!report.skipped_elements.empty()) {
     std::string list;
     for (const auto& e : report.skipped_elements) list += (list.empty() ? "" : ", ") + e;
@@ -125,6 +122,33 @@ inline std::vector<std::string> report_cloud_checks(const std::string& file, con
   }
   for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   return warnings;
+}
+
+/// The checks of the cloud as explored, before the Laplacian (each prints a warning that says
+/// what to do, and is returned for summary.json): isolated points left out of the spacing h,
+/// a footprint radius that covers about one point (a cloud in millimetres), and target mass on
+/// parts of the kNN graph that no agent can reach from the largest part.
+inline std::vector<std::string> report_explored_cloud_checks(const std::string& file, const KdTree<double>& tree,
+                                                             double footprint_radius) {
+  std::vector<std::string> warnings;
+  const SpacingReport<double> spacing = spacing_report(tree);
+  if (auto m = spacing.message(); !m.empty()) warnings.push_back("'" + file + "': " + m);
+  if (auto m = check_units(spacing.spacing, footprint_radius); !m.empty()) warnings.push_back("'" + file + "': " + m);
+  for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  return warnings;
+}
+
+/// Whether the agents' starts reach every part of the cloud that holds target (heat does not
+/// cross between disconnected parts): a warning per run, printed and returned ("" if fine).
+template <class Target>
+std::string report_reachability(const std::string& file, const CloudComponents& parts, const Target& target,
+                                std::span<const Index> starts) {
+  std::string m = check_target_reachable(parts, target, starts);
+  if (!m.empty()) {
+    m = "'" + file + "': " + m;
+    std::fprintf(stderr, "warning: %s\n", m.c_str());
+  }
+  return m;
 }
 
 /// Writes trajectory.ply, trajectory.csv (tick,agent,x,y,z,nx,ny,nz: where the footprint was

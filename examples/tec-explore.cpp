@@ -325,7 +325,7 @@ int main(int argc, char** argv) try {
     fail("cannot read '" + in + "': " + e.what());
   }
   const double read_seconds = since();
-  const std::vector<std::string> cloud_warnings = tec::examples::report_cloud_checks(in, read_report, cloud);
+  const std::vector<std::string> read_warnings = tec::examples::report_cloud_checks(in, read_report, cloud);
   const long points_read = static_cast<long>(cloud.size());
   cloud.positions *= scale;
   Eigen::VectorXd p = make_target(cloud, rule, in);
@@ -379,6 +379,9 @@ int main(int argc, char** argv) try {
   settings.accumulating = accumulating;
   settings.screening = screening;
   check_settings(settings);
+  std::vector<std::string> cloud_warnings = read_warnings;
+  for (auto& w : tec::examples::report_explored_cloud_checks(in, tree, radius)) cloud_warnings.push_back(std::move(w));
+  const tec::CloudComponents parts = tec::knn_components(tree);
 
   // ---- a fixed start -------------------------------------------------------------------------
   std::optional<tec::Index> fixed;
@@ -429,6 +432,13 @@ int main(int argc, char** argv) try {
               laplacian.c_str(), basis.eigenvalues()[1], static_cast<long>(n_pairs - 1), lambda_max);
   record["inputs"]["lambda_1"] = basis.eigenvalues()[1];
   record["inputs"]["lambda_max"] = lambda_max;
+  if (const tec::Index zero = tec::near_zero_eigenvalues(basis); zero > 1) {
+    const std::string w = "'" + in + "': the Laplacian has " + std::to_string(zero) +
+                          " near-zero eigenvalues: the cloud falls into that many disconnected parts, and heat "
+                          "does not cross between them";
+    std::fprintf(stderr, "warning: %s\n", w.c_str());
+    record["inputs"]["warnings"].push_back(w);
+  }
 
   const tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(alpha, h));
   tec::ExplorerOptions<double> opt;
@@ -472,6 +482,8 @@ int main(int argc, char** argv) try {
       std::printf(" %ld", static_cast<long>(i));
     }
     std::printf(" (agent 0 at %g, %g, %g m)\n", starts[0].x(), starts[0].y(), starts[0].z());
+    if (auto w = tec::examples::report_reachability(in, parts, p, start_indices); !w.empty())
+      record["inputs"]["warnings"].push_back(w);
     std::fflush(stdout);
     const std::filesystem::path dir = study ? out_dir / ("seed_" + std::to_string(s)) : out_dir;
     RunSummary summary{s, start_indices[0], {}, {}};
