@@ -81,3 +81,10 @@ if(TEC_HAVE_URDF)
 endif()
 
 add_subdirectory(install)
+
+# No file of the project points readers to the developers' private notes folder.
+add_test(NAME "repo: no file names the private notes folder"
+         COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/repo/no_private_paths.cmake)
+
+# Every C++ snippet of README.md and docs/ compiles (syntax-only, double and float).
+include(${CMAKE_CURRENT_SOURCE_DIR}/docs/snippets.cmake)

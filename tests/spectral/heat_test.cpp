@@ -67,6 +67,9 @@ double m_norm(const Vec& u, const Vec& M) { return std::sqrt(u.dot(M.cwiseProduc
 TEST_CASE("diffusion_time_step is alpha h^2 (Eq. 21) and rejects bad input") {
   CHECK(tec::diffusion_time_step(10.0, 2.363e-3) == Approx(5.583769e-5).epsilon(1e-6));
   CHECK(tec::diffusion_time_step(2.0f, 0.5f) == 0.5f);
+  // The scalar is h's: a double alpha with a float h (the README's float variant) is a float dt.
+  static_assert(std::is_same_v<decltype(tec::diffusion_time_step(10.0, 0.5f)), float>);
+  CHECK(tec::diffusion_time_step(10.0, 0.5f) == 2.5f);
   CHECK_THROWS_AS(tec::diffusion_time_step(0.0, 1.0), tec::InvalidArgument);
   CHECK_THROWS_AS(tec::diffusion_time_step(1.0, -1.0), tec::InvalidArgument);
   CHECK_THROWS_AS(tec::diffusion_time_step(std::nan(""), 1.0), tec::InvalidArgument);

@@ -90,9 +90,10 @@ namespace tec {
 
 /// δt = α h² (Eq. 21): α the dimensionless diffusion coefficient (paper: 1..100,
 /// recommended 10), h the mean point spacing. Throws InvalidArgument unless both are
-/// positive and finite.
+/// positive and finite. The scalar is h's (α converts): `diffusion_time_step(10.0, h)` with a
+/// float h is a float δt.
 template <RealScalar Scalar>
-[[nodiscard]] Scalar diffusion_time_step(Scalar alpha, Scalar h) {
+[[nodiscard]] Scalar diffusion_time_step(std::type_identity_t<Scalar> alpha, Scalar h) {
   if (!(alpha > Scalar(0)) || !std::isfinite(static_cast<double>(alpha)))
     throw InvalidArgument("diffusion_time_step: alpha = " + std::to_string(double(alpha)) +
                           " must be positive and finite");

@@ -1,0 +1,32 @@
+# Script mode (-DROOT=<source dir>): fails when a file of the project names the developers'
+# private notes folder (the parent's "shared" folder), which users do not have: what they
+# need is in docs/. The two names are built here so that this file does not match itself.
+set(parent_ref "..")
+string(APPEND parent_ref "/shared")
+set(absolute_ref "/work")
+string(APPEND absolute_ref "/shared")
+file(GLOB_RECURSE files LIST_DIRECTORIES false RELATIVE ${ROOT} ${ROOT}/*)
+set(hits "")
+foreach(f IN LISTS files)
+  # Build trees, git's own files, outputs and binary data are not the project's text.
+  if(f MATCHES "^(build[^/]*|out|\\.git)/" OR f MATCHES "\\.(png|jpg|svg|ply|xml|stl|obj|bin|a|o)$")
+    continue()
+  endif()
+  file(SIZE ${ROOT}/${f} size)
+  if(size GREATER 4000000)
+    continue()
+  endif()
+  file(READ ${ROOT}/${f} text)
+  string(FIND "${text}" "${parent_ref}" at_parent)
+  string(FIND "${text}" "${absolute_ref}" at_absolute)
+  if(NOT at_parent EQUAL -1 OR NOT at_absolute EQUAL -1)
+    list(APPEND hits ${f})
+  endif()
+endforeach()
+list(LENGTH files n)
+if(hits)
+  string(REPLACE ";" "\n  " hits "${hits}")
+  message(FATAL_ERROR "these files name the private notes folder ('${parent_ref}' or '${absolute_ref}'); "
+                      "users have no such folder, cite docs/ instead:\n  ${hits}")
+endif()
+message(STATUS "checked ${n} files: none names the private notes folder")
