@@ -24,9 +24,33 @@ target_include_directories(tec INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(tec INTERFACE Eigen3::Eigen Spectra::Spectra nanoflann::nanoflann Threads::Threads)
 
+# ---- optional compiled part: tec::compiled (docs/build-time.md) ---------------------------
+# Explicit instantiations, for double and float, of the templates that dominate a user's
+# build (Laplacian, eigenbasis, PLY, CGA fits, the explorer's fits). Linking tec::compiled
+# defines TEC_COMPILED, which makes the module headers declare them extern template. In src/
+# (not include/): these are the only translation units of the library itself.
+option(TEC_BUILD_COMPILED "Build and install tec::compiled (explicit instantiations of the heavy templates)" ON)
+if(TEC_BUILD_COMPILED)
+  file(GLOB tec_compiled_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+  add_library(tec_compiled STATIC ${tec_compiled_sources})
+  add_library(tec::compiled ALIAS tec_compiled)
+  set_target_properties(tec_compiled PROPERTIES EXPORT_NAME compiled OUTPUT_NAME tec_compiled
+                        POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(tec_compiled PUBLIC tec)
+  target_compile_definitions(tec_compiled INTERFACE TEC_COMPILED=1)
+  # Optimised whatever the build type (the user's -O0 debug build still gets fast kernels).
+  if(NOT CMAKE_BUILD_TYPE OR CMAKE_BUILD_TYPE STREQUAL "Debug")
+    target_compile_options(tec_compiled PRIVATE -O2)
+  endif()
+  target_compile_options(tec_compiled PRIVATE -Wall -Wextra -Wpedantic)
+endif()
+
 # ---- install + export: find_package(tec CONFIG) -> tec::tec --------------------------------
 set(TEC_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/tec/cmake)
 install(TARGETS tec EXPORT tecTargets)
+if(TEC_BUILD_COMPILED)
+  install(TARGETS tec_compiled EXPORT tecTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()
 install(DIRECTORY include/tec DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
         PATTERN "sim" EXCLUDE PATTERN "urdf.hpp" EXCLUDE)
 install(DIRECTORY include/tec/sim DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tec OPTIONAL)
@@ -36,8 +60,13 @@ install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING PATTE
 install(EXPORT tecTargets NAMESPACE tec:: DESTINATION ${TEC_CMAKE_DIR})
 configure_package_config_file(cmake/tecConfig.cmake.in
   ${PROJECT_BINARY_DIR}/tecConfig.cmake INSTALL_DESTINATION ${TEC_CMAKE_DIR})
+# Header-only, the package fits any architecture; with tec::compiled it holds a library.
+set(tec_arch_independent ARCH_INDEPENDENT)
+if(TEC_BUILD_COMPILED)
+  set(tec_arch_independent "")
+endif()
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/tecConfigVersion.cmake
-  COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+  COMPATIBILITY SameMinorVersion ${tec_arch_independent})
 install(FILES ${PROJECT_BINARY_DIR}/tecConfig.cmake ${PROJECT_BINARY_DIR}/tecConfigVersion.cmake
         DESTINATION ${TEC_CMAKE_DIR})
 

@@ -11,3 +11,8 @@
 #include <tec/cga/motor_between_lines.hpp>
 #include <tec/cga/fit.hpp>
 #include <tec/cga/tangent_space.hpp>
+
+// With tec::compiled linked (TEC_COMPILED), this module's heavy templates come from the library.
+#if defined(TEC_COMPILED)
+#include <tec/compiled/cga.hpp>
+#endif

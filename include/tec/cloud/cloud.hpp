@@ -12,3 +12,8 @@
 #include <tec/cloud/surface_normal.hpp>
 #include <tec/cloud/target.hpp>
 #include <tec/cloud/triangle_mesh.hpp>
+
+// With tec::compiled linked (TEC_COMPILED), this module's heavy templates come from the library.
+#if defined(TEC_COMPILED)
+#include <tec/compiled/cloud.hpp>
+#endif

@@ -13,3 +13,8 @@
 #include <tec/ergodic/metric.hpp>
 #include <tec/ergodic/source.hpp>
 #include <tec/ergodic/tangent.hpp>
+
+// With tec::compiled linked (TEC_COMPILED), this module's heavy templates come from the library.
+#if defined(TEC_COMPILED)
+#include <tec/compiled/ergodic.hpp>
+#endif

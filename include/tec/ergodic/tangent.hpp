@@ -27,6 +27,7 @@
 #include <tec/core/types.hpp>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross()
 
 #include <cmath>
 #include <span>

@@ -7,3 +7,8 @@
 #include <tec/spectral/concepts.hpp>
 #include <tec/spectral/eigenbasis.hpp>
 #include <tec/spectral/heat.hpp>
+
+// With tec::compiled linked (TEC_COMPILED), this module's heavy templates come from the library.
+#if defined(TEC_COMPILED)
+#include <tec/compiled/spectral.hpp>
+#endif

@@ -1,6 +1,10 @@
 // A user's program: includes everything, uses a little of it.
 #include <tec/tec.hpp>
 
+#if defined(TEC_COMPILED)
+#error "the header-only consumer links tec::tec alone: nothing may define TEC_COMPILED"
+#endif
+
 #include <iostream>
 
 int main() {

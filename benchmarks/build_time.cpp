@@ -1,0 +1,126 @@
+// Build-time benchmark (docs/build-time.md): compiles fixed user translation units
+// (benchmarks/build_time/explore_user.cpp: PLY -> voxel filter -> Laplacian -> eigenbasis ->
+// explorer, for double and float; control_user.cpp: the Panda chain and the impedance law)
+// with the compiler tec was configured with, at -O2, twice each in the same run: header-only
+// (the baseline) and with tec::compiled (-DTEC_COMPILED=1, linked against the library).
+// Each build compiles and links one executable; the figure is the child's CPU time (user +
+// system, getrusage of the compiler driver and everything it ran) and its peak memory.
+//
+// usage: build_time OUTPUT_DIR [--repeat N] [--syntax-only]   -> build_time.csv
+#include "bench_util.hpp"
+#include "build_time_config.hpp"  // generated: compiler, include flags, the library's path
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+struct Usage {
+  double cpu_seconds = 0;
+  double peak_mb = 0;
+};
+
+std::vector<std::string> split(const std::string& text) {
+  std::istringstream in(text);
+  std::vector<std::string> out;
+  for (std::string word; in >> word;) out.push_back(word);
+  return out;
+}
+
+// Runs the command, waits, and returns the child's CPU time and peak resident memory.
+Usage run(const std::vector<std::string>& command) {
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("build_time: fork failed");
+  if (pid == 0) {
+    std::vector<char*> argv;
+    for (const auto& a : command) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execvp(argv[0], argv.data());
+    std::perror(argv[0]);
+    _exit(127);
+  }
+  int status = 0;
+  rusage ru{};
+  if (wait4(pid, &status, 0, &ru) != pid) throw std::runtime_error("build_time: wait4 failed");
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::string line;
+    for (const auto& a : command) line += a + " ";
+    throw std::runtime_error("build_time: the compiler failed: " + line);
+  }
+  Usage u;
+  u.cpu_seconds = double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  u.peak_mb = double(ru.ru_maxrss) / 1024.0;  // KiB on Linux (largest child)
+  return u;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  const auto dir = tec::bench::output_dir(
+      argc, argv,
+      "Compiles the fixed user TUs header-only and with tec::compiled at -O2; CPU seconds of the compiler.\n"
+      "  --repeat N     builds per case, the median is reported (default 1)\n"
+      "  --syntax-only  -fsyntax-only instead of compiling and linking (no code generation)");
+  int repeat = 1;
+  bool syntax_only = false;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--repeat" && i + 1 < argc) repeat = std::stoi(argv[++i]);
+    else if (a == "--syntax-only") syntax_only = true;
+    else throw std::runtime_error("build_time: unknown option '" + a + "'");
+  }
+  if (repeat < 1) throw std::runtime_error("build_time: --repeat must be >= 1");
+  const std::string sources = TEC_BUILD_TIME_SOURCES;
+  struct Case {
+    std::string tu;
+    bool compiled;
+  };
+  const std::vector<Case> cases = {{"explore_user", false}, {"explore_user", true}, {"control_user", false}, {"control_user", true}};
+  tec::bench::Csv csv(dir / "build_time.csv", {"tu", "variant", "mode", "cpu_s", "peak_mb", "ratio_to_header_only"});
+  std::cout << "Build time of user TUs (" << TEC_BUILD_TIME_CXX << ", -O2 -std=c++20, "
+            << (syntax_only ? "syntax only" : "compile + link") << ", median of " << repeat << ")\n";
+  std::cout << std::left << std::setw(16) << "TU" << std::setw(14) << "variant" << std::right << std::setw(10) << "CPU s"
+            << std::setw(10) << "peak MB" << std::setw(15) << "x header-only" << "\n";
+  double header_only = 0;
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    const auto& k = cases[c];
+    tec::bench::progress(c, cases.size(), k.tu + (k.compiled ? " compiled" : " header-only"));
+    std::vector<std::string> cmd = {TEC_BUILD_TIME_CXX, "-std=c++20", "-O2", "-DNDEBUG"};
+    for (const auto& f : split(TEC_BUILD_TIME_INCLUDES)) cmd.push_back(f);
+    if (k.compiled) cmd.push_back("-DTEC_COMPILED=1");
+    cmd.push_back(sources + "/" + k.tu + ".cpp");
+    const std::string exe = (dir / (k.tu + (k.compiled ? "_compiled" : "_header_only"))).string();
+    if (syntax_only) {
+      cmd.push_back("-fsyntax-only");
+    } else {
+      cmd.insert(cmd.end(), {"-o", exe});
+      if (k.compiled) cmd.push_back(TEC_BUILD_TIME_LIBRARY);
+      cmd.push_back("-pthread");
+    }
+    std::vector<double> cpu, mem;
+    for (int r = 0; r < repeat; ++r) {
+      const Usage u = run(cmd);
+      cpu.push_back(u.cpu_seconds);
+      mem.push_back(u.peak_mb);
+    }
+    const double t = tec::bench::median(cpu), m = tec::bench::median(mem);
+    if (!k.compiled) header_only = t;
+    const double ratio = t / header_only;
+    csv.row(k.tu, k.compiled ? "compiled" : "header_only", syntax_only ? "syntax_only" : "compile_link", t, m, ratio);
+    std::cout << std::left << std::setw(16) << k.tu << std::setw(14) << (k.compiled ? "compiled" : "header-only") << std::right
+              << std::fixed << std::setprecision(1) << std::setw(10) << t << std::setw(10) << m << std::setprecision(3)
+              << std::setw(13) << ratio << "\n";
+  }
+  tec::bench::progress(cases.size(), cases.size(), "done");
+  return 0;
+} catch (const std::exception& e) {
+  std::cerr << e.what() << "\n";
+  return 1;
+}

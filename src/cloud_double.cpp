@@ -1,0 +1,4 @@
+// tec::compiled: the explicit instantiations of <tec/compiled/cloud.hpp> for double.
+#include <tec/compiled/cloud.hpp>
+
+TEC_COMPILED_CLOUD(, double)
