@@ -11,3 +11,4 @@
 #include <tec/control/control.hpp>
 #include <tec/hw/hw.hpp>
 #include <tec/pipeline/pipeline.hpp>
+#include <tec/io/io.hpp>
