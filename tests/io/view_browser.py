@@ -3,6 +3,7 @@
 protocol on a pipe (--remote-debugging-pipe: the standard library is enough, no websocket).
 
   view_browser.py PAGE_WRITER PAGES_DIR [EXTRA_PAGE.html ...]
+  view_browser.py --load PAGE.html ...      (only: each page loads and draws, no console error)
   (TEC_VIEW_SCREENSHOTS=DIR keeps the screenshots there)
 
 PAGE_WRITER is the test executable whose Catch case "view: browser pages" writes
@@ -158,6 +159,8 @@ class Browser:
     def wait_frames_above(self, n, what):
         deadline = time.time() + 60
         while self.frames() <= n:
+            if self.errors():
+                fail("%s: errors before the page drew: %s" % (what, self.errors()))
             if time.time() > deadline:
                 fail("%s: the page did not draw (errors: %s)" % (what, self.errors()))
             time.sleep(0.05)
@@ -180,11 +183,12 @@ class Browser:
             os.makedirs(keep, exist_ok=True)
             with open(os.path.join(keep, name + ".png"), "wb") as f:
                 f.write(png)
-        return decode_png(png)
+        return png
 
 
-def decode_png(data):
-    """(width, height, rows of (r, g, b)) of an 8-bit RGB or RGBA PNG."""
+def decode_png(data, rows_needed):
+    """(width, height, bytes per pixel, the first `rows_needed` rows unfiltered) of an 8-bit
+    RGB or RGBA PNG (only the rows the checks read: pure Python is slow)."""
     if data[:8] != b"\x89PNG\r\n\x1a\n":
         fail("the screenshot is not a PNG")
     pos, idat, w = 8, b"", 0
@@ -202,7 +206,7 @@ def decode_png(data):
     raw = zlib.decompress(idat)
     stride = w * bpp
     rows, prev = [], bytearray(stride)
-    for y in range(h):
+    for y in range(min(h, rows_needed)):
         f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
         for i in range(stride):
             a = line[i - bpp] if i >= bpp else 0
@@ -218,16 +222,19 @@ def decode_png(data):
                 p = a + b - c
                 pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
                 line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
-        rows.append([tuple(line[x * bpp:x * bpp + 3]) for x in range(w)])
+        rows.append(line)
         prev = line
-    return w, h, rows
+    return w, h, bpp, rows
 
 
-def region(img, fx, fy, half=12):
-    """The non-white pixels of a (2 half)^2 box centred at fractions (fx, fy) of the canvas."""
-    w, h, rows = img
+HALF = 12  # half the side of a checked box, pixels
+
+
+def region(png, fx, fy):
+    """The non-white pixels of a (2 HALF)^2 box centred at fractions (fx, fy) of the canvas."""
     cx, cy = int(fx * (WIDTH - PANEL)), int(fy * HEIGHT)
-    px = [rows[y][x] for y in range(cy - half, cy + half) for x in range(cx - half, cx + half)]
+    w, h, bpp, rows = decode_png(png, cy + HALF)
+    px = [tuple(rows[y][x * bpp:x * bpp + 3]) for y in range(cy - HALF, cy + HALF) for x in range(cx - HALF, cx + HALF)]
     return [p for p in px if min(p) < 235], len(px)
 
 
@@ -257,6 +264,20 @@ def main():
     if len(sys.argv) < 3:
         fail("usage: view_browser.py PAGE_WRITER PAGES_DIR [EXTRA_PAGE.html ...]")
     exe = chromium()
+    if sys.argv[1] == "--load":
+        browser = Browser(exe)
+        try:
+            browser.open_page()
+            for page in sys.argv[2:]:
+                if not os.path.exists(page):
+                    fail("%s does not exist" % page)
+                browser.load(page)
+                browser.screenshot(os.path.basename(os.path.dirname(os.path.abspath(page))) + "_" + os.path.basename(page)[:-5])
+                print("ok: %s (%d bytes) loads and draws with no console error" % (page, os.path.getsize(page)))
+        finally:
+            browser.close()
+        print("passed")
+        return
     writer, pages = sys.argv[1], sys.argv[2]
     shutil.rmtree(pages, ignore_errors=True)
     env = dict(os.environ, TEC_VIEW_PAGES_DIR=pages)
@@ -269,8 +290,9 @@ def main():
         pattern = os.path.join(pages, "pattern.html")
         browser.load(pattern)
         img = browser.screenshot("pattern_target")
-        if (img[0], img[1]) != (WIDTH, HEIGHT):
-            fail("screenshot is %dx%d, expected %dx%d" % (img[0], img[1], WIDTH, HEIGHT))
+        w, h = struct.unpack(">II", img[16:24])
+        if (w, h) != (WIDTH, HEIGHT):
+            fail("screenshot is %dx%d, expected %dx%d" % (w, h, WIDTH, HEIGHT))
         # the plane spans about 12..88 % of the canvas width: x = -0.08 m and +0.08 m
         expect(img, 0.30, 0.5, "red", "target field, x < 0 (p = 1)")
         expect(img, 0.70, 0.5, "blue", "target field, x > 0 (p = 0)")
@@ -289,7 +311,7 @@ def main():
         browser.wait_frames_above(n, "coverage at the last tick")
         last = browser.screenshot("pattern_coverage_last")
         expect(last, 0.70, 0.5, "red", "coverage at the last frame")
-        if first[2] == last[2]:
+        if decode_png(first, HEIGHT)[3] == decode_png(last, HEIGHT)[3]:
             fail("moving the slider to the last frame did not change the picture")
         label = browser.evaluate("document.getElementById('tickLabel').textContent")
         if not label.startswith("tick 500 / 500"):

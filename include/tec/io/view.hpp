@@ -79,7 +79,7 @@ struct ViewTrack {
   std::string name;
   std::vector<double> positions;  ///< x,y,z per sample; sample k is at tick first_tick + k
   long first_tick = 0;
-  std::string color = "#1f4fd0";  ///< CSS hex colour "#rrggbb"
+  std::string color = "#d01fb0";  ///< CSS hex colour "#rrggbb"
 };
 
 /// One segment per tick, shown at the current tick (the target line: its point and normal).
@@ -431,7 +431,7 @@ inline void check_view_scene(const ViewScene& s) {
     for (;; ++m) {  // the estimate is checked: one more frame dropped until the page fits
       m = std::min(m, most);
       std::snprintf(note, sizeof note,
-                    "frames dropped to stay under %.1f MB: every %ld-th frame of the time-varying fields is kept "
+                    "frames dropped to stay under %.1f MB: one frame in %ld of the time-varying fields is kept "
                     "(and the last), %ld of %ld",
                     double(options.max_bytes) / 1e6, m, stored(m), given);
       out = detail::view::page(scene, m, note);

@@ -161,17 +161,29 @@ const pointProg = program(
   `precision mediump float; varying vec3 c;
    void main() { vec2 d = 2.0 * gl_PointCoord - 1.0; float r = dot(d, d); if (r > 1.0) discard;
                  gl_FragColor = vec4(c * (1.0 - 0.25 * r), 1.0); }`);
-// Lines: one colour per draw.
+// Lines: one colour per draw, lifted towards the eye by `lift` metres so that a path on the
+// surface is not buried in the points' discs.
 const lineProg = program(
-  `attribute vec3 pos; uniform mat4 mvp; void main() { gl_Position = mvp * vec4(pos, 1.0); }`,
-  `precision mediump float; uniform vec3 color; void main() { gl_FragColor = vec4(color, 1.0); }`);
+  `attribute vec3 pos; uniform mat4 mvp; uniform vec3 eye; uniform float lift;
+   void main() { gl_Position = mvp * vec4(pos + lift * normalize(eye - pos), 1.0); }`,
+  `precision mediump float; uniform vec3 color; uniform float alpha;
+   void main() { gl_FragColor = vec4(color, alpha); }`);
 const loc = {
   pPos: gl.getAttribLocation(pointProg, "pos"), pCol: gl.getAttribLocation(pointProg, "col"),
   pMvp: gl.getUniformLocation(pointProg, "mvp"), pSize: gl.getUniformLocation(pointProg, "size"),
   pScale: gl.getUniformLocation(pointProg, "scale"),
   lPos: gl.getAttribLocation(lineProg, "pos"), lMvp: gl.getUniformLocation(lineProg, "mvp"),
-  lColor: gl.getUniformLocation(lineProg, "color"),
+  lColor: gl.getUniformLocation(lineProg, "color"), lEye: gl.getUniformLocation(lineProg, "eye"),
+  lLift: gl.getUniformLocation(lineProg, "lift"), lAlpha: gl.getUniformLocation(lineProg, "alpha"),
 };
+function useLines(color, alpha) {
+  gl.useProgram(lineProg);
+  gl.uniformMatrix4fv(loc.lMvp, false, mvp);
+  gl.uniform3fv(loc.lEye, eyeOf());
+  gl.uniform1f(loc.lLift, 0.75 * pointSize);
+  gl.uniform1f(loc.lAlpha, alpha);
+  gl.uniform3fv(loc.lColor, color);
+}
 function buffer(data, usage) {
   const b = gl.createBuffer();
   gl.bindBuffer(gl.ARRAY_BUFFER, b);
@@ -210,9 +222,7 @@ function sampleAt(arr, firstTick, stride, tick) {  // index of the sample at `ti
 
 let mvp = null;
 function drawScratch(vertices, mode, color) {
-  gl.useProgram(lineProg);
-  gl.uniformMatrix4fv(loc.lMvp, false, mvp);
-  gl.uniform3fv(loc.lColor, color);
+  useLines(color, 1);
   gl.bindBuffer(gl.ARRAY_BUFFER, scratch);
   gl.bufferData(gl.ARRAY_BUFFER, new Float32Array(vertices), gl.DYNAMIC_DRAW);
   gl.enableVertexAttribArray(loc.lPos);
@@ -255,19 +265,24 @@ function draw() {
   gl.vertexAttribPointer(loc.pCol, 3, gl.FLOAT, false, 0, 0);
   gl.drawArrays(gl.POINTS, 0, N);
   // trajectories up to the current tick, and the agent now
+  // (the hidden parts once more, faint, over everything: a path behind the object shows)
   const heads = [];
-  for (const t of D.tracks) {
-    const k = sampleAt(t.xyz, t.firstTick, 3, state.tick);
-    if (k < 0) continue;
-    gl.useProgram(lineProg);
-    gl.uniformMatrix4fv(loc.lMvp, false, mvp);
-    gl.uniform3fv(loc.lColor, hexColor(t.color));
-    gl.bindBuffer(gl.ARRAY_BUFFER, t.buf);
-    gl.enableVertexAttribArray(loc.lPos);
-    gl.vertexAttribPointer(loc.lPos, 3, gl.FLOAT, false, 0, 0);
-    if (k > 0) gl.drawArrays(gl.LINE_STRIP, 0, k + 1);
-    heads.push([t.xyz[3 * k], t.xyz[3 * k + 1], t.xyz[3 * k + 2], hexColor(t.color)]);
+  gl.disableVertexAttribArray(loc.pCol);
+  for (const pass of [0, 1]) {
+    if (pass === 1) { gl.disable(gl.DEPTH_TEST); gl.enable(gl.BLEND); gl.blendFunc(gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA); }
+    for (const t of D.tracks) {
+      const k = sampleAt(t.xyz, t.firstTick, 3, state.tick);
+      if (k < 0) continue;
+      useLines(hexColor(t.color), pass === 0 ? 1 : 0.18);
+      gl.bindBuffer(gl.ARRAY_BUFFER, t.buf);
+      gl.enableVertexAttribArray(loc.lPos);
+      gl.vertexAttribPointer(loc.lPos, 3, gl.FLOAT, false, 0, 0);
+      if (k > 0) gl.drawArrays(gl.LINE_STRIP, 0, k + 1);
+      if (pass === 0) heads.push([t.xyz[3 * k], t.xyz[3 * k + 1], t.xyz[3 * k + 2], hexColor(t.color)]);
+    }
   }
+  gl.disable(gl.BLEND);
+  gl.enable(gl.DEPTH_TEST);
   for (const l of D.lines) {
     const k = sampleAt(l.a, l.firstTick, 3, state.tick);
     if (k >= 0) drawScratch([...l.a.subarray(3 * k, 3 * k + 3), ...l.b.subarray(3 * k, 3 * k + 3)], gl.LINES, hexColor(l.color));
