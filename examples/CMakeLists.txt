@@ -74,4 +74,14 @@ if(TEC_BUILD_TESTS AND TARGET tec-explore)
                    LINES "${tec_cli_work}/start/trajectory.csv=41" CLEAN ${tec_cli_work}/start
                    ARGS --in ${tec_cli_cloud} --scale 0.001 --out ${tec_cli_work}/start --voxel 0.003 --nk 20 --steps 20
                         --start 0,20,0 --seed 5 --agents 2 --sharpness 2)
+  # The two runs' view.html load and draw in headless chromium with no console error
+  # (tests/io/view_browser.py; skipped, exit 77, where chromium is not installed).
+  set_tests_properties("tec-explore: a study of two starts" "tec-explore: a start given by coordinates"
+                       PROPERTIES FIXTURES_SETUP tec_explore_runs)
+  add_test(NAME "tec-explore: view.html loads in chromium"
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/io/view_browser.py --load
+                   ${tec_cli_work}/study/seed_1/view.html ${tec_cli_work}/study/seed_2/view.html
+                   ${tec_cli_work}/start/view.html)
+  set_tests_properties("tec-explore: view.html loads in chromium"
+                       PROPERTIES FIXTURES_REQUIRED tec_explore_runs SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()

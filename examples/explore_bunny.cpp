@@ -10,12 +10,14 @@
 //      neighbours → CGA fit → coverage → source (Eq. 1) → diffusion (Eq. 19, coefficient
 //      state) → gradient (Eqs. 32-33) → dynamics;
 //   5. writes the trajectory, the final potential and coverage as coloured PLYs, ε(t) as CSV,
-//      and exploration.png (trajectory over the surface and ε(t)).
+//      exploration.png (trajectory over the surface and ε(t)) and view.html (the run in 3-D,
+//      replayed over time: open it in a browser).
 //
 //   explore_bunny --data DIR --out DIR [--steps N] [--nk K] [--alpha A] [--seed S] [--agents N]
 //                 [--sharpness S | --disk] [--unit-gradient] [--no-transport]
 
 #include "explore_common.hpp"
+#include "view_common.hpp"
 
 #include <tec/cloud/cloud.hpp>
 #include <tec/ergodic/ergodic.hpp>
@@ -112,7 +114,8 @@ int main(int argc, char** argv) try {
               unit ? "unit-gradient" : "raw-gradient", transport ? "transported" : "raw 3-D");
   auto go = [&](auto footprint) {
     tec::Explorer<double, decltype(footprint)> ex(tree, heat, p, footprint, opt, starts, normals);
-    const auto rec = tec::examples::run(ex, steps);
+    tec::examples::FieldFrames frames;  // heat, coverage and source every 10 ticks for view.html
+    const auto rec = tec::examples::run(ex, steps, 50, frames);
     std::printf("done: %.1f us per tick; epsilon %.4f -> %.4f, untouched fraction %.4f -> %.4f\n",
                 1e6 * rec.seconds / steps, rec.epsilon.front(), rec.epsilon.back(), rec.untouched.front(),
                 rec.untouched.back());
@@ -121,6 +124,11 @@ int main(int argc, char** argv) try {
         std::printf("  tick %4d: epsilon %.4f, untouched fraction %.4f\n", t, rec.epsilon[std::size_t(t)],
                     rec.untouched[std::size_t(t)]);
     for (const auto& f : tec::examples::write_outputs(out, bunny.positions, ex, rec)) std::printf("  wrote %s\n", f.c_str());
+    (void)tec::examples::write_exploration_view(
+        out, bunny.positions, ex, rec, frames, "explore_bunny: the X on the bunny",
+        {{"nK", std::to_string(nK)}, {"alpha", std::to_string(alpha)}, {"agents", std::to_string(agents)},
+         {"ticks", std::to_string(steps)}, {"seed", std::to_string(seed)}, {"footprint", disk ? "disk" : "Gaussian"}},
+        h);
   };
   if (disk) go(tec::DiskFootprintd(7.5e-3));
   else go(tec::GaussianFootprintd(7.5e-3, sharpness));

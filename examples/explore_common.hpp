@@ -17,6 +17,7 @@
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace tec::examples {
@@ -58,17 +59,26 @@ struct RunRecord {
   std::vector<std::vector<Eigen::Vector3d>> trajectory;  // per agent, projected points x'_a (footprint centres)
   std::vector<std::vector<Eigen::Vector3d>> normals;     // per agent, the unit surface normal there
   std::vector<double> epsilon, untouched;                // per tick (index 0 = before the first)
-  double seconds = 0;
+  double seconds = 0;  // in the ticks, without run()'s on_tick
 };
 
-/// Runs `steps` ticks, printing a progress line on stderr every `every` ticks.
-template <class Ex>
-RunRecord run(Ex& ex, int steps, int every = 50) {
+/// Does nothing after a tick (the default of run()'s `on_tick`).
+struct NoTick {
+  template <class Ex>
+  void operator()(const Ex&, long) const noexcept {}
+};
+
+/// Runs `steps` ticks, printing a progress line on stderr every `every` ticks; calls
+/// `on_tick(ex, t)` before the first tick (t = 0) and after each (t = 1..steps).
+template <class Ex, class OnTick = NoTick>
+RunRecord run(Ex& ex, int steps, int every = 50, OnTick&& on_tick = {}) {
   RunRecord r;
   r.trajectory.resize(static_cast<std::size_t>(ex.n_agents()));
   r.normals.resize(static_cast<std::size_t>(ex.n_agents()));
   r.epsilon.push_back(ex.metric());
   r.untouched.push_back(ex.untouched());
+  on_tick(std::as_const(ex), 0L);
+  double hook = 0;  // seconds in on_tick: not the exploration's time
   const auto t0 = std::chrono::steady_clock::now();
   for (int t = 1; t <= steps; ++t) {
     ex.step();
@@ -78,11 +88,14 @@ RunRecord run(Ex& ex, int steps, int every = 50) {
     }
     r.epsilon.push_back(ex.metric());
     r.untouched.push_back(ex.untouched());
+    const auto h0 = std::chrono::steady_clock::now();
+    on_tick(std::as_const(ex), long(t));
+    hook += std::chrono::duration<double>(std::chrono::steady_clock::now() - h0).count();
     if (every > 0 && (t % every == 0 || t == steps))
       std::fprintf(stderr, "\r  tick %4d/%d  epsilon %.4f  untouched %.4f", t, steps, r.epsilon.back(), r.untouched.back());
   }
   if (every > 0) std::fprintf(stderr, "\n");
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - hook;
   return r;
 }
 

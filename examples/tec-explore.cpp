@@ -4,6 +4,7 @@
 // runs on one Laplacian and eigenbasis and a summary over them. Run `tec-explore --help`.
 
 #include "explore_common.hpp"
+#include "view_common.hpp"
 
 #include <tec/cloud/cloud.hpp>
 #include <tec/ergodic/ergodic.hpp>
@@ -105,6 +106,9 @@ const char* help_text =
     "                     points no footprint has reached yet (for a 0/1 target: the fraction of\n"
     "                     target points never touched)\n"
     "  heat.ply, coverage.ply, target.ply, exploration.png   final potential, coverage, target\n"
+    "  view.html          the run in 3-D in any browser (offline, one file): the cloud coloured by\n"
+    "                     target, heat, coverage, source or eigenvectors, replayed over time (fields\n"
+    "                     every 10 ticks), the paths and normal lines, epsilon(t), the parameters\n"
     "  runs.csv           (--starts/--seeds) seed,start_index,tick,epsilon,untouched_fraction at the\n"
     "                     ticks 100, 200, 300, 500 (those <= N) and N\n"
     "  summary.csv        (--starts/--seeds) tick,runs,epsilon_mean,epsilon_std,untouched_mean,\n"
@@ -522,7 +526,8 @@ int main(int argc, char** argv) try {
     RunSummary summary{s, start_indices[0], {}, {}};
     auto go = [&](auto footprint) {
       tec::Explorer<double, decltype(footprint)> ex(tree, heat, p, footprint, opt, starts, normals);
-      const auto rec = tec::examples::run(ex, int(steps), study ? 0 : 10);
+      tec::examples::FieldFrames frames;  // heat, coverage and source every 10 ticks for view.html
+      const auto rec = tec::examples::run(ex, int(steps), study ? 0 : 10, frames);
       std::printf("  done: %.1f us per tick; epsilon %.4f -> %.4f; untouched fraction %.4f -> %.4f\n",
                   1e6 * rec.seconds / double(steps), rec.epsilon.front(), rec.epsilon.back(), rec.untouched.front(),
                   rec.untouched.back());
@@ -531,6 +536,12 @@ int main(int argc, char** argv) try {
         summary.untouched.push_back(rec.untouched[std::size_t(t)]);
       }
       for (const auto& f : tec::examples::write_outputs(dir, cloud.positions, ex, rec)) std::printf("  wrote %s\n", f.c_str());
+      (void)tec::examples::write_exploration_view(
+          dir, cloud.positions, ex, rec, frames, "tec-explore: " + in + ", seed " + std::to_string(s),
+          {{"target", rule}, {"nK", std::to_string(nk)}, {"alpha", show(alpha)}, {"r_a", show(radius) + " m"},
+           {"agents", std::to_string(agents)}, {"ticks", std::to_string(steps)}, {"start index", std::to_string(start_indices[0])},
+           {"footprint", disk ? "disk" : "Gaussian"}, {"potential", accumulating ? "accumulating" : "screened"}},
+          h);
     };
     if (disk) go(tec::DiskFootprintd(radius));
     else go(tec::GaussianFootprintd(radius, sharpness));

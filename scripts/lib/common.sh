@@ -3,9 +3,10 @@
 
 tec_root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 
-# Debian packages every build of tec needs (tests and demo alike).
+# Debian packages every build of tec needs (tests and demo alike; chromium: the viewer's
+# browser test, tests/io/view_browser.py).
 tec_packages=(g++ clang cmake make libeigen3-dev libspectra-dev libnanoflann-dev catch2 gnuplot-nox
-              libmujoco-dev libqhull-dev liburdfdom-dev liborocos-kdl-dev)
+              libmujoco-dev libqhull-dev liburdfdom-dev liborocos-kdl-dev chromium)
 
 # tec_ensure_packages PKG...: installs the missing ones with apt-get (as root or via sudo);
 # otherwise prints the exact command and stops.
