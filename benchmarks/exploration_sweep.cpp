@@ -13,7 +13,8 @@
 // Both cores run explorations (std::thread); progress on stderr. Writes sweep_final.csv,
 // sweep_summary.csv, sweep_epsilon_t.csv, sweep_epsilon_t_summary.csv and plots
 // sweep_nk.png (ε vs nK per α, Figs. 6/9 style), sweep_alpha.png (ε vs α per nK, Figs. 7/10),
-// sweep_epsilon_t.png (Fig. 11), each also as SVG.
+// sweep_epsilon_t.png (Fig. 11), each also as SVG; and views/<object>_<ticks>ticks_start<k>/view.html
+// for every start of the ε(t) runs (nK = 200, α = 10): the run in 3-D in a browser.
 //
 //   exploration_sweep OUT_DIR [--starts N] [--steps N] [--quick] [--headline]
 //     variants: [--no-transport] [--unit-gradient] [--vmax MM] [--amax MM] [--sharpness S] [--disk]
@@ -43,6 +44,7 @@
 //   flight counts) and trajectories/<scan>_r<mm>_<method>_s<k>.csv (tick, x, y, z, nx, ny,
 //   nz), and prints the side-by-side table with the ratio tec / reference.
 
+#include "../examples/view_common.hpp"
 #include "bench_util.hpp"
 #include "scan_sweep.hpp"
 
@@ -103,6 +105,7 @@ struct Config {
   double a_max = 3e-3;     // --amax MM (per tick^2)
 };
 Config config;
+std::filesystem::path views_dir;  // OUT_DIR/views: one view.html per start of the recorded runs
 
 template <class F>
 Outcome run_with(const Object& o, const tec::Eigenbasisd& basis, const Job& j, bool record, F footprint) {
@@ -118,11 +121,24 @@ Outcome run_with(const Object& o, const tec::Eigenbasisd& basis, const Job& j, b
   const Eigen::Matrix3Xd* normals = o.cloud.has_normals() ? &o.cloud.normals : nullptr;
   tec::Explorer<double, F> ex(o.tree, heat, o.p, footprint, opt, starts, normals);
   Outcome out;
-  if (record) out.eps_t.push_back(ex.metric());
+  if (record) {  // ε(t), and the run's view.html (its fields every 10 ticks, not timed)
+    tec::examples::FieldFrames frames;
+    const auto rec = tec::examples::run(ex, j.steps, 0, frames);
+    out.eps_t = rec.epsilon;
+    out.us_per_tick = 1e6 * rec.seconds / j.steps;
+    out.epsilon = ex.metric();
+    out.untouched = ex.untouched();
+    const std::string name = o.name + "_" + std::to_string(j.steps) + "ticks_start" + std::to_string(j.start);
+    (void)tec::examples::write_exploration_view(
+        views_dir / name, o.cloud.positions, ex, rec, frames, "exploration_sweep: " + o.name + ", start " + std::to_string(j.start),
+        {{"object", o.name}, {"nK", std::to_string(j.nK)}, {"alpha", std::to_string(j.alpha)},
+         {"r_a", std::to_string(1e3 * o.radius) + " mm"}, {"ticks", std::to_string(j.steps)}, {"agents", std::to_string(config.agents)}},
+        o.h);
+    return out;
+  }
   const auto t0 = tec::bench::Clock::now();
   for (int t = 0; t < j.steps; ++t) {
     ex.step();
-    if (record) out.eps_t.push_back(ex.metric());
   }
   out.us_per_tick = 1e6 * tec::bench::seconds_since(t0) / j.steps;
   out.epsilon = ex.metric();
@@ -205,6 +221,7 @@ int scan_mode(const std::filesystem::path& dir, int argc, char** argv) {
 
 int main(int argc, char** argv) {
   const auto dir = tec::bench::output_dir(argc, argv, "exploration_sweep (see the file comment for the options)");
+  views_dir = dir / "views";
   for (int i = 2; i < argc; ++i)
     if (std::string(argv[i]) == "--scans" || std::string(argv[i]) == "--ply") return scan_mode(dir, argc, argv);
   int n_starts = 10, base_steps = 500;
