@@ -2,9 +2,12 @@
 // dirt on a plate (bowl, cup), the surface is acquired and pre-processed (L, M, Φ), the arm
 // presses its sponge on the surface and explores it with the line-tracking impedance law,
 // re-measures the dirt about every 200 exploration steps, and stops when it is clean.
-// Writes CSVs, gnuplot pictures and PLY snapshots of the dirt into the output folder, and
+// Writes CSVs, gnuplot pictures, PLY snapshots of the dirt and view.html (the run in 3-D, in a
+// browser) into the output folder, and
 // prints the goals of the closed-loop issue with the measured values.
 #include <bench_util.hpp>
+
+#include "clean_view.hpp"
 
 #include <tec/cloud/kdtree.hpp>
 #include <tec/cloud/ply.hpp>
@@ -278,9 +281,14 @@ int main(int argc, char** argv) try {
                                                     "contact_off_exact_mm", "min_limit_margin_rad", "joint"});
   std::vector<double> tool_exact_explore, contact_exact_explore, line_exact_explore;
   tec::bench::Csv joints_csv(out / "joints.csv", {"time", "stage", "q1", "q2", "q3", "q4", "q5", "q6", "q7"});
+  tec::examples::CleanViewRecorder view_log;  // view.html: the tool, the line, the forces every 20 ms
   world.set_observer([&] {
     const auto& t = world.truth();
     const tec::pipeline::Stage st = task.stage();
+    view_log.observe(t.time, robot.world_T_tool(), st == tec::pipeline::Stage::explore, task.target_line().closest_point_to_origin(),
+                 task.target_line().direction(), t.normal_force,
+                 task.report().ticks_log.empty() ? std::nan("") : task.report().ticks_log.back().force,
+                 world.dirt().remaining_fraction());
     max_true_force = std::max(max_true_force, t.normal_force);
     double angle = std::nan("");
     if (t.contact) {
@@ -467,6 +475,20 @@ int main(int argc, char** argv) try {
   std::printf("  law per tick in explore (median, p99)  %6.1f / %.1f us  <= 1000 us\n", percentile(tick_us, 0.5), percentile(tick_us, 0.99));
   std::printf("  exploration step (median)              %6.1f us\n", percentile(step_tick_us, 0.5));
   std::printf("  wrench samples dropped / not usable    %lu / %lu ticks\n", (unsigned long)rep.dropped_samples, (unsigned long)rep.wrench_issue_ticks);
+  (void)tec::examples::write_clean_view(
+      out, world, object_pose, view_log, "tec-clean: " + args.object + ", " + tec::pipeline::to_string(rep.outcome),
+      {{"object", args.object}, {"desired force", std::to_string(args.force) + " N"}, {"nK", std::to_string(args.n_eigen)},
+       {"alpha", std::to_string(args.alpha)}, {"r_a", std::to_string(args.agent_radius) + " m"},
+       {"simulated", std::to_string(world.scene().data()->time) + " s"}, {"measurements", std::to_string(rep.measurements)}},
+      {{"force RMS error after 0.5 s (sensor)", "<= " + std::to_string(0.1 * args.force) + " N", std::to_string(rms) + " N", rms <= 0.1 * args.force},
+       {"max true contact force", "< 30 N", std::to_string(max_true_force) + " N", max_true_force < 30},
+       {"median angle tool axis / true normal", "<= 3 deg", std::to_string(percentile(true_angle_explore, 0.5)) + " deg",
+        percentile(true_angle_explore, 0.5) <= 3},
+       {"median distance off the line", "<= 2 mm", std::to_string(percentile(dist, 0.5)) + " mm", percentile(dist, 0.5) <= 2},
+       {"dirt removed", ">= 95 %", std::to_string(removed) + " %", removed >= 95},
+       {"max torque rate", "<= 1000 Nm/s", std::to_string(max_rate) + " Nm/s", max_rate <= 1000},
+       {"non-finite commands / joint-limit hits", "0 / 0", std::to_string(nan_commands) + " / " + std::to_string(limit_hits),
+        nan_commands == 0 && limit_hits == 0}});
   std::printf("  outputs in %s\n", out.string().c_str());
   return rep.outcome == tec::pipeline::Outcome::failed ? 1 : 0;
 } catch (const std::exception& e) {
