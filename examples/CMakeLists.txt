@@ -170,4 +170,14 @@ if(TEC_BUILD_TESTS AND TARGET tec-demo)
                 ABSENT ${tec_demo_work}/bad ARGS --data ${PROJECT_SOURCE_DIR}/data --out ${tec_demo_work}/bad --seed -1)
   tec_tool_test(tec-demo $<TARGET_FILE:tec-demo> "--out required" CODE 2 EXPECT "--out DIR is required"
                 ARGS --data ${PROJECT_SOURCE_DIR}/data)
+  # The two runs' view.html load and draw in headless chromium with no console error
+  # (tests/io/view_browser.py; skipped, exit 77, where chromium is not installed).
+  set_tests_properties("tec-explore: a study of two starts" "tec-explore: a start given by coordinates"
+                       PROPERTIES FIXTURES_SETUP tec_explore_runs)
+  add_test(NAME "tec-explore: view.html loads in chromium"
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/io/view_browser.py --load
+                   ${tec_cli_work}/study/seed_1/view.html ${tec_cli_work}/study/seed_2/view.html
+                   ${tec_cli_work}/start/view.html)
+  set_tests_properties("tec-explore: view.html loads in chromium"
+                       PROPERTIES FIXTURES_REQUIRED tec_explore_runs SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()

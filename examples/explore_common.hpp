@@ -20,6 +20,7 @@
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace tec::examples {
@@ -61,15 +62,23 @@ struct RunRecord {
   std::vector<std::vector<Eigen::Vector3d>> trajectory;  // per agent, projected points x'_a (footprint centres)
   std::vector<std::vector<Eigen::Vector3d>> normals;     // per agent, the unit surface normal there
   std::vector<double> epsilon, untouched;                // per tick (index 0 = before the first)
-  double seconds = 0;
+  double seconds = 0;        // in the ticks, without run()'s on_tick
   long ticks = 0;            // ticks run (below the steps asked for when interrupted)
   bool interrupted = false;  // stopped early by SIGINT/SIGTERM (tools::stop_requested)
 };
 
-/// Runs `steps` ticks with a progress display on stderr named `stage` (none when empty).
-/// Stops early, with `interrupted` set, once tools::stop_requested() (a tool's SIGINT/SIGTERM).
-template <class Ex>
-RunRecord run(Ex& ex, long steps, const std::string& stage = "exploring") {
+/// Does nothing after a tick (the default of run()'s `on_tick`).
+struct NoTick {
+  template <class Ex>
+  void operator()(const Ex&, long) const noexcept {}
+};
+
+/// Runs `steps` ticks with a progress display on stderr named `stage` (none when empty);
+/// calls `on_tick(ex, t)` before the first tick (t = 0) and after each (t = 1..steps), outside
+/// the timed part. Stops early, with `interrupted` set, once tools::stop_requested() (a tool's
+/// SIGINT/SIGTERM).
+template <class Ex, class OnTick = NoTick>
+RunRecord run(Ex& ex, long steps, const std::string& stage = "exploring", OnTick&& on_tick = {}) {
   RunRecord r;
   r.trajectory.resize(static_cast<std::size_t>(ex.n_agents()));
   r.normals.resize(static_cast<std::size_t>(ex.n_agents()));
@@ -78,6 +87,8 @@ RunRecord run(Ex& ex, long steps, const std::string& stage = "exploring") {
   r.epsilon.push_back(ex.metric());
   r.untouched.push_back(ex.untouched());
   tools::Progress progress(stage, double(steps), "ticks", !stage.empty());
+  on_tick(std::as_const(ex), 0L);
+  double hook = 0;  // seconds in on_tick: not the exploration's time
   const auto t0 = std::chrono::steady_clock::now();
   for (long t = 1; t <= steps; ++t) {
     if (tools::stop_requested()) {
@@ -92,6 +103,9 @@ RunRecord run(Ex& ex, long steps, const std::string& stage = "exploring") {
     r.epsilon.push_back(ex.metric());
     r.untouched.push_back(ex.untouched());
     r.ticks = t;
+    const auto h0 = std::chrono::steady_clock::now();
+    on_tick(std::as_const(ex), t);
+    hook += std::chrono::duration<double>(std::chrono::steady_clock::now() - h0).count();
     if (t % 10 == 0 || t == steps) {
       char detail[80];
       std::snprintf(detail, sizeof detail, "epsilon %.4f, untouched %.4f", r.epsilon.back(), r.untouched.back());
@@ -100,7 +114,7 @@ RunRecord run(Ex& ex, long steps, const std::string& stage = "exploring") {
   }
   progress.update(double(r.ticks));
   progress.finish(r.interrupted ? std::string("interrupted (") + tools::stop_signal_name() + ")" : std::string());
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - hook;
   return r;
 }
 

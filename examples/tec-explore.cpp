@@ -5,6 +5,7 @@
 
 #include "explore_common.hpp"
 #include "tool_cli.hpp"
+#include "view_common.hpp"
 
 #include <tec/cloud/cloud.hpp>
 #include <tec/ergodic/ergodic.hpp>
@@ -58,6 +59,9 @@ const char* output_help =
     "                     points no footprint has reached yet (for a 0/1 target: the fraction of\n"
     "                     target points never touched)\n"
     "  heat.ply, coverage.ply, target.ply, exploration.png   final potential, coverage, target\n"
+    "  view.html          the run in 3-D in any browser (offline, one file): the cloud coloured by\n"
+    "                     target, heat, coverage, source or eigenvectors, replayed over time (fields\n"
+    "                     every 10 ticks), the paths and normal lines, epsilon(t), the parameters\n"
     "  runs.csv           (--starts/--seeds) seed,start_index,tick,epsilon,untouched_fraction at the\n"
     "                     ticks 100, 200, 300, 500 (those <= N) and N\n"
     "  summary.csv        (--starts/--seeds) tick,runs,epsilon_mean,epsilon_std,untouched_mean,\n"
@@ -490,7 +494,8 @@ int main(int argc, char** argv) try {
     auto go = [&](auto footprint) {
       tec::Explorer<double, decltype(footprint)> ex(tree, heat, p, footprint, opt, starts, normals);
       const std::string stage = quiet ? "" : study ? "seed " + std::to_string(s) : "exploring";
-      const auto rec = tec::examples::run(ex, steps, stage);
+      tec::examples::FieldFrames frames;  // heat, coverage and source every 10 ticks for view.html
+      const auto rec = tec::examples::run(ex, steps, stage, frames);
       const double us_per_tick = rec.ticks > 0 ? 1e6 * rec.seconds / double(rec.ticks) : 0.0;
       std::printf("  %s: %ld ticks, %.1f us per tick; epsilon %.4f -> %.4f; untouched fraction %.4f -> %.4f\n",
                   rec.interrupted ? "interrupted" : "done", rec.ticks, us_per_tick, rec.epsilon.front(),
@@ -515,6 +520,14 @@ int main(int argc, char** argv) try {
         std::printf("  wrote %s\n", f.c_str());
         record.output(f);
       }
+      (void)tec::examples::write_exploration_view(
+              dir, cloud.positions, ex, rec, frames, "tec-explore: " + in + ", seed " + std::to_string(s),
+              {{"target", rule}, {"nK", std::to_string(nk)}, {"alpha", show(alpha)}, {"r_a", show(radius) + " m"},
+               {"agents", std::to_string(agents)}, {"ticks", std::to_string(steps)},
+               {"start index", std::to_string(start_indices[0])}, {"footprint", disk ? "disk" : "Gaussian"},
+               {"potential", accumulating ? "accumulating" : "screened"}},
+              h);
+      record.output((dir / "view.html").string());
       interrupted = interrupted || rec.interrupted;
     };
     if (disk) go(tec::DiskFootprintd(radius));

@@ -86,5 +86,9 @@ add_subdirectory(install)
 add_test(NAME "repo: no file names the private notes folder"
          COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/repo/no_private_paths.cmake)
 
-# Every C++ snippet of README.md and docs/ compiles (syntax-only, double and float).
-include(${CMAKE_CURRENT_SOURCE_DIR}/docs/snippets.cmake)
+# Every C++ snippet of README.md and docs/ compiles (syntax-only, double and float). On by
+# default; scripts/test checks them in the GCC build only (the clang build is the tests').
+option(TEC_TEST_SNIPPETS "Compile every C++ snippet of README.md and docs/ as a test" ON)
+if(TEC_TEST_SNIPPETS)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/docs/snippets.cmake)
+endif()
