@@ -40,8 +40,8 @@ tec_configure() {
 }
 
 # tec_configure_clang [CMAKE_ARGS...]: the tests alone, built by clang at -O1, in build-clang/
-# (tec supports GCC 12 and clang 14; -O1 and no examples/benchmarks/Python module keep the second
-# build short: the module and its tests run in the GCC build).
+# (tec supports GCC 12 and clang 14; -O1, and no examples, benchmarks, Python module, tec::compiled
+# or snippet checks keep the second build short: those are built and run in the GCC build).
 tec_configure_clang() {
   cmake -S "$tec_root" -B "$tec_root/build-clang" -DCMAKE_CXX_COMPILER=clang++ \
         -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
