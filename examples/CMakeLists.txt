@@ -119,10 +119,16 @@ if(TEC_BUILD_TESTS AND TARGET tec-explore)
                       "h = 1.2[0-9]+ mm is much finer than the ~3 mm.*--voxel 0.003|fewer than one footprint"
                       ${in} --radius 0.02)
   tec_explore_test("a cloud with a NaN point is reported" CODE 0
-                   EXPECT "warning: '.*nan_point.ply': 1 of 1600 points dropped for a non-finite .NaN or inf. coordinate; 1599 points are used"
+                   EXPECT "warning: '.*nan_point.ply': 1 of 1600 points dropped for a non-finite coordinate .NaN or inf.; 1599 points are used"
                    FILE_EXPECT "${tec_cli_work}/nan/summary.json=\"dropped_non_finite\": 1"
                    CLEAN ${tec_cli_work}/nan
                    ARGS --in ${tec_cli_work}/nan_point.ply --scale 0.001 --out ${tec_cli_work}/nan --voxel 0.003 --nk 20 --steps 5)
+  # The same patch left in millimetres (no --scale): the library's unit check says what to do.
+  tec_explore_test("a cloud in millimetres is named" CODE 0
+                   EXPECT "warning: '.*cylinder_patch.ply': the footprint radius 0.0075 is below the point spacing h = 1.2[0-9]*: a footprint covers about one point.*if the cloud is in millimetres, scale it by 0.001"
+                   FILE_EXPECT "${tec_cli_work}/mm/summary.json=in millimetres, scale it by 0.001"
+                   CLEAN ${tec_cli_work}/mm
+                   ARGS --in ${tec_cli_cloud} --out ${tec_cli_work}/mm --nk 10 --steps 5)
   tec_explore_test("a study of two starts" CODE 0
                    EXPECT "voxel grid 3 mm: 1600 -> [0-9]+ points|target .red.: [0-9]+ points|compat Laplacian|run seed 1: start index [0-9]+|run seed 2: start index [0-9]+|summary over 2 runs|tick +100: epsilon"
                    FILES "${tec_cli_work}/study/runs.csv|${tec_cli_work}/study/seed_1/trajectory.csv|${tec_cli_work}/study/seed_2/epsilon.csv"
