@@ -32,4 +32,4 @@ def test_explore_example_writes_the_picture(tmp_path):
 def test_explore_example_reports_a_bad_file(tmp_path):
     r = subprocess.run([sys.executable, str(SCRIPT), str(tmp_path / "none.ply"), str(tmp_path / "x.png")],
                        capture_output=True, text=True)
-    assert r.returncode == 2 and "cannot open the file" in r.stderr
+    assert r.returncode == 2 and "none.ply' for reading: No such file or directory" in r.stderr

@@ -44,7 +44,9 @@ def test_voxel_grid_keeps_fields():
 
 
 def test_errors(tmp_path):
-    with pytest.raises(tec.ParseError, match="cannot open"):
+    # A missing file is not a parse error: tec::FileError (a tec.RuntimeError) names the file and
+    # the system's reason.
+    with pytest.raises(tec.RuntimeError, match=r"missing.ply' for reading: No such file or directory"):
         tec.read_ply(tmp_path / "missing.ply")
     bad = tmp_path / "bad.ply"
     bad.write_text("ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n"

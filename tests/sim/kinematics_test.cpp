@@ -91,8 +91,14 @@ TEST_CASE("the shipped Panda scene loads, with the names the API documents") {
   CHECK_THROWS_AS(sim.id(mjOBJ_SITE, "no_such_site"), tec::InvalidArgument);
 }
 
-TEST_CASE("a file MuJoCo cannot load is a ParseError naming it") {
-  CHECK_THROWS_AS(tec::sim::MujocoModel::from_file("/nonexistent/scene.xml"), tec::ParseError);
+TEST_CASE("a missing scene is a FileError, a file MuJoCo cannot load a ParseError, each naming it") {
+  try {
+    (void)tec::sim::MujocoModel::from_file("/nonexistent/scene.xml");
+    FAIL("no exception");
+  } catch (const tec::FileError& e) {
+    CHECK(e.file() == "/nonexistent/scene.xml");
+    CHECK_THAT(std::string(e.what()), Catch::Contains("No such file or directory"));
+  }
   const char* path = "tec_sim_bad_scene.xml";
   if (std::FILE* f = std::fopen(path, "w")) {
     std::fputs("<mujoco><worldbody><geom type=\"sphere\"/></worldbody>", f);
