@@ -84,15 +84,6 @@ tec::PlyFormat format_from(const std::string& name) {
   invalid("write_ply: format must be 'binary_little_endian', 'binary_big_endian' or 'ascii', got '" + name + "'");
 }
 
-const char* format_name(tec::PlyFormat f) {
-  switch (f) {
-    case tec::PlyFormat::ascii: return "ascii";
-    case tec::PlyFormat::binary_little_endian: return "binary_little_endian";
-    case tec::PlyFormat::binary_big_endian: return "binary_big_endian";
-  }
-  return "?";
-}
-
 }  // namespace
 
 void init_cloud(py::module_& m) {
@@ -107,7 +98,7 @@ void init_cloud(py::module_& m) {
         }
         py::dict out = cloud_to_python(std::move(cloud));
         py::dict r;
-        r["format"] = format_name(report.format);
+        r["format"] = tec::detail::ply::format_name(report.format);  // the PLY header word
         r["vertices_in_file"] = report.vertices_in_file;
         r["dropped_non_finite"] = report.dropped_non_finite;
         r["skipped_properties"] = report.skipped_properties;
