@@ -152,12 +152,8 @@ void check_settings(const Settings& s) {
          " points, fewer than one footprint holds: pi r_a^2 / h^2 = " + show(under_footprint) + " at r_a = " +
          show(1e3 * s.radius) + " mm, h = " + show(1e3 * s.h) +
          " mm. Use a smaller --radius, a finer cloud, or a larger target");
-  if (s.radius < s.h)
-    std::fprintf(stderr, "warning: --radius %.4g m is below the point spacing h = %.4g m: a footprint covers at most a few points\n",
-                 s.radius, s.h);
-  else if (s.radius < 2 * s.h)
-    std::fprintf(stderr, "warning: --radius %.4g m is below 2 h = %.4g m: the guide wants r_a >= 2 h (>= 12 points under a footprint)\n",
-                 s.radius, 2 * s.h);
+  // r_a against h (below h, below 2 h) is the library's tec::check_units, called with the other
+  // checks of the cloud (report_explored_cloud_checks).
   // The parameter guide (docs/exploration.md, "Choosing r_a, alpha and nK").
   const double diffusion_length = std::sqrt(s.alpha) * s.h;  // sqrt(dt), one tick's spread
   if (s.accumulating && diffusion_length > s.radius)
