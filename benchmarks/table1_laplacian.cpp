@@ -15,7 +15,12 @@
 // allocator, quoted in docs/benchmarks.md). speedup = upstream_warm / median.
 //
 // usage: table1_laplacian OUTPUT_DIR [repeats=9]
+//
+// Accuracy mode (docs/laplacian.md, "Which operator on real scans"): accurate vs compat on
+// simulated single-view scans of surfaces with a known spectrum (benchmarks/operator_study.hpp):
+//        table1_laplacian OUTPUT_DIR --scan-accuracy [--seeds N] [--quick]
 #include "bench_util.hpp"
+#include "operator_study.hpp"
 
 #include <tec/cloud/sampling.hpp>
 #include <tec/spectral/laplacian.hpp>
@@ -31,7 +36,22 @@
 
 int main(int argc, char** argv) {
   namespace bench = tec::bench;
-  const auto dir = bench::output_dir(argc, argv, "Table I: robust Laplacian build time on the voxel-filtered bunny");
+  const auto dir = bench::output_dir(argc, argv,
+                                     "Table I: robust Laplacian build time on the voxel-filtered bunny [repeats=9]\n"
+                                     "  or --scan-accuracy [--seeds N] [--quick]: accurate vs compat on simulated scans");
+  if (argc > 2 && std::string(argv[2]) == "--scan-accuracy") {
+    tec::bench::operator_study::Options opt;
+    for (int i = 3; i < argc; ++i) {
+      const std::string a = argv[i];
+      if (a == "--seeds" && i + 1 < argc) opt.seeds = std::max(1, std::atoi(argv[++i]));
+      else if (a == "--quick") opt.quick = true;
+      else {
+        std::fprintf(stderr, "table1_laplacian --scan-accuracy: unknown option '%s'\n", a.c_str());
+        return 2;
+      }
+    }
+    return tec::bench::operator_study::run(dir, opt);
+  }
   const int repeats = argc > 2 ? std::max(7, std::atoi(argv[2])) : 9;
   struct Row {
     tec::Index n;
