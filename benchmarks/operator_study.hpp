@@ -18,9 +18,10 @@
 // density is RHO points per 3 x 3 mm voxel and falls towards the torn-off border; 5 holes
 // (discs of radius 3-8 mm) with no points; every kept point moved along its ray by
 // sigma (0.3 N(0,1) + 0.954 g(p)), g a smooth unit-RMS random field (24 plane waves of
-// wavelength 5-12 mm: depth noise is correlated, as make_scans models it); a fraction of the points
-// (0, 0.05 % or 0.5 %) are flying pixels moved a further +-5-30 mm along the ray. Then the pre-processing of the
-// paper: voxel grid 3 mm (tec::voxel_grid) and statistical outlier removal (k = 30, m = 2).
+// wavelength 5-12 mm: depth noise is correlated, as make_scans models it); a fraction of the
+// points (0, 0.05 % or 0.5 %) are flying pixels moved a further +-5-30 mm along the ray. Then
+// the pre-processing of the paper: voxel grid 3 mm (tec::voxel_grid) and statistical outlier removal (k = 30, m = 3; m = 2
+// strips the border points of a clean cloud).
 //
 // Both modes build L, M with k = 40 neighbours (what tec-explore and exploration_sweep use);
 // 51 eigenpairs each. A third variant, compat_camera_frame, is compat on the same cloud
