@@ -3,6 +3,8 @@
 // values reached (accurate mode, fixed seeds) are in the comments, the bound beside them.
 #include "laplacian_support.hpp"
 
+#include <tec/cloud/filters.hpp>
+#include <tec/cloud/sampling.hpp>
 #include <tec/spectral/laplacian.hpp>
 
 #include <catch2/catch.hpp>
@@ -10,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 using namespace tec;
@@ -146,4 +149,63 @@ TEST_CASE("compat mode against upstream robust_laplacian's own matrices on the b
     for (Index j = 1; j < 31; ++j) worst = std::max(worst, std::abs(mine[j] / theirs[j] - 1));
     CHECK(worst < 1e-8);  // the eigensolver's tolerance
   }
+}
+
+TEST_CASE("a noisy single-view scan of a cylinder strip: accurate near the analytic spectrum, compat in camera coordinates far off",
+          "[laplacian][spectrum][scan]") {
+  // The strip of benchmarks/operator_study.hpp (docs/laplacian.md, "Which operator on real scans"):
+  // r = 40 mm, 100 mm long, +-65 deg about the top, intrinsically a flat a x b rectangle with a
+  // free border (lambda = pi^2 (m^2/a^2 + n^2/b^2)). Sampled as a camera 0.44 m above sees it:
+  // 0.7 mm jittered raw spacing, 1 mm RMS depth noise along the ray (correlated over 5-12 mm,
+  // as a depth camera's), then the 3 mm voxel grid. The same cloud with the camera at the
+  // origin (as a raw RGB-D frame comes) must not change accurate mode, and is what makes
+  // compat's translation-dependent normal centre go wrong.
+  const double pi = std::numbers::pi, r = 0.04, a = 0.1, phi = 65 * pi / 180, b = 2 * phi * r;
+  const Eigen::Vector3d camera(0.03, -0.05, 0.44);
+  Random rng(7);
+  std::vector<std::pair<Eigen::Vector3d, double>> waves;
+  for (int k = 0; k < 24; ++k) {
+    const Eigen::Vector3d dir(rng.normal<double>(), rng.normal<double>(), rng.normal<double>());
+    waves.push_back({dir.normalized() * (2 * pi / rng.uniform<double>(5e-3, 12e-3)), rng.uniform<double>(0, 2 * pi)});
+  }
+  std::vector<Eigen::Vector3d> raw;
+  const double step = 0.7e-3;
+  for (double x = -a / 2; x <= a / 2; x += step)
+    for (double s = -b / 2; s <= b / 2; s += step) {
+      const double xx = std::clamp(x + step * rng.uniform<double>(-0.5, 0.5), -a / 2, a / 2);
+      const double t = std::clamp(s + step * rng.uniform<double>(-0.5, 0.5), -b / 2, b / 2) / r;
+      const Eigen::Vector3d p(xx, r * std::sin(t), r + r * std::cos(t));
+      double g = 0;
+      for (const auto& [k, phase] : waves) g += std::cos(k.dot(p) + phase);
+      const double depth = 1e-3 * (0.3 * rng.normal<double>() + 0.954 * g * std::sqrt(2.0 / 24));
+      raw.push_back(p + depth * (p - camera).normalized());
+    }
+  PointCloud<double> cloud;
+  cloud.positions.resize(3, static_cast<Index>(raw.size()));
+  for (std::size_t i = 0; i < raw.size(); ++i) cloud.positions.col(static_cast<Index>(i)) = raw[i];
+  cloud = voxel_grid(cloud, 3e-3);
+  std::vector<double> ref;
+  for (int m = 0; m <= 10; ++m)
+    for (int n = 0; n <= 10; ++n) ref.push_back(pi * pi * (m * m / (a * a) + n * n / (b * b)));
+  std::sort(ref.begin(), ref.end());
+  constexpr Index count = 21;
+  auto mean_error = [&](const Points& P, LaplacianMode mode) {
+    const auto lambda = test::smallest_eigenvalues(point_cloud_laplacian(P, {.n_neighbors = 40, .mode = mode}), count);
+    double e = 0;
+    for (Index k = 1; k < count; ++k) e += std::abs(lambda[k] / ref[static_cast<std::size_t>(k)] - 1) / (count - 1);
+    return e;
+  };
+  const Points world = cloud.positions;
+  const Points in_camera_frame = world.colwise() - camera;
+  const double accurate = mean_error(world, LaplacianMode::accurate);
+  const double accurate_camera = mean_error(in_camera_frame, LaplacianMode::accurate);
+  const double compat = mean_error(world, LaplacianMode::compat);
+  const double compat_camera = mean_error(in_camera_frame, LaplacianMode::compat);
+  CAPTURE(cloud.size(), accurate, compat, compat_camera);
+  // measured (mean |dlambda| over lambda_1..20): accurate 7.5 %, compat 8.9 %,
+  // compat in camera coordinates 21.1 %; the depth noise, not the mode, makes most of the 7.5 %
+  CHECK(accurate < 0.10);
+  CHECK(std::abs(accurate_camera - accurate) < 1e-6);
+  CHECK(compat_camera > 2 * accurate);
+  CHECK(compat >= accurate);
 }
