@@ -4,11 +4,12 @@
 tec_root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 
 # Debian packages every build of tec needs (tests and demo alike; chromium: the viewer's
-# browser test, tests/io/view_browser.py).
+# browser test, tests/io/view_browser.py; libclang-rt-14-dev: clang's sanitizer and libFuzzer runtimes,
+# for scripts/sanitize, scripts/fuzz and the sanitizer subset of scripts/test).
 tec_packages=(g++ clang cmake make libeigen3-dev libspectra-dev libnanoflann-dev catch2 gnuplot-nox
               libmujoco-dev libqhull-dev liburdfdom-dev liborocos-kdl-dev
               pybind11-dev python3-dev python3-numpy python3-scipy python3-pytest python3-matplotlib
-              libcli11-dev nlohmann-json3-dev chromium)
+              libcli11-dev nlohmann-json3-dev chromium libclang-rt-14-dev)
 
 # tec_ensure_packages PKG...: installs the missing ones with apt-get (as root or via sudo);
 # otherwise prints the exact command and stops.
@@ -49,3 +50,16 @@ tec_configure_clang() {
 }
 
 tec_jobs() { nproc 2>/dev/null || echo 2; }
+
+# tec_have_sanitizer FLAGS: does clang++ build and run a program with these -fsanitize flags
+# (its runtime, libclang-rt-*-dev, is installed and the kernel's address layout suits it)?
+tec_have_sanitizer() {
+  command -v clang++ >/dev/null 2>&1 || return 1
+  local probe
+  probe=$(mktemp -d) || return 1
+  printf '#include <vector>\nint main() { std::vector<int> v(3); return v[1]; }\n' > "$probe/probe.cpp"
+  local ok=1
+  clang++ -std=c++20 "$1" "$probe/probe.cpp" -o "$probe/probe" >/dev/null 2>&1 && "$probe/probe" >/dev/null 2>&1 && ok=0
+  rm -rf "$probe"
+  return $ok
+}
