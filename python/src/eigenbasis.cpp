@@ -77,6 +77,7 @@ const char* method_name(tec::EigenMethod m) {
     case tec::EigenMethod::automatic: return "automatic";
     case tec::EigenMethod::single_shift: return "single_shift";
     case tec::EigenMethod::sliced: return "sliced";
+    case tec::EigenMethod::subspace: return "subspace";
   }
   return "?";
 }

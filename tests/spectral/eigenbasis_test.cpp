@@ -264,3 +264,139 @@ TEST_CASE("bunny 2996, nK = 100: slicing equals the single-shift solve on an irr
   CHECK(c.residual < 3e-8);
   CHECK(sliced.info().max_residual < 1e-10);
 }
+
+// ---- the subspace eigenbasis for large clouds and the size rule (subspace_eigenbasis.hpp) ----
+#include <tec/spectral/subspace_eigenbasis.hpp>
+
+namespace {
+struct SubspaceCase {
+  tec::PointCloudd cloud;
+  tec::LaplacianMatrices<double> lm;
+  tec::Eigenbasisd exact;
+};
+const SubspaceCase& bunny_4000() {
+  static const SubspaceCase c = [] {
+    SubspaceCase s;
+    s.cloud = tec::bunny_cloud<double>(TEC_DATA_DIR, 4000);
+    s.lm = tec::point_cloud_laplacian(s.cloud);
+    s.exact = tec::compute_eigenbasis(s.lm, 40);
+    return s;
+  }();
+  return c;
+}
+}  // namespace
+
+TEST_CASE("subspace eigenbasis (bunny 4000, nK = 30): upper bounds within 10% of the exact, M-orthonormal") {
+  const auto& c = bunny_4000();
+  const Index nK = 30;
+  tec::SubspaceEigenbasisReport report;
+  const auto sub = tec::compute_subspace_eigenbasis(c.cloud.positions, c.lm.L, c.lm.M, nK, {}, &report);
+  REQUIRE(sub.n_eigen() == nK);
+  REQUIRE(sub.n_points() == 4000);
+  CHECK(sub.info().method == tec::EigenMethod::subspace);
+  CHECK(report.basis_size > nK);
+  CHECK(report.basis_size <= 3 * report.centres);
+  const Check k = check(c.lm.L, c.lm.M, sub);
+  CHECK(k.orth < 1e-9);
+  CHECK(sub.info().orthonormality < 1e-9);
+  CHECK(std::abs(sub.eigenvalues()[0]) < 1e-6 * sub.eigenvalues()[1]);  // constants are in the span
+  double worst = 0;
+  for (Index i = 1; i < nK; ++i) {
+    const double e = c.exact.eigenvalues()[i];
+    const double s = sub.eigenvalues()[i];
+    INFO("k = " << i << ": exact " << e << ", subspace " << s);
+    CHECK(s >= e * (1 - 1e-8));  // Courant-Fischer: Ritz values bound from above
+    worst = std::max(worst, (s - e) / e);
+  }
+  INFO("worst relative eigenvalue error " << worst);
+  CHECK(worst < 0.10);  // measured 8.1% (m = 300 functions for 4000 points)
+  // without the tangent-linear functions the same number of functions is much worse
+  tec::SubspaceEigenbasisOptions constant_only;
+  constant_only.linear = false;
+  const auto flat = tec::compute_subspace_eigenbasis(c.cloud.positions, c.lm.L, c.lm.M, nK, constant_only);
+  double worst_flat = 0;
+  for (Index i = 1; i < nK; ++i)
+    worst_flat = std::max(worst_flat, (flat.eigenvalues()[i] - c.exact.eigenvalues()[i]) / c.exact.eigenvalues()[i]);
+  CHECK(worst_flat > worst);
+  // one block inverse iteration with the fine operator brings it much closer
+  tec::SubspaceEigenbasisOptions refine;
+  refine.refinement_steps = 1;
+  const auto refined = tec::compute_subspace_eigenbasis(c.cloud.positions, c.lm.L, c.lm.M, nK, refine);
+  double worst_refined = 0;
+  for (Index i = 1; i < nK; ++i)
+    worst_refined =
+        std::max(worst_refined, (refined.eigenvalues()[i] - c.exact.eigenvalues()[i]) / c.exact.eigenvalues()[i]);
+  INFO("refined " << worst_refined << ", constant-only " << worst_flat);
+  CHECK(worst_refined < worst / 4);
+  CHECK(check(c.lm.L, c.lm.M, refined).orth < 1e-9);
+}
+
+TEST_CASE("size rule: exact below subspace_from_points, subspace from there, the override wins") {
+  using tec::EigenSolver;
+  tec::SizedEigenbasisOptions o;
+  CHECK(tec::choose_eigen_solver(39999, 200, o) == EigenSolver::exact);
+  CHECK(tec::choose_eigen_solver(40000, 200, o) == EigenSolver::subspace);
+  CHECK(tec::choose_eigen_solver(40000, 2000, o) == EigenSolver::exact);  // m = 20000 is not below nP/4
+  o.subspace_from_points = 1000;
+  CHECK(tec::choose_eigen_solver(4000, 30, o) == EigenSolver::subspace);
+  o.solver = EigenSolver::exact;
+  CHECK(tec::choose_eigen_solver(1'000'000, 200, o) == EigenSolver::exact);
+  o.solver = EigenSolver::subspace;
+  CHECK(tec::choose_eigen_solver(100, 200, o) == EigenSolver::subspace);
+  o.solver = EigenSolver::automatic;
+  o.subspace_from_points = 0;
+  CHECK_THROWS_AS(tec::choose_eigen_solver(100, 10, o), tec::InvalidArgument);
+
+  const auto& c = bunny_4000();
+  // the default rule keeps a 4000-point cloud on the exact path: the same result as compute_eigenbasis
+  const auto by_size = tec::compute_eigenbasis_by_size(c.cloud.positions, c.lm.L, c.lm.M, 40);
+  CHECK(by_size.info().method != tec::EigenMethod::subspace);
+  CHECK((by_size.eigenvalues() - c.exact.eigenvalues()).cwiseAbs().maxCoeff() == 0.0);
+  tec::SizedEigenbasisOptions forced;
+  forced.solver = EigenSolver::subspace;
+  CHECK(tec::compute_eigenbasis_by_size(c.cloud.positions, c.lm.L, c.lm.M, 20, forced).info().method ==
+        tec::EigenMethod::subspace);
+}
+
+TEST_CASE("subspace eigenbasis: bad input is InvalidArgument naming the problem") {
+  const auto& c = bunny_4000();
+  const auto& X = c.cloud.positions;
+  auto throws_with = [&](Index nK, const tec::SubspaceEigenbasisOptions& o, const std::string& what) {
+    try {
+      (void)tec::compute_subspace_eigenbasis(X, c.lm.L, c.lm.M, nK, o);
+      FAIL("no exception for " << what);
+    } catch (const tec::InvalidArgument& e) {
+      INFO(e.what());
+      CHECK(std::string(e.what()).find(what) != std::string::npos);
+    }
+  };
+  throws_with(0, {}, "nK = 0");
+  throws_with(4000, {}, "nK = 4000");
+  throws_with(500, {}, "m = 5000");  // basis_factor 10 x nK 500 > nP: m > n
+  throws_with(30, {.basis_factor = 1.0}, "basis_factor");
+  throws_with(30, {.support_factor = 0.9}, "support_factor");
+  throws_with(30, {.refinement_steps = -1}, "refinement_steps");
+  const Eigen::Matrix3Xd fewer = X.leftCols(3999);
+  CHECK_THROWS_AS(tec::compute_subspace_eigenbasis(fewer, c.lm.L, c.lm.M, 30), tec::InvalidArgument);
+  Eigen::VectorXd bad_mass = c.lm.M;
+  bad_mass[17] = -1;
+  try {
+    (void)tec::compute_subspace_eigenbasis(X, c.lm.L, bad_mass, 30);
+    FAIL("negative mass accepted");
+  } catch (const tec::InvalidArgument& e) {
+    CHECK(std::string(e.what()).find("M[17]") != std::string::npos);
+  }
+  tec::EigenbasisOptions exact;
+  exact.method = tec::EigenMethod::subspace;
+  CHECK_THROWS_AS(tec::compute_eigenbasis(c.lm, 10, exact), tec::InvalidArgument);
+}
+
+TEST_CASE("Weyl's rule for nK: eigenpairs_for_detail and resolved_wavelength invert each other") {
+  CHECK(tec::eigenpairs_for_detail(1.0, std::sqrt(std::numbers::pi / 200.0) * (1 + 1e-12)) == 200);
+  CHECK(tec::eigenpairs_for_detail(0.6, 0.03) == static_cast<Index>(std::ceil(std::numbers::pi * 0.6 / 9e-4)));
+  const double l = tec::resolved_wavelength(0.057, 200);
+  CHECK(tec::eigenpairs_for_detail(0.057 * 10, l * (1 + 1e-12)) == 2000);  // ten times the area, ten times nK
+  CHECK_THROWS_AS(tec::eigenpairs_for_detail(0.0, 0.01), tec::InvalidArgument);
+  CHECK_THROWS_AS(tec::eigenpairs_for_detail(1.0, -1.0), tec::InvalidArgument);
+  CHECK_THROWS_AS(tec::resolved_wavelength(1.0, 0), tec::InvalidArgument);
+}

@@ -77,6 +77,9 @@ enum class EigenMethod {
   automatic,     ///< `sliced` when nK ≥ 2·slice_size, else `single_shift`
   single_shift,  ///< one shift-invert Lanczos solve at σ₀ < 0
   sliced,        ///< spectrum slicing with inertia checks, slices in parallel
+  /// set by compute_subspace_eigenbasis (<tec/spectral/subspace_eigenbasis.hpp>) on its
+  /// approximate result; compute_eigenbasis refuses it (InvalidArgument)
+  subspace,
 };
 
 /// Options of `compute_eigenbasis`. A value of 0 means "automatic" where stated.
@@ -473,6 +476,9 @@ Eigenbasis<Scalar> compute_eigenbasis(const Eigen::SparseMatrix<Scalar>& L,
   }
   if (options.max_iterations < 1)
     throw InvalidArgument("compute_eigenbasis: max_iterations must be positive");
+  if (options.method == EigenMethod::subspace)
+    throw InvalidArgument("compute_eigenbasis: method = subspace is compute_subspace_eigenbasis's "
+                          "(<tec/spectral/subspace_eigenbasis.hpp>); compute_eigenbasis is exact");
   const Scalar tol = static_cast<Scalar>(detail::default_or<Scalar>(
       options.tolerance, 1e-10, 1000 * static_cast<double>(Eigen::NumTraits<Scalar>::epsilon())));
   const Scalar area = M.sum();
