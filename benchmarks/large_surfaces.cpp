@@ -253,11 +253,11 @@ int main(int argc, char** argv) {
   }
   gnuplot(dir, "large_surfaces",
           "set title 'Cloud to first exploration tick (bunny, nK by the detail rule)'\n"
-          "set xlabel 'points'\nset ylabel 'wall seconds'\nset logscale xy\nset key left top\n"
+          "set xlabel 'points'\nset ylabel 'seconds'\nset logscale xy\nset xrange [10000:2000000]\nset key left top\n"
           "set grid\n"
-          "plot 'large_surfaces.csv' using 1:(strcol(5) eq 'subspace' ? $6 : 1/0) with linespoints title 'subspace (wall)', "
-          "'' using 1:(strcol(5) eq 'subspace' ? $7 : 1/0) with linespoints title 'subspace (CPU)', "
-          "'' using 1:(strcol(5) eq 'exact' ? $6 : 1/0) with linespoints title 'exact compute_eigenbasis (wall)', "
-          "'' using 1:(strcol(5) eq 'exact' ? $7 : 1/0) with linespoints title 'exact (CPU)'");
+          "plot 'large_surfaces.csv' using 1:(strcol(5) eq 'subspace' ? $6 : 1/0) with points pointsize 1.5 title 'subspace (wall)', "
+          "'' using 1:(strcol(5) eq 'subspace' ? $7 : 1/0) with points pointsize 1.5 title 'subspace (CPU)', "
+          "'' using 1:(strcol(5) eq 'exact' ? $6 : 1/0) with points pointsize 1.5 title 'exact compute_eigenbasis (wall)', "
+          "'' using 1:(strcol(5) eq 'exact' ? $7 : 1/0) with points pointsize 1.5 title 'exact (CPU)'");
   return 0;
 }

@@ -290,7 +290,7 @@ TEST_CASE("subspace eigenbasis (bunny 4000, nK = 30): upper bounds within 10% of
   const auto& c = bunny_4000();
   const Index nK = 30;
   tec::SubspaceEigenbasisReport report;
-  const auto sub = tec::compute_subspace_eigenbasis(c.cloud.positions, c.lm.L, c.lm.M, nK, {}, &report);
+  const auto sub = tec::compute_subspace_eigenbasis(c.cloud.positions, c.lm.L, c.lm.M, nK, {.residuals = true}, &report);
   REQUIRE(sub.n_eigen() == nK);
   REQUIRE(sub.n_points() == 4000);
   CHECK(sub.info().method == tec::EigenMethod::subspace);
@@ -299,6 +299,8 @@ TEST_CASE("subspace eigenbasis (bunny 4000, nK = 30): upper bounds within 10% of
   const Check k = check(c.lm.L, c.lm.M, sub);
   CHECK(k.orth < 1e-9);
   CHECK(sub.info().orthonormality < 1e-9);
+  CHECK(sub.info().max_eigen_residual > 0);  // asked for: measured (an approximation is not exact)
+  CHECK(sub.info().max_eigen_residual < 10.0);  // measured 4.5: relative to small eigenvalues
   CHECK(std::abs(sub.eigenvalues()[0]) < 1e-6 * sub.eigenvalues()[1]);  // constants are in the span
   double worst = 0;
   for (Index i = 1; i < nK; ++i) {

@@ -8,6 +8,7 @@
 #include <tec/spectral/concepts.hpp>
 #include <tec/spectral/eigenbasis.hpp>
 #include <tec/spectral/heat.hpp>
+#include <tec/spectral/subspace_eigenbasis.hpp>
 
 // With tec::compiled linked (TEC_COMPILED), this module's heavy templates come from the library.
 #if defined(TEC_COMPILED)

@@ -26,9 +26,9 @@
 ///
 /// The result is an ordinary `Eigenbasis` (Φ dense, row-major), so every integrator and the
 /// Explorer take it unchanged. It is NOT verified against the fine residual bound of
-/// `verify_eigenpairs` (it is an approximation): `info().max_residual` and
-/// `info().max_eigen_residual` report its backward error and residual, `orthonormality` its
-/// max |ΦᵀMΦ − I|, and `info().method == EigenMethod::subspace`.
+/// `verify_eigenpairs` (it is an approximation): with `residuals`, `info().max_residual` and
+/// `info().max_eigen_residual` report its backward error and residual; `orthonormality` is
+/// its max |ΦᵀMΦ − I|, and `info().method == EigenMethod::subspace`.
 ///
 /// ## Size rule (`choose_eigen_solver`, `compute_eigenbasis_by_size`)
 /// `EigenSolver::automatic` uses the exact `compute_eigenbasis` (unchanged: the paper's
@@ -125,6 +125,10 @@ struct SubspaceEigenbasisOptions {
   Index refinement_steps = 0;
   /// Extra pairs carried through the refinement (0: max(8, nK/4)).
   Index guard = 0;
+  /// Also compute info().max_residual and max_eigen_residual: one product L·Φ (nnz(L)·nK
+  /// work and nP·nK·8 bytes more memory: 12 s CPU and 1.6 GB at 1M points, nK = 200), so off
+  /// by default (then both stay 0). ΦᵀMΦ is always checked (in the reduced space, cheap).
+  bool residuals = false;
   /// Threads for the weights (bounded Dijkstra per centre); 0: hardware concurrency, ≤ 8.
   int threads = 0;
   /// Lanczos options of the reduced solve (tolerance, ncv, max_iterations, shift_factor).
@@ -523,8 +527,8 @@ Eigenbasis<Scalar> compute_subspace_eigenbasis(const Eigen::Matrix<Scalar, 3, Ei
     }
     info.orthonormality_before = static_cast<double>((G - Dense::Identity(nK, nK)).cwiseAbs().maxCoeff());
     info.orthonormality = info.orthonormality_before;
-    const RowDense LPhi = L * phi;
-    for (Index c = 0; c < nK; ++c) {
+    const RowDense LPhi = options.residuals ? RowDense(L * phi) : RowDense();
+    for (Index c = 0; c < (options.residuals ? nK : 0); ++c) {
       const Vector r = (LPhi.col(c) - lambda[c] * M.cwiseProduct(phi.col(c))).cwiseQuotient(sqrt_m);
       const Scalar phi_norm = std::sqrt(phi.col(c).dot(M.cwiseProduct(phi.col(c))));
       info.max_residual = std::max(info.max_residual, static_cast<double>(r.norm() / (beta * phi_norm)));
