@@ -26,7 +26,8 @@ target_link_libraries(tec INTERFACE Eigen3::Eigen Spectra::Spectra nanoflann::na
 
 # ---- optional compiled part: tec::compiled (docs/build-time.md) ---------------------------
 # Explicit instantiations, for double and float, of the templates that dominate a user's
-# build (Laplacian, eigenbasis, PLY, CGA fits, the explorer's fits). Linking tec::compiled
+# build (Laplacian, eigenbasis, heat integrator, PLY, kd-tree, CGA fits, the explorer, chain
+# kinematics and the impedance law for 6/7/Dynamic joints). Linking tec::compiled
 # defines TEC_COMPILED, which makes the module headers declare them extern template. In src/
 # (not include/): these are the only translation units of the library itself.
 option(TEC_BUILD_COMPILED "Build and install tec::compiled (explicit instantiations of the heavy templates)" ON)

@@ -14,7 +14,7 @@ endforeach()
 # build_time compiles benchmarks/build_time/*_user.cpp itself, with the configured compiler and
 # the dependencies' include directories, and links the compiled variant against tec::compiled.
 if(TEC_BUILD_COMPILED)
-  set(tec_bt_includes "-I${PROJECT_SOURCE_DIR}/include")
+  set(tec_bt_includes "")
   foreach(dep Eigen3::Eigen Spectra::Spectra nanoflann::nanoflann)
     get_target_property(dirs ${dep} INTERFACE_INCLUDE_DIRECTORIES)
     foreach(d IN LISTS dirs)
@@ -26,6 +26,7 @@ if(TEC_BUILD_COMPILED)
   file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/build_time_config.hpp CONTENT
 "#pragma once
 #define TEC_BUILD_TIME_CXX \"${CMAKE_CXX_COMPILER}\"
+#define TEC_BUILD_TIME_TEC_INCLUDE \"${PROJECT_SOURCE_DIR}/include\"
 #define TEC_BUILD_TIME_INCLUDES \"${tec_bt_includes}\"
 #define TEC_BUILD_TIME_LIBRARY \"$<TARGET_FILE:tec_compiled>\"
 #define TEC_BUILD_TIME_SOURCES \"${CMAKE_CURRENT_SOURCE_DIR}/build_time\"

@@ -6,7 +6,12 @@
 // Each build compiles and links one executable; the figure is the child's CPU time (user +
 // system, getrusage of the compiler driver and everything it ran) and its peak memory.
 //
-// usage: build_time OUTPUT_DIR [--repeat N] [--syntax-only]   -> build_time.csv
+// With --reference-include DIR (the include/ tree of an earlier tec, e.g. from
+// `git archive <commit> include`), each TU is also compiled header-only against that tree in
+// the same run, and every row gets its ratio to that reference ("x reference").
+//
+// usage: build_time OUTPUT_DIR [--repeat N] [--syntax-only] [--reference-include DIR]
+//        -> build_time.csv
 #include "bench_util.hpp"
 #include "build_time_config.hpp"  // generated: compiler, include flags, the library's path
 
@@ -14,6 +19,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -67,41 +73,60 @@ int main(int argc, char** argv) try {
       argc, argv,
       "Compiles the fixed user TUs header-only and with tec::compiled at -O2; CPU seconds of the compiler.\n"
       "  --repeat N     builds per case, the median is reported (default 1)\n"
-      "  --syntax-only  -fsyntax-only instead of compiling and linking (no code generation)");
+      "  --syntax-only  -fsyntax-only instead of compiling and linking (no code generation)\n"
+      "  --reference-include DIR  also compile each TU header-only against DIR (an earlier tec's include/)");
   int repeat = 1;
   bool syntax_only = false;
+  std::string reference;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--repeat" && i + 1 < argc) repeat = std::stoi(argv[++i]);
     else if (a == "--syntax-only") syntax_only = true;
+    else if (a == "--reference-include" && i + 1 < argc) reference = argv[++i];
     else throw std::runtime_error("build_time: unknown option '" + a + "'");
   }
   if (repeat < 1) throw std::runtime_error("build_time: --repeat must be >= 1");
+  if (!reference.empty() && !std::filesystem::exists(std::filesystem::path(reference) / "tec" / "tec.hpp"))
+    throw std::runtime_error("build_time: --reference-include '" + reference + "' has no tec/tec.hpp");
   const std::string sources = TEC_BUILD_TIME_SOURCES;
+  enum class Variant { reference, header_only, compiled };
   struct Case {
     std::string tu;
-    bool compiled;
+    Variant variant;
   };
-  const std::vector<Case> cases = {{"explore_user", false}, {"explore_user", true}, {"control_user", false}, {"control_user", true}};
-  tec::bench::Csv csv(dir / "build_time.csv", {"tu", "variant", "mode", "cpu_s", "peak_mb", "ratio_to_header_only"});
+  std::vector<Case> cases;
+  for (const char* tu : {"explore_user", "control_user"}) {
+    if (!reference.empty()) cases.push_back({tu, Variant::reference});
+    cases.push_back({tu, Variant::header_only});
+    cases.push_back({tu, Variant::compiled});
+  }
+  const auto name = [](Variant v) {
+    return v == Variant::reference ? "reference" : v == Variant::compiled ? "compiled" : "header_only";
+  };
+  tec::bench::Csv csv(dir / "build_time.csv",
+                      {"tu", "variant", "mode", "cpu_s", "peak_mb", "ratio_to_header_only", "ratio_to_reference"});
   std::cout << "Build time of user TUs (" << TEC_BUILD_TIME_CXX << ", -O2 -std=c++20, "
             << (syntax_only ? "syntax only" : "compile + link") << ", median of " << repeat << ")\n";
   std::cout << std::left << std::setw(16) << "TU" << std::setw(14) << "variant" << std::right << std::setw(10) << "CPU s"
-            << std::setw(10) << "peak MB" << std::setw(15) << "x header-only" << "\n";
-  double header_only = 0;
+            << std::setw(10) << "peak MB" << std::setw(15) << "x header-only" << std::setw(13) << "x reference"
+            << "\n";
+  if (!reference.empty()) std::cout << "reference: header-only against " << reference << "\n";
+  double header_only = 0, ref = 0;
   for (std::size_t c = 0; c < cases.size(); ++c) {
     const auto& k = cases[c];
-    tec::bench::progress(c, cases.size(), k.tu + (k.compiled ? " compiled" : " header-only"));
+    const bool compiled = k.variant == Variant::compiled;
+    tec::bench::progress(c, cases.size(), k.tu + " " + name(k.variant));
     std::vector<std::string> cmd = {TEC_BUILD_TIME_CXX, "-std=c++20", "-O2", "-DNDEBUG"};
+    cmd.push_back("-I" + (k.variant == Variant::reference ? reference : std::string(TEC_BUILD_TIME_TEC_INCLUDE)));
     for (const auto& f : split(TEC_BUILD_TIME_INCLUDES)) cmd.push_back(f);
-    if (k.compiled) cmd.push_back("-DTEC_COMPILED=1");
+    if (compiled) cmd.push_back("-DTEC_COMPILED=1");
     cmd.push_back(sources + "/" + k.tu + ".cpp");
-    const std::string exe = (dir / (k.tu + (k.compiled ? "_compiled" : "_header_only"))).string();
+    const std::string exe = (dir / (k.tu + "_" + name(k.variant))).string();
     if (syntax_only) {
       cmd.push_back("-fsyntax-only");
     } else {
       cmd.insert(cmd.end(), {"-o", exe});
-      if (k.compiled) cmd.push_back(TEC_BUILD_TIME_LIBRARY);
+      if (compiled) cmd.push_back(TEC_BUILD_TIME_LIBRARY);
       cmd.push_back("-pthread");
     }
     std::vector<double> cpu, mem;
@@ -111,12 +136,18 @@ int main(int argc, char** argv) try {
       mem.push_back(u.peak_mb);
     }
     const double t = tec::bench::median(cpu), m = tec::bench::median(mem);
-    if (!k.compiled) header_only = t;
-    const double ratio = t / header_only;
-    csv.row(k.tu, k.compiled ? "compiled" : "header_only", syntax_only ? "syntax_only" : "compile_link", t, m, ratio);
-    std::cout << std::left << std::setw(16) << k.tu << std::setw(14) << (k.compiled ? "compiled" : "header-only") << std::right
-              << std::fixed << std::setprecision(1) << std::setw(10) << t << std::setw(10) << m << std::setprecision(3)
-              << std::setw(13) << ratio << "\n";
+    if (k.variant == Variant::reference) ref = t;
+    if (k.variant == Variant::header_only) header_only = t;
+    // Each TU's rows come reference, header-only, compiled: the ratios use this TU's own.
+    const double ratio = k.variant == Variant::reference ? 0.0 : t / header_only;
+    const double ratio_ref = reference.empty() ? 0.0 : t / ref;
+    csv.row(k.tu, name(k.variant), syntax_only ? "syntax_only" : "compile_link", t, m, ratio, ratio_ref);
+    std::cout << std::left << std::setw(16) << k.tu << std::setw(14) << name(k.variant) << std::right << std::fixed
+              << std::setprecision(1) << std::setw(10) << t << std::setw(10) << m << std::setprecision(3);
+    if (k.variant == Variant::reference) std::cout << std::setw(15) << "-";
+    else std::cout << std::setw(15) << ratio;
+    if (reference.empty()) std::cout << std::setw(13) << "-" << "\n";
+    else std::cout << std::setw(13) << ratio_ref << "\n";
   }
   tec::bench::progress(cases.size(), cases.size(), "done");
   return 0;

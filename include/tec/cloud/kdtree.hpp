@@ -107,8 +107,7 @@ class KdTree {
   /// \param leaf_size nanoflann's maximum leaf size (>= 1; 10 is a good default).
   /// \throws InvalidArgument on an empty input, a non-finite coordinate (naming the point
   ///         index) or leaf_size < 1.
-  explicit KdTree(Positions positions, Index leaf_size = 10)
-      : impl_(std::make_shared<const Impl>(std::move(positions), leaf_size)) {}
+  explicit KdTree(Positions positions, Index leaf_size = 10);
 
   /// Builds the tree over the cloud's positions (copied).
   explicit KdTree(const PointCloud<Scalar>& cloud, Index leaf_size = 10) : KdTree(cloud.positions, leaf_size) {}
@@ -123,38 +122,19 @@ class KdTree {
   }
 
   /// The min(k, size()) nearest points to `query`. k = 0 gives an empty result.
-  void knn(const Eigen::Ref<const Vector3<Scalar>>& query, Index k, Neighbors<Scalar>& out) const {
-    check_query(query, "knn");
-    if (k < 0) throw InvalidArgument("KdTree::knn: k = " + std::to_string(k) + " is negative");
-    search(query.data(), static_cast<std::size_t>(std::min(k, size())), std::numeric_limits<Scalar>::infinity(), out);
-  }
+  void knn(const Eigen::Ref<const Vector3<Scalar>>& query, Index k, Neighbors<Scalar>& out) const;
 
   /// The points p with |p − q| <= r (d² <= r·r), the max_count nearest of them.
   /// \throws InvalidArgument if r is negative or NaN or max_count < 0.
   void radius(const Eigen::Ref<const Vector3<Scalar>>& query, Scalar r, Index max_count,
-              Neighbors<Scalar>& out) const {
-    check_query(query, "radius");
-    check_radius(r, max_count, "radius");
-    search(query.data(), static_cast<std::size_t>(std::min(max_count, size())), r * r, out);
-  }
+              Neighbors<Scalar>& out) const;
 
   /// The coverage query (Eqs. 30-31): `radius(q, r, max_count)`; if that finds fewer than
   /// min_count points, the min(min_count, size()) nearest instead. Paper: r = r_a,
   /// max_count = nJ = 500, min_count = nN = 20.
   /// \throws InvalidArgument if r is negative or NaN, or not 0 <= min_count <= max_count.
   void hybrid(const Eigen::Ref<const Vector3<Scalar>>& query, Scalar r, Index max_count, Index min_count,
-              Neighbors<Scalar>& out) const {
-    check_query(query, "hybrid");
-    check_radius(r, max_count, "hybrid");
-    if (min_count < 0 || min_count > max_count)
-      throw InvalidArgument("KdTree::hybrid: need 0 <= min_count <= max_count, got min_count = " +
-                            std::to_string(min_count) + ", max_count = " + std::to_string(max_count));
-    const auto cap = static_cast<std::size_t>(std::min(max_count, size()));
-    search(query.data(), cap, r * r, out);
-    if (out.size() < min_count && out.size() < size())
-      search(query.data(), static_cast<std::size_t>(std::min(min_count, size())),
-             std::numeric_limits<Scalar>::infinity(), out);
-  }
+              Neighbors<Scalar>& out) const;
 
  private:
   using Adaptor = detail::ColumnPointsAdaptor<Scalar>;
@@ -221,27 +201,67 @@ class KdTree {
   }
 
   // The `capacity` smallest (d², index) with d² <= limit, sorted, into `out`.
-  void search(const Scalar* q, std::size_t capacity, Scalar limit, Neighbors<Scalar>& out) const {
-    out.clear();
-    out.scratch_.clear();
-    if (capacity == 0 || !impl_) return;
-    detail::BoundedCollector<Scalar> collector(out.scratch_, capacity, limit);
-#if NANOFLANN_VERSION >= 0x150
-    impl_->index.findNeighbors(collector, q, nanoflann::SearchParameters(0.0f, false));
-#else
-    impl_->index.findNeighbors(collector, q, nanoflann::SearchParams(32, 0.0f, false));
-#endif
-    collector.finish();
-    out.indices.resize(out.scratch_.size());
-    out.sq_distances.resize(out.scratch_.size());
-    for (std::size_t j = 0; j < out.scratch_.size(); ++j) {
-      out.indices[j] = out.scratch_[j].index;
-      out.sq_distances[j] = out.scratch_[j].sq_distance;
-    }
-  }
+  void search(const Scalar* q, std::size_t capacity, Scalar limit, Neighbors<Scalar>& out) const;
 
   std::shared_ptr<const Impl> impl_;
 };
+
+// The heavy members, defined outside the class (not implicitly inline): with tec::compiled
+// linked, `extern template class` in <tec/compiled/> then keeps them out of the user's
+// translation unit (docs/build-time.md). Header-only, they instantiate as before.
+template <RealScalar Scalar>
+KdTree<Scalar>::KdTree(Positions positions, Index leaf_size)
+    : impl_(std::make_shared<const Impl>(std::move(positions), leaf_size)) {}
+
+template <RealScalar Scalar>
+void KdTree<Scalar>::knn(const Eigen::Ref<const Vector3<Scalar>>& query, Index k, Neighbors<Scalar>& out) const {
+  check_query(query, "knn");
+  if (k < 0) throw InvalidArgument("KdTree::knn: k = " + std::to_string(k) + " is negative");
+  search(query.data(), static_cast<std::size_t>(std::min(k, size())), std::numeric_limits<Scalar>::infinity(), out);
+}
+
+template <RealScalar Scalar>
+void KdTree<Scalar>::radius(const Eigen::Ref<const Vector3<Scalar>>& query, Scalar r, Index max_count,
+                            Neighbors<Scalar>& out) const {
+  check_query(query, "radius");
+  check_radius(r, max_count, "radius");
+  search(query.data(), static_cast<std::size_t>(std::min(max_count, size())), r * r, out);
+}
+
+template <RealScalar Scalar>
+void KdTree<Scalar>::hybrid(const Eigen::Ref<const Vector3<Scalar>>& query, Scalar r, Index max_count, Index min_count,
+                            Neighbors<Scalar>& out) const {
+  check_query(query, "hybrid");
+  check_radius(r, max_count, "hybrid");
+  if (min_count < 0 || min_count > max_count)
+    throw InvalidArgument("KdTree::hybrid: need 0 <= min_count <= max_count, got min_count = " +
+                          std::to_string(min_count) + ", max_count = " + std::to_string(max_count));
+  const auto cap = static_cast<std::size_t>(std::min(max_count, size()));
+  search(query.data(), cap, r * r, out);
+  if (out.size() < min_count && out.size() < size())
+    search(query.data(), static_cast<std::size_t>(std::min(min_count, size())),
+           std::numeric_limits<Scalar>::infinity(), out);
+}
+
+template <RealScalar Scalar>
+void KdTree<Scalar>::search(const Scalar* q, std::size_t capacity, Scalar limit, Neighbors<Scalar>& out) const {
+  out.clear();
+  out.scratch_.clear();
+  if (capacity == 0 || !impl_) return;
+  detail::BoundedCollector<Scalar> collector(out.scratch_, capacity, limit);
+#if NANOFLANN_VERSION >= 0x150
+  impl_->index.findNeighbors(collector, q, nanoflann::SearchParameters(0.0f, false));
+#else
+  impl_->index.findNeighbors(collector, q, nanoflann::SearchParams(32, 0.0f, false));
+#endif
+  collector.finish();
+  out.indices.resize(out.scratch_.size());
+  out.sq_distances.resize(out.scratch_.size());
+  for (std::size_t j = 0; j < out.scratch_.size(); ++j) {
+    out.indices[j] = out.scratch_[j].index;
+    out.sq_distances[j] = out.scratch_[j].sq_distance;
+  }
+}
 
 template <class Scalar>
 KdTree(Eigen::Matrix<Scalar, 3, Eigen::Dynamic>) -> KdTree<Scalar>;

@@ -1,12 +1,13 @@
 #pragma once
 /// \file
-/// tec::compiled's instantiations for <tec/ergodic/>: the explorer's per-agent tangent frame
-/// and cubic gradient fit, for the Gaussian and the disk footprints (see
-/// <tec/compiled/compiled.hpp>). Explorer::step itself is defined in its class (inline):
-/// with these two out of the user's TU, what remains of it is small.
+/// tec::compiled's instantiations for <tec/ergodic/>: the explorer (constructor, target,
+/// tick) and its incremental source, the per-agent tangent frame and cubic gradient fit, for
+/// the Gaussian and the disk footprints (see <tec/compiled/compiled.hpp>).
 
+#include <tec/ergodic/explorer.hpp>
 #include <tec/ergodic/footprint.hpp>
 #include <tec/ergodic/gradient.hpp>
+#include <tec/ergodic/source.hpp>
 #include <tec/ergodic/tangent.hpp>
 
 #include <vector>
@@ -22,7 +23,10 @@
       const Eigen::Matrix<S, 3, Eigen::Dynamic>&, const std::vector<::tec::Index>&, const ::tec::Vector3<S>&,  \
       const ::tec::Vector3<S>&);                                                                                \
   TEC_COMPILED_ERGODIC_GRADIENT(PREFIX, S, ::tec::GaussianFootprint<S>)                                         \
-  TEC_COMPILED_ERGODIC_GRADIENT(PREFIX, S, ::tec::DiskFootprint<S>)
+  TEC_COMPILED_ERGODIC_GRADIENT(PREFIX, S, ::tec::DiskFootprint<S>)                                           \
+  PREFIX template class tec::IncrementalSource<S>;                                                            \
+  PREFIX template class tec::Explorer<S, ::tec::GaussianFootprint<S>>;                                        \
+  PREFIX template class tec::Explorer<S, ::tec::DiskFootprint<S>>;
 
 #if defined(TEC_COMPILED)
 TEC_COMPILED_ERGODIC(extern, double)

@@ -9,3 +9,8 @@
 #include <tec/control/safety.hpp>
 #include <tec/control/impedance.hpp>
 #include <tec/control/joint_impedance.hpp>
+
+// With tec::compiled linked (TEC_COMPILED), this module's heavy templates come from the library.
+#if defined(TEC_COMPILED)
+#include <tec/compiled/control.hpp>
+#endif

@@ -149,21 +149,7 @@ class LineImpedanceController {
 
   explicit LineImpedanceController(const Chain& chain, const Gains& gains = Gains{})
       : LineImpedanceController(chain, gains, Safety::from_limits(chain.limits())) {}
-  LineImpedanceController(const Chain& chain, const Gains& gains, const Safety& safety)
-      : chain_(chain), data_(chain_), gains_(gains), safety_(safety), pid_(gains.pid) {
-    const Index n = chain_.dof();
-    if (!gains_.q_rest) gains_.q_rest = chain_.rest_pose();
-    q_rest_ = *gains_.q_rest;
-    if (q_rest_.size() != n || !detail::all_finite(q_rest_) || safety_.tau_max.size() != n || safety_.dtau_max.size() != n || safety_.q_min.size() != n ||
-        safety_.q_max.size() != n || safety_.dq_max.size() != n || safety_.stop_damping.size() != n || safety_.limit_gain.size() != n)
-      throw InvalidArgument("LineImpedanceController: q_rest (finite) and every safety vector need dof() entries");
-    if (!(safety_.limit_margin > Scalar(0)) || !(safety_.nominal_dt > Scalar(0)) || !(gains_.pinv_damping >= Scalar(0)))
-      throw InvalidArgument("LineImpedanceController: limit_margin and nominal_dt must be > 0, pinv_damping >= 0");
-    tau_prev_ = Vector::Zero(n);
-    tau_ = Vector::Zero(n);
-    tau0_ = Vector::Zero(n);
-    zero_ = Vector::Zero(n);
-  }
+  LineImpedanceController(const Chain& chain, const Gains& gains, const Safety& safety);
 
   /// One tick without a torque offset (adapters whose commands exclude gravity).
   ControlStatus step(const Vector& q, const Vector& dq, const cga::Line<Scalar>& world_target, const MeasuredWrench<Scalar>& wrench,
@@ -174,105 +160,7 @@ class LineImpedanceController {
   /// One tick. `tau_offset` is added before the limits (the gravity torque for adapters whose
   /// commands include gravity); `tau_out` must have dof() entries.
   ControlStatus step(const Vector& q, const Vector& dq, const cga::Line<Scalar>& world_target, const MeasuredWrench<Scalar>& wrench,
-                     Scalar dt, Vector& tau_out, const Vector& tau_offset) noexcept {
-    using std::isfinite;
-    ControlStatus st;
-    if (!(dt > Scalar(0) && dt < Scalar(1))) dt = safety_.nominal_dt;
-    const bool dq_ok = detail::all_finite(dq);
-    const bool offset_ok = detail::all_finite(tau_offset);
-    if (!detail::all_finite(q) || !dq_ok) latch(Fault::non_finite_state);
-    if (!offset_ok) latch(Fault::non_finite_offset);
-    {
-      const Vector3<Scalar> d = world_target.direction(), m = world_target.moment();
-      if (!detail::all_finite(d) || !detail::all_finite(m) || !(d.squaredNorm() > Scalar(0))) latch(Fault::non_finite_target);
-    }
-    if (safety_.limit_joint_velocity && dq_ok && fault_ == Fault::none) {
-      for (Index i = 0; i < dq.size(); ++i)
-        if (std::abs(dq(i)) > safety_.dq_max(i)) latch(Fault::joint_velocity);
-    }
-
-    if (fault_ == Fault::none) {
-      robot::update_kinematics(chain_, data_, q);
-      const auto& m = data_.world_M_tool;
-      const auto& j = data_.tool_J_q;
-      // Line tracking and damping (Eqs. 35-38, 46).
-      line_error_ = line_error(m, world_target, gains_.target_orientation);
-      twist_ = j * dq;
-      wrench_ = stiffness_wrench(gains_.stiffness, line_error_) - gains_.damping.cwiseProduct(twist_);
-      // Wrench PID (Eqs. 39-41).
-      st.wrench_issue = classify(wrench);
-      if (st.wrench_issue == WrenchIssue::none) {
-        measured_tool_ = wrench.frame == WrenchFrame::tool
-                             ? wrench.wrench
-                             : Vector6(m.inverse().apply(cga::Wrench<Scalar>::from_vector6(wrench.wrench)).vector6());  // Eq. 39
-        if (safety_.limit_contact_force && measured_tool_.template tail<3>().norm() > safety_.max_contact_force)
-          latch(Fault::contact_force);
-        if (force_loop_enabled_) {
-          if (preload_pending_) {
-            pid_.preload(preload_ - gains_.pid.desired_feedforward * gains_.desired_wrench);
-            preload_pending_ = false;
-          }
-          control_wrench_ = pid_.update(gains_.desired_wrench, measured_tool_, dt);
-          if (gains_.force_damping != Scalar(0)) control_wrench_ -= gains_.force_damping * gains_.pid.axes.cwiseProduct(twist_);
-        } else {
-          pid_.reset();
-          control_wrench_.setZero();
-        }
-      } else {
-        pid_.reset();
-        control_wrench_.setZero();
-      }
-      wrench_ += control_wrench_ + feedforward_;
-      tau_.noalias() = j.transpose() * wrench_;  // Eq. 47
-      // Null-space posture.
-      if (gains_.nullspace_stiffness != Scalar(0) || gains_.nullspace_damping != Scalar(0)) {
-        tau0_ = gains_.nullspace_stiffness * (q_rest_ - q) - gains_.nullspace_damping * dq;
-        jjt_.noalias() = j * j.transpose();
-        jjt_.diagonal().array() += gains_.pinv_damping * gains_.pinv_damping;
-        ldlt_.compute(jjt_);
-        y_.noalias() = j * tau0_;
-        ldlt_.solveInPlace(y_);
-        tau_ += tau0_;
-        tau_.noalias() -= j.transpose() * y_;
-      }
-      // Joint-limit avoidance.
-      if (safety_.avoid_joint_limits) {
-        for (Index i = 0; i < tau_.size(); ++i) {
-          const Scalar up = safety_.q_max(i) - q(i), lo = q(i) - safety_.q_min(i);
-          if (up < safety_.limit_margin) {
-            const Scalar s = std::min(Scalar(1), (safety_.limit_margin - up) / safety_.limit_margin);
-            tau_(i) -= safety_.limit_gain(i) * s * s + (dq(i) > Scalar(0) ? safety_.stop_damping(i) * s * dq(i) : Scalar(0));
-            st.joint_limit_active = true;
-          }
-          if (lo < safety_.limit_margin) {
-            const Scalar s = std::min(Scalar(1), (safety_.limit_margin - lo) / safety_.limit_margin);
-            tau_(i) += safety_.limit_gain(i) * s * s - (dq(i) < Scalar(0) ? safety_.stop_damping(i) * s * dq(i) : Scalar(0));
-            st.joint_limit_active = true;
-          }
-        }
-      }
-      if (!detail::all_finite(tau_)) latch(Fault::non_finite_command);
-    }
-    if (!safety_.guard_non_finite && (fault_ == Fault::non_finite_state || fault_ == Fault::non_finite_command ||
-                                      fault_ == Fault::non_finite_target || fault_ == Fault::non_finite_offset)) {
-      // Guard switched off: do not latch, but never emit a NaN either (zero this tick).
-      fault_ = Fault::none;
-      tau_.setZero();
-    } else if (fault_ != Fault::none) {
-      // Safe stop: damping only (zero if q̇ is not finite), plus the offset.
-      if (dq_ok)
-        tau_ = -safety_.stop_damping.cwiseProduct(dq);
-      else
-        tau_.setZero();
-      st.safe_stop = true;
-      pid_.reset();
-    }
-    st.fault = fault_;
-    if (offset_ok) tau_ += tau_offset;
-    finalize(dt, st);
-    tau_out = tau_;
-    return st;
-  }
+                     Scalar dt, Vector& tau_out, const Vector& tau_offset) noexcept;
 
   /// Clear a latched fault and the PID; `tau_current` is the torque the robot applies now
   /// (the rate limit starts from it).
@@ -359,5 +247,127 @@ class LineImpedanceController {
   Eigen::Matrix<Scalar, 6, 6> jjt_;
   Eigen::LDLT<Eigen::Matrix<Scalar, 6, 6>> ldlt_;
 };
+
+// The heavy members, defined outside the class (not implicitly inline): with tec::compiled
+// linked, `extern template class` in <tec/compiled/> then keeps them out of the user's
+// translation unit (docs/build-time.md). Header-only, they instantiate as before.
+template <RealScalar Scalar, int Dof>
+LineImpedanceController<Scalar, Dof>::LineImpedanceController(const Chain& chain, const Gains& gains, const Safety& safety)
+    : chain_(chain), data_(chain_), gains_(gains), safety_(safety), pid_(gains.pid) {
+  const Index n = chain_.dof();
+  if (!gains_.q_rest) gains_.q_rest = chain_.rest_pose();
+  q_rest_ = *gains_.q_rest;
+  if (q_rest_.size() != n || !detail::all_finite(q_rest_) || safety_.tau_max.size() != n || safety_.dtau_max.size() != n || safety_.q_min.size() != n ||
+      safety_.q_max.size() != n || safety_.dq_max.size() != n || safety_.stop_damping.size() != n || safety_.limit_gain.size() != n)
+    throw InvalidArgument("LineImpedanceController: q_rest (finite) and every safety vector need dof() entries");
+  if (!(safety_.limit_margin > Scalar(0)) || !(safety_.nominal_dt > Scalar(0)) || !(gains_.pinv_damping >= Scalar(0)))
+    throw InvalidArgument("LineImpedanceController: limit_margin and nominal_dt must be > 0, pinv_damping >= 0");
+  tau_prev_ = Vector::Zero(n);
+  tau_ = Vector::Zero(n);
+  tau0_ = Vector::Zero(n);
+  zero_ = Vector::Zero(n);
+}
+
+template <RealScalar Scalar, int Dof>
+ControlStatus LineImpedanceController<Scalar, Dof>::step(const Vector& q, const Vector& dq, const cga::Line<Scalar>& world_target, const MeasuredWrench<Scalar>& wrench,
+                                                         Scalar dt, Vector& tau_out, const Vector& tau_offset) noexcept {
+  using std::isfinite;
+  ControlStatus st;
+  if (!(dt > Scalar(0) && dt < Scalar(1))) dt = safety_.nominal_dt;
+  const bool dq_ok = detail::all_finite(dq);
+  const bool offset_ok = detail::all_finite(tau_offset);
+  if (!detail::all_finite(q) || !dq_ok) latch(Fault::non_finite_state);
+  if (!offset_ok) latch(Fault::non_finite_offset);
+  {
+    const Vector3<Scalar> d = world_target.direction(), m = world_target.moment();
+    if (!detail::all_finite(d) || !detail::all_finite(m) || !(d.squaredNorm() > Scalar(0))) latch(Fault::non_finite_target);
+  }
+  if (safety_.limit_joint_velocity && dq_ok && fault_ == Fault::none) {
+    for (Index i = 0; i < dq.size(); ++i)
+      if (std::abs(dq(i)) > safety_.dq_max(i)) latch(Fault::joint_velocity);
+  }
+
+  if (fault_ == Fault::none) {
+    robot::update_kinematics(chain_, data_, q);
+    const auto& m = data_.world_M_tool;
+    const auto& j = data_.tool_J_q;
+    // Line tracking and damping (Eqs. 35-38, 46).
+    line_error_ = line_error(m, world_target, gains_.target_orientation);
+    twist_ = j * dq;
+    wrench_ = stiffness_wrench(gains_.stiffness, line_error_) - gains_.damping.cwiseProduct(twist_);
+    // Wrench PID (Eqs. 39-41).
+    st.wrench_issue = classify(wrench);
+    if (st.wrench_issue == WrenchIssue::none) {
+      measured_tool_ = wrench.frame == WrenchFrame::tool
+                           ? wrench.wrench
+                           : Vector6(m.inverse().apply(cga::Wrench<Scalar>::from_vector6(wrench.wrench)).vector6());  // Eq. 39
+      if (safety_.limit_contact_force && measured_tool_.template tail<3>().norm() > safety_.max_contact_force)
+        latch(Fault::contact_force);
+      if (force_loop_enabled_) {
+        if (preload_pending_) {
+          pid_.preload(preload_ - gains_.pid.desired_feedforward * gains_.desired_wrench);
+          preload_pending_ = false;
+        }
+        control_wrench_ = pid_.update(gains_.desired_wrench, measured_tool_, dt);
+        if (gains_.force_damping != Scalar(0)) control_wrench_ -= gains_.force_damping * gains_.pid.axes.cwiseProduct(twist_);
+      } else {
+        pid_.reset();
+        control_wrench_.setZero();
+      }
+    } else {
+      pid_.reset();
+      control_wrench_.setZero();
+    }
+    wrench_ += control_wrench_ + feedforward_;
+    tau_.noalias() = j.transpose() * wrench_;  // Eq. 47
+    // Null-space posture.
+    if (gains_.nullspace_stiffness != Scalar(0) || gains_.nullspace_damping != Scalar(0)) {
+      tau0_ = gains_.nullspace_stiffness * (q_rest_ - q) - gains_.nullspace_damping * dq;
+      jjt_.noalias() = j * j.transpose();
+      jjt_.diagonal().array() += gains_.pinv_damping * gains_.pinv_damping;
+      ldlt_.compute(jjt_);
+      y_.noalias() = j * tau0_;
+      ldlt_.solveInPlace(y_);
+      tau_ += tau0_;
+      tau_.noalias() -= j.transpose() * y_;
+    }
+    // Joint-limit avoidance.
+    if (safety_.avoid_joint_limits) {
+      for (Index i = 0; i < tau_.size(); ++i) {
+        const Scalar up = safety_.q_max(i) - q(i), lo = q(i) - safety_.q_min(i);
+        if (up < safety_.limit_margin) {
+          const Scalar s = std::min(Scalar(1), (safety_.limit_margin - up) / safety_.limit_margin);
+          tau_(i) -= safety_.limit_gain(i) * s * s + (dq(i) > Scalar(0) ? safety_.stop_damping(i) * s * dq(i) : Scalar(0));
+          st.joint_limit_active = true;
+        }
+        if (lo < safety_.limit_margin) {
+          const Scalar s = std::min(Scalar(1), (safety_.limit_margin - lo) / safety_.limit_margin);
+          tau_(i) += safety_.limit_gain(i) * s * s - (dq(i) < Scalar(0) ? safety_.stop_damping(i) * s * dq(i) : Scalar(0));
+          st.joint_limit_active = true;
+        }
+      }
+    }
+    if (!detail::all_finite(tau_)) latch(Fault::non_finite_command);
+  }
+  if (!safety_.guard_non_finite && (fault_ == Fault::non_finite_state || fault_ == Fault::non_finite_command ||
+                                    fault_ == Fault::non_finite_target || fault_ == Fault::non_finite_offset)) {
+    // Guard switched off: do not latch, but never emit a NaN either (zero this tick).
+    fault_ = Fault::none;
+    tau_.setZero();
+  } else if (fault_ != Fault::none) {
+    // Safe stop: damping only (zero if q̇ is not finite), plus the offset.
+    if (dq_ok)
+      tau_ = -safety_.stop_damping.cwiseProduct(dq);
+    else
+      tau_.setZero();
+    st.safe_stop = true;
+    pid_.reset();
+  }
+  st.fault = fault_;
+  if (offset_ok) tau_ += tau_offset;
+  finalize(dt, st);
+  tau_out = tau_;
+  return st;
+}
 
 }  // namespace tec::control

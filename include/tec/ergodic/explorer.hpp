@@ -267,57 +267,7 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
   /// sizes, an empty or negative target, no agents, or bad options.
   Explorer(const KdTree<Scalar>& tree, const SpectralHeatIntegrator<Scalar>& heat, const Vector& target, F footprint,
            const ExplorerOptions<Scalar>& options, std::span<const Vector3<Scalar>> starts,
-           const Positions* normals = nullptr)
-      : Heat(heat),
-        tree_(&tree),
-        footprint_(std::move(footprint)),
-        opt_(options),
-        coverage_(tree.size()),
-        source_(heat.basis()) {
-    opt_.validate();
-    const Index n = tree.size();
-    if (heat.size() != n)
-      throw InvalidArgument("Explorer: the eigenbasis has " + std::to_string(heat.size()) + " points, the tree " +
-                            std::to_string(n));
-    if (starts.empty()) throw InvalidArgument("Explorer: no agents (starts is empty)");
-    if (normals && normals->cols() != n)
-      throw InvalidArgument("Explorer: normals has " + std::to_string(normals->cols()) + " columns for " +
-                            std::to_string(n) + " points");
-    for (const auto& s : starts)
-      if (!s.allFinite()) throw InvalidArgument("Explorer: a start position is not finite");
-    const Index na = static_cast<Index>(starts.size());
-    agents_.resize(static_cast<std::size_t>(na));
-    outputs_.resize(static_cast<std::size_t>(na));
-    frames_.resize(static_cast<std::size_t>(na));
-    hints_.resize(static_cast<std::size_t>(na));
-    prev_normal_.resize(static_cast<std::size_t>(na), Vector3<Scalar>::Zero());
-    fit_nb_.resize(static_cast<std::size_t>(na));
-    last_finite_.assign(starts.begin(), starts.end());
-    const Vector3<Scalar> centroid = tree.positions().rowwise().mean();
-    for (Index a = 0; a < na; ++a) {
-      auto& ag = agents_[static_cast<std::size_t>(a)];
-      ag.position = starts[static_cast<std::size_t>(a)];
-      ag.velocity.setZero();
-      fit_nb_[static_cast<std::size_t>(a)].reserve(opt_.n_fit);
-      Neighbors<Scalar> nb;
-      tree.knn(ag.position, 1, nb);
-      Vector3<Scalar> h = normals ? Vector3<Scalar>(normals->col(nb.indices[0]))
-                                  : Vector3<Scalar>(tree.positions().col(nb.indices[0]) - centroid);
-      hints_[static_cast<std::size_t>(a)] = h;
-    }
-    cover_nb_.reserve(opt_.max_coverage);
-    heights_.resize(opt_.n_fit);
-    beta_.resize(heat.n_eigen());
-    c_.resize(heat.n_eigen());
-    screen_.resize(heat.n_eigen());
-    const Scalar kappa = opt_.screening_ticks * heat.time_step();
-    for (Index k = 0; k < heat.n_eigen(); ++k)
-      screen_[k] = Scalar(1) / (Scalar(1) + kappa * heat.basis().eigenvalues()[k]);
-    s_dense_.resize(n);
-    u_dense_.resize(n);
-    pose_ = Isometry::Identity();
-    set_target(target, true, true);
-  }
+           const Positions* normals = nullptr);
 
   /// A temporary tree would dangle (the explorer keeps a pointer to it): does not compile.
   Explorer(const KdTree<Scalar>&& tree, const SpectralHeatIntegrator<Scalar>& heat, const Vector& target, F footprint,
@@ -343,38 +293,7 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
   /// `reset_coverage`: c̃ ← 0 (a fresh episode on re-measured dirt); `reset_potential`:
   /// u ← p̂. O(nP + |support| nK). Throws InvalidArgument for a wrong size, a negative or
   /// non-finite entry, or Σp = 0.
-  void set_target(const Vector& target, bool reset_coverage = true, bool reset_potential = false) {
-    if (target.size() != size())
-      throw InvalidArgument("Explorer::set_target: " + std::to_string(target.size()) + " values for " +
-                            std::to_string(size()) + " points");
-    Scalar sum = 0;
-    for (Index i = 0; i < target.size(); ++i) {
-      if (!(target[i] >= Scalar(0)) || !std::isfinite(static_cast<double>(target[i])))
-        throw InvalidArgument("Explorer::set_target: p[" + std::to_string(i) + "] is negative or not finite");
-      sum += target[i];
-    }
-    if (!(sum > Scalar(0))) throw InvalidArgument("Explorer::set_target: the target is empty (sum p = 0)");
-    p_hat_ = target / sum;
-    if (reset_coverage) coverage_.reset();
-    coverage_.clear_changes();
-    source_.reset(p_hat_, coverage_.values(), coverage_.total());
-    if (screened()) {
-      screened_update();  // u depends on s only: no potential to reset
-      fresh_ = false;
-      return;
-    }
-    if (reset_potential) {
-      // u = p̂: c = 0 and the pending source's coefficients are Φᵀ M p̂.
-      c_.setZero();
-      beta_.setZero();
-      const auto& phi = heat_.basis().phi();
-      const auto& mass = heat_.basis().mass();
-      for (const Index i : source_.support()) beta_.noalias() += (mass[i] * p_hat_[i]) * phi.row(i).transpose();
-      u_dense_ = p_hat_;
-      state_.assign(p_hat_);
-      fresh_ = true;
-    }
-  }
+  void set_target(const Vector& target, bool reset_coverage = true, bool reset_potential = false);
 
   /// Moves the object rigidly: world_T_object. Outputs' `*_world` members follow; nothing
   /// is recomputed. O(N). A pose with a non-finite entry is refused (returns false; the
@@ -418,131 +337,7 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
   /// at rest, and `non_finite_restarts()` counts it; a tangent fit whose x'_a is not finite
   /// falls back to the nearest point with `output(a).ok == false`. The kd-tree (which throws
   /// on a non-finite query) only ever sees finite points.
-  void step(ExplorerPhaseTimes* times = nullptr) noexcept {
-    using Clock = std::chrono::steady_clock;
-    auto t0 = Clock::now();
-    auto lap = [&](double& slot) {
-      if (!times) return;
-      const auto t1 = Clock::now();
-      slot += std::chrono::duration<double>(t1 - t0).count();
-      t0 = t1;
-    };
-    const auto& X = tree_->positions();
-    rows_ = 0;
-    // 1-3: per agent: neighbours, tangent space, footprint.
-    for (Index a = 0; a < n_agents(); ++a) {
-      const std::size_t k = static_cast<std::size_t>(a);
-      auto& ag = agents_[k];
-      if (!ag.position.allFinite() || !ag.velocity.allFinite()) {
-        ag.position = last_finite_[k];
-        ag.velocity.setZero();
-        ++non_finite_restarts_;
-      }
-      tree_->knn(ag.position, opt_.n_fit, fit_nb_[k]);
-      lap(times ? times->neighbours : dummy_);
-      frames_[k] = tangent_frame(X, fit_nb_[k].indices, ag.position, hints_[k]);
-      if (!frames_[k].origin.allFinite() || !frames_[k].normal.allFinite()) fall_back_to_nearest(frames_[k], fit_nb_[k], hints_[k]);
-      prev_normal_[k] = hints_[k];
-      hints_[k] = frames_[k].normal;
-      lap(times ? times->fit : dummy_);
-      tree_->hybrid(frames_[k].origin, footprint_.support_radius(), opt_.max_coverage, opt_.n_fit, cover_nb_);
-      lap(times ? times->neighbours : dummy_);
-      coverage_.add_footprint(frames_[k], X, cover_nb_.indices, footprint_);
-      lap(times ? times->coverage : dummy_);
-    }
-    // 4-5: source and diffusion (from here on u is u_t, no longer u0 = p̂).
-    fresh_ = false;
-    if (screened()) {
-      source_.update(coverage_.changed(), coverage_.values(), coverage_.total());
-      screened_update();
-      lap(times ? times->source : dummy_);
-    } else switch (opt_.mode) {
-      case DiffusionMode::incremental: {
-        c_ += beta_;  // c_t = e ⊙ (c_{t-1} + β_{t-1})
-        c_.array() *= heat_.decay().array();
-        lap(times ? times->diffusion : dummy_);
-        source_.update(coverage_.changed(), coverage_.values(), coverage_.total());
-        source_.coefficients(beta_);  // β_t, used at the next tick
-        rows_ += source_.rows_read();
-        lap(times ? times->source : dummy_);
-        break;
-      }
-      case DiffusionMode::source_support: {
-        state_.step();  // u ← H u
-        lap(times ? times->diffusion : dummy_);
-        source_.update(coverage_.changed(), coverage_.values(), coverage_.total());
-        for (const Index i : source_.support()) {
-          const Scalar d = p_hat_[i] - coverage_.normalized(i);
-          if (d > Scalar(0)) s_dense_[i] = d * d;
-          else s_dense_[i] = Scalar(0);
-        }
-        Scalar g = 0;
-        for (const Index i : source_.support()) g += s_dense_[i];
-        if (g > Scalar(0))
-          for (const Index i : source_.support())
-            if (s_dense_[i] > Scalar(0)) state_.add_source(i, s_dense_[i] / g);
-        rows_ += static_cast<Index>(source_.support().size());
-        lap(times ? times->source : dummy_);
-        break;
-      }
-      case DiffusionMode::dense: {
-        dense_source(p_hat_, coverage_.values(), coverage_.values().sum(), s_dense_);
-        lap(times ? times->source : dummy_);
-        heat_.step(u_dense_);
-        u_dense_ += s_dense_;
-        rows_ += 2 * size();
-        lap(times ? times->diffusion : dummy_);
-        break;
-      }
-    }
-    coverage_.clear_changes();
-    // 6-7: gradient and dynamics.
-    for (Index a = 0; a < n_agents(); ++a) {
-      const std::size_t k = static_cast<std::size_t>(a);
-      const auto& idx = fit_nb_[k].indices;
-      for (std::size_t j = 0; j < idx.size(); ++j) heights_[static_cast<Index>(j)] = potential(idx[j]);
-      rows_ += static_cast<Index>(idx.size());
-      const auto g = cubic_gradient(frames_[k], X, idx, heights_, footprint_);
-      lap(times ? times->gradient : dummy_);
-      const Vector3<Scalar> pulled = leash(frames_[k], idx);
-      auto& out = outputs_[k];
-      out.ok = frames_[k].ok;
-      out.position = frames_[k].origin;
-      out.normal = frames_[k].normal;
-      out.normal_line = frames_[k].normal_line;
-      out.gradient = g.gradient;
-      update_world(a);
-      auto& ag = agents_[k];
-      ag.position = frames_[k].origin;  // re-projected onto the surface
-      if (opt_.transport_velocity) ag.velocity = transport_tangent<Scalar>(ag.velocity, prev_normal_[k], frames_[k].normal);
-      // The leash is a mirror: the velocity's outward part is reflected and the drive may not
-      // push through it (near an open edge the one-sided fit extrapolates u outwards).
-      const Scalar outward = ag.velocity.dot(pulled);
-      if (outward > Scalar(0)) ag.velocity -= (Scalar(2) * outward) * pulled;
-      Vector3<Scalar> drive = g.gradient;
-      const Scalar push = drive.dot(pulled);
-      if (push > Scalar(0)) drive -= push * pulled;
-      if (opt_.model == AgentModel::second_order) {
-        SecondOrderAgent<Scalar> m;
-        m.position = ag.position;
-        m.velocity = ag.velocity;
-        m.limits = opt_.limits;
-        m.step(drive);
-        ag.position = m.position;
-        ag.velocity = m.velocity;
-      } else {
-        FirstOrderAgent<Scalar> m;
-        m.position = ag.position;
-        m.limits = opt_.limits;
-        m.step(drive);
-        ag.position = m.position;
-        ag.velocity = m.velocity;
-      }
-      if (frames_[k].origin.allFinite()) last_finite_[k] = frames_[k].origin;
-      lap(times ? times->dynamics : dummy_);
-    }
-    ++ticks_;
-  }
+  void step(ExplorerPhaseTimes* times = nullptr) noexcept;
 
   /// Agents restarted by `step()` because their state was not finite (see `step`), since
   /// construction. 0 in every normal run.
@@ -593,39 +388,7 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
 
   // Eq. 4 in the eigenbasis: c = diag(1/(1 + κλ)) Φᵀ M s, u = Φ c. The three modes get Φᵀ M s
   // their own way (running sums, the support's rows, or a full pass) and agree to round-off.
-  void screened_update() noexcept {
-    const auto& phi = heat_.basis().phi();
-    const auto& mass = heat_.basis().mass();
-    switch (opt_.mode) {
-      case DiffusionMode::incremental:
-        source_.coefficients(beta_);
-        rows_ += source_.rows_read();
-        break;
-      case DiffusionMode::source_support: {
-        Scalar g = 0;
-        for (const Index i : source_.support()) {
-          const Scalar d = p_hat_[i] - coverage_.normalized(i);
-          g += d > Scalar(0) ? d * d : Scalar(0);
-        }
-        beta_.setZero();
-        if (g > Scalar(0))
-          for (const Index i : source_.support()) {
-            const Scalar d = p_hat_[i] - coverage_.normalized(i);
-            if (d > Scalar(0)) beta_.noalias() += (mass[i] * d * d / g) * phi.row(i).transpose();
-          }
-        rows_ += static_cast<Index>(source_.support().size());
-        break;
-      }
-      case DiffusionMode::dense:
-        dense_source(p_hat_, coverage_.values(), coverage_.values().sum(), s_dense_);
-        u_dense_ = mass.cwiseProduct(s_dense_);
-        beta_.noalias() = phi.transpose() * u_dense_;
-        rows_ += 2 * size();
-        break;
-    }
-    c_ = screen_.cwiseProduct(beta_);
-    if (opt_.mode == DiffusionMode::dense) u_dense_.noalias() = phi * c_;
-  }
+  void screened_update() noexcept;
 
   // `surface_leash`: pulls x'_a back to that distance from the nearest of the fit's
   // neighbours and returns the unit direction it was pulled against (0 if it was not).
@@ -651,15 +414,7 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
 
   // A fit whose x'_a or normal overflowed: x'_a at the nearest point, the hint (or +z) as
   // the normal, ok = false (the contract of a degenerate fit, <tec/ergodic/tangent.hpp>).
-  void fall_back_to_nearest(TangentFrame<Scalar>& f, const Neighbors<Scalar>& nb, const Vector3<Scalar>& hint) const noexcept {
-    const auto& X = tree_->positions();
-    f.ok = false;
-    f.origin = nb.indices.empty() ? Vector3<Scalar>(X.col(0)) : Vector3<Scalar>(X.col(nb.indices[0]));
-    const Scalar n = hint.norm();
-    f.normal = (n > Scalar(0) && std::isfinite(static_cast<double>(n))) ? Vector3<Scalar>(hint / n) : Vector3<Scalar>::UnitZ();
-    tangent_basis(f.normal, f.t1, f.t2);
-    f.normal_line = cga::Line<Scalar>(f.origin, f.normal);
-  }
+  void fall_back_to_nearest(TangentFrame<Scalar>& f, const Neighbors<Scalar>& nb, const Vector3<Scalar>& hint) const noexcept;
 
   void update_world(Index a) noexcept {
     auto& out = outputs_[static_cast<std::size_t>(a)];
@@ -686,6 +441,271 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
   bool fresh_ = true;  // incremental mode: u = p̂ exactly (no tick since the potential reset)
   double dummy_ = 0;
 };
+
+// The heavy members, defined outside the class (not implicitly inline): with tec::compiled
+// linked, `extern template class` in <tec/compiled/> then keeps them out of the user's
+// translation unit (docs/build-time.md). Header-only, they instantiate as before.
+template <RealScalar Scalar_, Footprint<Scalar_> F>
+Explorer<Scalar_, F>::Explorer(const KdTree<Scalar>& tree, const SpectralHeatIntegrator<Scalar>& heat, const Vector& target, F footprint,
+                               const ExplorerOptions<Scalar>& options, std::span<const Vector3<Scalar>> starts,
+                               const Positions* normals)
+    : Heat(heat),
+      tree_(&tree),
+      footprint_(std::move(footprint)),
+      opt_(options),
+      coverage_(tree.size()),
+      source_(heat.basis()) {
+  opt_.validate();
+  const Index n = tree.size();
+  if (heat.size() != n)
+    throw InvalidArgument("Explorer: the eigenbasis has " + std::to_string(heat.size()) + " points, the tree " +
+                          std::to_string(n));
+  if (starts.empty()) throw InvalidArgument("Explorer: no agents (starts is empty)");
+  if (normals && normals->cols() != n)
+    throw InvalidArgument("Explorer: normals has " + std::to_string(normals->cols()) + " columns for " +
+                          std::to_string(n) + " points");
+  for (const auto& s : starts)
+    if (!s.allFinite()) throw InvalidArgument("Explorer: a start position is not finite");
+  const Index na = static_cast<Index>(starts.size());
+  agents_.resize(static_cast<std::size_t>(na));
+  outputs_.resize(static_cast<std::size_t>(na));
+  frames_.resize(static_cast<std::size_t>(na));
+  hints_.resize(static_cast<std::size_t>(na));
+  prev_normal_.resize(static_cast<std::size_t>(na), Vector3<Scalar>::Zero());
+  fit_nb_.resize(static_cast<std::size_t>(na));
+  last_finite_.assign(starts.begin(), starts.end());
+  const Vector3<Scalar> centroid = tree.positions().rowwise().mean();
+  for (Index a = 0; a < na; ++a) {
+    auto& ag = agents_[static_cast<std::size_t>(a)];
+    ag.position = starts[static_cast<std::size_t>(a)];
+    ag.velocity.setZero();
+    fit_nb_[static_cast<std::size_t>(a)].reserve(opt_.n_fit);
+    Neighbors<Scalar> nb;
+    tree.knn(ag.position, 1, nb);
+    Vector3<Scalar> h = normals ? Vector3<Scalar>(normals->col(nb.indices[0]))
+                                : Vector3<Scalar>(tree.positions().col(nb.indices[0]) - centroid);
+    hints_[static_cast<std::size_t>(a)] = h;
+  }
+  cover_nb_.reserve(opt_.max_coverage);
+  heights_.resize(opt_.n_fit);
+  beta_.resize(heat.n_eigen());
+  c_.resize(heat.n_eigen());
+  screen_.resize(heat.n_eigen());
+  const Scalar kappa = opt_.screening_ticks * heat.time_step();
+  for (Index k = 0; k < heat.n_eigen(); ++k)
+    screen_[k] = Scalar(1) / (Scalar(1) + kappa * heat.basis().eigenvalues()[k]);
+  s_dense_.resize(n);
+  u_dense_.resize(n);
+  pose_ = Isometry::Identity();
+  set_target(target, true, true);
+}
+
+template <RealScalar Scalar_, Footprint<Scalar_> F>
+void Explorer<Scalar_, F>::set_target(const Vector& target, bool reset_coverage, bool reset_potential) {
+  if (target.size() != size())
+    throw InvalidArgument("Explorer::set_target: " + std::to_string(target.size()) + " values for " +
+                          std::to_string(size()) + " points");
+  Scalar sum = 0;
+  for (Index i = 0; i < target.size(); ++i) {
+    if (!(target[i] >= Scalar(0)) || !std::isfinite(static_cast<double>(target[i])))
+      throw InvalidArgument("Explorer::set_target: p[" + std::to_string(i) + "] is negative or not finite");
+    sum += target[i];
+  }
+  if (!(sum > Scalar(0))) throw InvalidArgument("Explorer::set_target: the target is empty (sum p = 0)");
+  p_hat_ = target / sum;
+  if (reset_coverage) coverage_.reset();
+  coverage_.clear_changes();
+  source_.reset(p_hat_, coverage_.values(), coverage_.total());
+  if (screened()) {
+    screened_update();  // u depends on s only: no potential to reset
+    fresh_ = false;
+    return;
+  }
+  if (reset_potential) {
+    // u = p̂: c = 0 and the pending source's coefficients are Φᵀ M p̂.
+    c_.setZero();
+    beta_.setZero();
+    const auto& phi = heat_.basis().phi();
+    const auto& mass = heat_.basis().mass();
+    for (const Index i : source_.support()) beta_.noalias() += (mass[i] * p_hat_[i]) * phi.row(i).transpose();
+    u_dense_ = p_hat_;
+    state_.assign(p_hat_);
+    fresh_ = true;
+  }
+}
+
+template <RealScalar Scalar_, Footprint<Scalar_> F>
+void Explorer<Scalar_, F>::step(ExplorerPhaseTimes* times) noexcept {
+  using Clock = std::chrono::steady_clock;
+  auto t0 = Clock::now();
+  auto lap = [&](double& slot) {
+    if (!times) return;
+    const auto t1 = Clock::now();
+    slot += std::chrono::duration<double>(t1 - t0).count();
+    t0 = t1;
+  };
+  const auto& X = tree_->positions();
+  rows_ = 0;
+  // 1-3: per agent: neighbours, tangent space, footprint.
+  for (Index a = 0; a < n_agents(); ++a) {
+    const std::size_t k = static_cast<std::size_t>(a);
+    auto& ag = agents_[k];
+    if (!ag.position.allFinite() || !ag.velocity.allFinite()) {
+      ag.position = last_finite_[k];
+      ag.velocity.setZero();
+      ++non_finite_restarts_;
+    }
+    tree_->knn(ag.position, opt_.n_fit, fit_nb_[k]);
+    lap(times ? times->neighbours : dummy_);
+    frames_[k] = tangent_frame(X, fit_nb_[k].indices, ag.position, hints_[k]);
+    if (!frames_[k].origin.allFinite() || !frames_[k].normal.allFinite()) fall_back_to_nearest(frames_[k], fit_nb_[k], hints_[k]);
+    prev_normal_[k] = hints_[k];
+    hints_[k] = frames_[k].normal;
+    lap(times ? times->fit : dummy_);
+    tree_->hybrid(frames_[k].origin, footprint_.support_radius(), opt_.max_coverage, opt_.n_fit, cover_nb_);
+    lap(times ? times->neighbours : dummy_);
+    coverage_.add_footprint(frames_[k], X, cover_nb_.indices, footprint_);
+    lap(times ? times->coverage : dummy_);
+  }
+  // 4-5: source and diffusion (from here on u is u_t, no longer u0 = p̂).
+  fresh_ = false;
+  if (screened()) {
+    source_.update(coverage_.changed(), coverage_.values(), coverage_.total());
+    screened_update();
+    lap(times ? times->source : dummy_);
+  } else switch (opt_.mode) {
+    case DiffusionMode::incremental: {
+      c_ += beta_;  // c_t = e ⊙ (c_{t-1} + β_{t-1})
+      c_.array() *= heat_.decay().array();
+      lap(times ? times->diffusion : dummy_);
+      source_.update(coverage_.changed(), coverage_.values(), coverage_.total());
+      source_.coefficients(beta_);  // β_t, used at the next tick
+      rows_ += source_.rows_read();
+      lap(times ? times->source : dummy_);
+      break;
+    }
+    case DiffusionMode::source_support: {
+      state_.step();  // u ← H u
+      lap(times ? times->diffusion : dummy_);
+      source_.update(coverage_.changed(), coverage_.values(), coverage_.total());
+      for (const Index i : source_.support()) {
+        const Scalar d = p_hat_[i] - coverage_.normalized(i);
+        if (d > Scalar(0)) s_dense_[i] = d * d;
+        else s_dense_[i] = Scalar(0);
+      }
+      Scalar g = 0;
+      for (const Index i : source_.support()) g += s_dense_[i];
+      if (g > Scalar(0))
+        for (const Index i : source_.support())
+          if (s_dense_[i] > Scalar(0)) state_.add_source(i, s_dense_[i] / g);
+      rows_ += static_cast<Index>(source_.support().size());
+      lap(times ? times->source : dummy_);
+      break;
+    }
+    case DiffusionMode::dense: {
+      dense_source(p_hat_, coverage_.values(), coverage_.values().sum(), s_dense_);
+      lap(times ? times->source : dummy_);
+      heat_.step(u_dense_);
+      u_dense_ += s_dense_;
+      rows_ += 2 * size();
+      lap(times ? times->diffusion : dummy_);
+      break;
+    }
+  }
+  coverage_.clear_changes();
+  // 6-7: gradient and dynamics.
+  for (Index a = 0; a < n_agents(); ++a) {
+    const std::size_t k = static_cast<std::size_t>(a);
+    const auto& idx = fit_nb_[k].indices;
+    for (std::size_t j = 0; j < idx.size(); ++j) heights_[static_cast<Index>(j)] = potential(idx[j]);
+    rows_ += static_cast<Index>(idx.size());
+    const auto g = cubic_gradient(frames_[k], X, idx, heights_, footprint_);
+    lap(times ? times->gradient : dummy_);
+    const Vector3<Scalar> pulled = leash(frames_[k], idx);
+    auto& out = outputs_[k];
+    out.ok = frames_[k].ok;
+    out.position = frames_[k].origin;
+    out.normal = frames_[k].normal;
+    out.normal_line = frames_[k].normal_line;
+    out.gradient = g.gradient;
+    update_world(a);
+    auto& ag = agents_[k];
+    ag.position = frames_[k].origin;  // re-projected onto the surface
+    if (opt_.transport_velocity) ag.velocity = transport_tangent<Scalar>(ag.velocity, prev_normal_[k], frames_[k].normal);
+    // The leash is a mirror: the velocity's outward part is reflected and the drive may not
+    // push through it (near an open edge the one-sided fit extrapolates u outwards).
+    const Scalar outward = ag.velocity.dot(pulled);
+    if (outward > Scalar(0)) ag.velocity -= (Scalar(2) * outward) * pulled;
+    Vector3<Scalar> drive = g.gradient;
+    const Scalar push = drive.dot(pulled);
+    if (push > Scalar(0)) drive -= push * pulled;
+    if (opt_.model == AgentModel::second_order) {
+      SecondOrderAgent<Scalar> m;
+      m.position = ag.position;
+      m.velocity = ag.velocity;
+      m.limits = opt_.limits;
+      m.step(drive);
+      ag.position = m.position;
+      ag.velocity = m.velocity;
+    } else {
+      FirstOrderAgent<Scalar> m;
+      m.position = ag.position;
+      m.limits = opt_.limits;
+      m.step(drive);
+      ag.position = m.position;
+      ag.velocity = m.velocity;
+    }
+    if (frames_[k].origin.allFinite()) last_finite_[k] = frames_[k].origin;
+    lap(times ? times->dynamics : dummy_);
+  }
+  ++ticks_;
+}
+
+template <RealScalar Scalar_, Footprint<Scalar_> F>
+void Explorer<Scalar_, F>::screened_update() noexcept {
+  const auto& phi = heat_.basis().phi();
+  const auto& mass = heat_.basis().mass();
+  switch (opt_.mode) {
+    case DiffusionMode::incremental:
+      source_.coefficients(beta_);
+      rows_ += source_.rows_read();
+      break;
+    case DiffusionMode::source_support: {
+      Scalar g = 0;
+      for (const Index i : source_.support()) {
+        const Scalar d = p_hat_[i] - coverage_.normalized(i);
+        g += d > Scalar(0) ? d * d : Scalar(0);
+      }
+      beta_.setZero();
+      if (g > Scalar(0))
+        for (const Index i : source_.support()) {
+          const Scalar d = p_hat_[i] - coverage_.normalized(i);
+          if (d > Scalar(0)) beta_.noalias() += (mass[i] * d * d / g) * phi.row(i).transpose();
+        }
+      rows_ += static_cast<Index>(source_.support().size());
+      break;
+    }
+    case DiffusionMode::dense:
+      dense_source(p_hat_, coverage_.values(), coverage_.values().sum(), s_dense_);
+      u_dense_ = mass.cwiseProduct(s_dense_);
+      beta_.noalias() = phi.transpose() * u_dense_;
+      rows_ += 2 * size();
+      break;
+  }
+  c_ = screen_.cwiseProduct(beta_);
+  if (opt_.mode == DiffusionMode::dense) u_dense_.noalias() = phi * c_;
+}
+
+template <RealScalar Scalar_, Footprint<Scalar_> F>
+void Explorer<Scalar_, F>::fall_back_to_nearest(TangentFrame<Scalar>& f, const Neighbors<Scalar>& nb, const Vector3<Scalar>& hint) const noexcept {
+  const auto& X = tree_->positions();
+  f.ok = false;
+  f.origin = nb.indices.empty() ? Vector3<Scalar>(X.col(0)) : Vector3<Scalar>(X.col(nb.indices[0]));
+  const Scalar n = hint.norm();
+  f.normal = (n > Scalar(0) && std::isfinite(static_cast<double>(n))) ? Vector3<Scalar>(hint / n) : Vector3<Scalar>::UnitZ();
+  tangent_basis(f.normal, f.t1, f.t2);
+  f.normal_line = cga::Line<Scalar>(f.origin, f.normal);
+}
 
 using Explorerd = Explorer<double>;
 using Explorerf = Explorer<float>;

@@ -79,18 +79,7 @@ class IncrementalSource {
   using Basis = Eigenbasis<Scalar>;
 
   /// Keeps a reference to `basis` (must outlive this). Allocates its workspaces (O(nP + nK)).
-  explicit IncrementalSource(const Basis& basis)
-      : basis_(&basis),
-        p_(Vector::Zero(basis.n_points())),
-        acc_(Vector::Zero(basis.n_points())),
-        b0_(Vector::Zero(basis.n_eigen())),
-        b1_(Vector::Zero(basis.n_eigen())),
-        b2_(Vector::Zero(basis.n_eigen())),
-        active_(static_cast<std::size_t>(basis.n_points()), 0),
-        heap_(static_cast<std::size_t>(basis.n_points()), 0),
-        pos_(static_cast<std::size_t>(basis.n_points()), -1) {
-    support_.reserve(static_cast<std::size_t>(basis.n_points()));
-  }
+  explicit IncrementalSource(const Basis& basis);
   /// A temporary eigenbasis would dangle: does not compile.
   explicit IncrementalSource(const Basis&& basis) = delete;
 
@@ -98,89 +87,15 @@ class IncrementalSource {
 
   /// New normalised target p̂ and the current coverage (c̃, C = Σc̃). Rebuilds everything:
   /// O(nP + |support| nK). Allocation-free.
-  void reset(const Eigen::Ref<const Vector>& p_hat, const Eigen::Ref<const Vector>& c_tilde, Scalar c_total) noexcept {
-    p_ = p_hat;
-    acc_ = c_tilde;
-    support_.clear();
-    for (Index i = 0; i < p_.size(); ++i)
-      if (p_[i] > Scalar(0)) support_.push_back(i);
-    p_norm2_ = 0;
-    for (const Index i : support_) p_norm2_ += p_[i] * p_[i];
-    total_ = c_total;
-    rebuild();
-  }
+  void reset(const Eigen::Ref<const Vector>& p_hat, const Eigen::Ref<const Vector>& c_tilde, Scalar c_total) noexcept;
 
   /// Recomputes the six sums, A and the heap exactly from the stored p̂, c̃ and C.
   /// O(|support| nK). Allocation-free.
-  void rebuild() noexcept {
-    b0_.setZero();
-    b1_.setZero();
-    b2_.setZero();
-    g0_ = g1_ = g2_ = Scalar(0);
-    heap_size_ = 0;
-    for (const Index i : support_) {
-      pos_[static_cast<std::size_t>(i)] = -1;
-      active_[static_cast<std::size_t>(i)] = 0;
-    }
-    for (const Index i : support_) {
-      if (member(i, acc_[i])) {
-        active_[static_cast<std::size_t>(i)] = 1;
-        accumulate(i, Scalar(1), acc_[i]);
-      } else {
-        heap_push(i);
-      }
-    }
-    rows_ = static_cast<Index>(support_.size());
-  }
+  void rebuild() noexcept;
 
   /// Coverage changed at the points `changed` (new values in `c_tilde`), total now
   /// `c_total` (≥ the previous one). O(nK) per changed/entering point. Allocation-free.
-  void update(std::span<const Index> changed, const Eigen::Ref<const Vector>& c_tilde, Scalar c_total) noexcept {
-    rows_ = 0;
-    total_ = c_total;
-    for (const Index i : changed) {
-      const Scalar cn = c_tilde[i];
-      if (!(p_[i] > Scalar(0))) {
-        acc_[i] = cn;
-        continue;
-      }
-      const Scalar co = acc_[i];
-      const bool was = active_[static_cast<std::size_t>(i)] != 0;
-      const bool is = member(i, cn);
-      acc_[i] = cn;
-      if (was && is) {
-        const Scalar m = basis_->mass()[i];
-        const auto row = basis_->phi().row(i).transpose();
-        const Scalar d1 = p_[i] * (cn - co), d2 = (cn - co) * (cn + co);
-        b1_.noalias() += (m * d1) * row;
-        b2_.noalias() += (m * d2) * row;
-        g1_ += d1;
-        g2_ += d2;
-        ++rows_;
-      } else if (was && !is) {
-        accumulate(i, Scalar(-1), co);
-        active_[static_cast<std::size_t>(i)] = 0;
-        heap_push(i);
-        ++rows_;
-      } else if (!was && is) {
-        heap_remove(i);
-        active_[static_cast<std::size_t>(i)] = 1;
-        accumulate(i, Scalar(1), cn);
-        ++rows_;
-      } else {
-        heap_update(i);  // key grew
-      }
-    }
-    // C grew: over-covered points whose threshold c̃_i/p̂_i it passed are under-covered now.
-    while (heap_size_ > 0) {
-      const Index i = heap_[0];
-      if (!member(i, acc_[i])) break;
-      heap_remove(i);
-      active_[static_cast<std::size_t>(i)] = 1;
-      accumulate(i, Scalar(1), acc_[i]);
-      ++rows_;
-    }
-  }
+  void update(std::span<const Index> changed, const Eigen::Ref<const Vector>& c_tilde, Scalar c_total) noexcept;
 
   /// G = Σ g = ‖max(p̂ − ĉ, 0)‖² (clamped at 0).
   [[nodiscard]] Scalar residual_squared() const noexcept {
@@ -197,20 +112,7 @@ class IncrementalSource {
   }
 
   /// β = Φᵀ M s (nK). O(nK). Allocation-free.
-  void coefficients(Eigen::Ref<Vector> beta) const noexcept {
-    const Scalar G = residual_squared();
-    if (!(G > Scalar(0))) {
-      beta.setZero();
-      return;
-    }
-    const Scalar iG = Scalar(1) / G;
-    if (total_ > Scalar(0)) {
-      const Scalar ic = Scalar(1) / total_;
-      beta = iG * b0_ - (Scalar(2) * ic * iG) * b1_ + (ic * ic * iG) * b2_;
-    } else {
-      beta = iG * b0_;
-    }
-  }
+  void coefficients(Eigen::Ref<Vector> beta) const noexcept;
 
   /// s_i for the coverage value c̃_i at that point (as last passed to update/reset). O(1).
   [[nodiscard]] Scalar value(Index i) const noexcept {
@@ -311,6 +213,122 @@ class IncrementalSource {
   Index heap_size_ = 0;
   Index rows_ = 0;
 };
+
+// The heavy members, defined outside the class (not implicitly inline): with tec::compiled
+// linked, `extern template class` in <tec/compiled/> then keeps them out of the user's
+// translation unit (docs/build-time.md). Header-only, they instantiate as before.
+template <RealScalar Scalar>
+IncrementalSource<Scalar>::IncrementalSource(const Basis& basis)
+    : basis_(&basis),
+      p_(Vector::Zero(basis.n_points())),
+      acc_(Vector::Zero(basis.n_points())),
+      b0_(Vector::Zero(basis.n_eigen())),
+      b1_(Vector::Zero(basis.n_eigen())),
+      b2_(Vector::Zero(basis.n_eigen())),
+      active_(static_cast<std::size_t>(basis.n_points()), 0),
+      heap_(static_cast<std::size_t>(basis.n_points()), 0),
+      pos_(static_cast<std::size_t>(basis.n_points()), -1) {
+  support_.reserve(static_cast<std::size_t>(basis.n_points()));
+}
+
+template <RealScalar Scalar>
+void IncrementalSource<Scalar>::reset(const Eigen::Ref<const Vector>& p_hat, const Eigen::Ref<const Vector>& c_tilde, Scalar c_total) noexcept {
+  p_ = p_hat;
+  acc_ = c_tilde;
+  support_.clear();
+  for (Index i = 0; i < p_.size(); ++i)
+    if (p_[i] > Scalar(0)) support_.push_back(i);
+  p_norm2_ = 0;
+  for (const Index i : support_) p_norm2_ += p_[i] * p_[i];
+  total_ = c_total;
+  rebuild();
+}
+
+template <RealScalar Scalar>
+void IncrementalSource<Scalar>::rebuild() noexcept {
+  b0_.setZero();
+  b1_.setZero();
+  b2_.setZero();
+  g0_ = g1_ = g2_ = Scalar(0);
+  heap_size_ = 0;
+  for (const Index i : support_) {
+    pos_[static_cast<std::size_t>(i)] = -1;
+    active_[static_cast<std::size_t>(i)] = 0;
+  }
+  for (const Index i : support_) {
+    if (member(i, acc_[i])) {
+      active_[static_cast<std::size_t>(i)] = 1;
+      accumulate(i, Scalar(1), acc_[i]);
+    } else {
+      heap_push(i);
+    }
+  }
+  rows_ = static_cast<Index>(support_.size());
+}
+
+template <RealScalar Scalar>
+void IncrementalSource<Scalar>::update(std::span<const Index> changed, const Eigen::Ref<const Vector>& c_tilde, Scalar c_total) noexcept {
+  rows_ = 0;
+  total_ = c_total;
+  for (const Index i : changed) {
+    const Scalar cn = c_tilde[i];
+    if (!(p_[i] > Scalar(0))) {
+      acc_[i] = cn;
+      continue;
+    }
+    const Scalar co = acc_[i];
+    const bool was = active_[static_cast<std::size_t>(i)] != 0;
+    const bool is = member(i, cn);
+    acc_[i] = cn;
+    if (was && is) {
+      const Scalar m = basis_->mass()[i];
+      const auto row = basis_->phi().row(i).transpose();
+      const Scalar d1 = p_[i] * (cn - co), d2 = (cn - co) * (cn + co);
+      b1_.noalias() += (m * d1) * row;
+      b2_.noalias() += (m * d2) * row;
+      g1_ += d1;
+      g2_ += d2;
+      ++rows_;
+    } else if (was && !is) {
+      accumulate(i, Scalar(-1), co);
+      active_[static_cast<std::size_t>(i)] = 0;
+      heap_push(i);
+      ++rows_;
+    } else if (!was && is) {
+      heap_remove(i);
+      active_[static_cast<std::size_t>(i)] = 1;
+      accumulate(i, Scalar(1), cn);
+      ++rows_;
+    } else {
+      heap_update(i);  // key grew
+    }
+  }
+  // C grew: over-covered points whose threshold c̃_i/p̂_i it passed are under-covered now.
+  while (heap_size_ > 0) {
+    const Index i = heap_[0];
+    if (!member(i, acc_[i])) break;
+    heap_remove(i);
+    active_[static_cast<std::size_t>(i)] = 1;
+    accumulate(i, Scalar(1), acc_[i]);
+    ++rows_;
+  }
+}
+
+template <RealScalar Scalar>
+void IncrementalSource<Scalar>::coefficients(Eigen::Ref<Vector> beta) const noexcept {
+  const Scalar G = residual_squared();
+  if (!(G > Scalar(0))) {
+    beta.setZero();
+    return;
+  }
+  const Scalar iG = Scalar(1) / G;
+  if (total_ > Scalar(0)) {
+    const Scalar ic = Scalar(1) / total_;
+    beta = iG * b0_ - (Scalar(2) * ic * iG) * b1_ + (ic * ic * iG) * b2_;
+  } else {
+    beta = iG * b0_;
+  }
+}
 
 using IncrementalSourced = IncrementalSource<double>;
 using IncrementalSourcef = IncrementalSource<float>;

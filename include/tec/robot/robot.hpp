@@ -11,3 +11,8 @@
 #include <tec/robot/fr3.hpp>
 #include <tec/robot/models.hpp>
 #include <tec/robot/inverse_kinematics.hpp>
+
+// With tec::compiled linked (TEC_COMPILED), this module's heavy templates come from the library.
+#if defined(TEC_COMPILED)
+#include <tec/compiled/robot.hpp>
+#endif

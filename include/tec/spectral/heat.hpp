@@ -196,37 +196,7 @@ class SpectralHeatIntegrator {
 
   /// As above, with threads and Φ storage chosen by `options` (see SpectralHeatOptions).
   /// Throws std::system_error if a worker thread cannot be started.
-  SpectralHeatIntegrator(const Basis& basis, Scalar time_step, const SpectralHeatOptions& options)
-      : basis_(&basis), dt_(time_step) {
-    detail::check_time_step(time_step, "SpectralHeatIntegrator");
-    if (basis.n_eigen() < 1 || basis.n_points() < 1)
-      throw InvalidArgument("SpectralHeatIntegrator: the eigenbasis is empty");
-    if (options.threads < 0)
-      throw InvalidArgument("SpectralHeatIntegrator: threads = " + std::to_string(options.threads) +
-                            " (0 = automatic, 1 = calling thread only, n = n threads)");
-    const Index nP = basis.n_points(), nK = basis.n_eigen();
-    decay_ = (-basis.eigenvalues().array() * time_step).exp().matrix();
-    mass_phi_ = basis.phi().transpose() * basis.mass();
-    blocks_ = detail::heat_block_count(nP);
-    int threads = options.threads;
-    if (threads == 0)
-      threads = (std::thread::hardware_concurrency() >= 2 && nP * nK >= options.auto_threshold_entries) ? 2 : 1;
-    threads = static_cast<int>(std::min<Index>(threads, blocks_));
-    if constexpr (std::is_same_v<Scalar, double>) {
-      if (options.kernel == HeatKernel::avx2 && !detail::heat_cpu_has_avx2())
-        throw InvalidArgument("SpectralHeatIntegrator: kernel = avx2 was asked for, but this CPU (or build) has no "
-                              "AVX2 + FMA; use HeatKernel::automatic or portable");
-      use_avx2_ = options.kernel != HeatKernel::portable && detail::heat_cpu_has_avx2();
-      use_float_ = options.phi_storage == PhiStorage::float32;
-      if (use_float_) {
-        phi_float_ = basis.phi().template cast<float>();
-        combined_float_.resize(static_cast<Index>(threads) * nK);
-      }
-    }
-    partials_.resize(blocks_ * nK);
-    combined_.resize(static_cast<Index>(threads) * nK);
-    team_ = detail::WorkerTeamHandle(threads, std::chrono::duration_cast<std::chrono::nanoseconds>(options.spin));
-  }
+  SpectralHeatIntegrator(const Basis& basis, Scalar time_step, const SpectralHeatOptions& options);
 
   /// A temporary eigenbasis would dangle (the integrator keeps a reference): does not compile.
   SpectralHeatIntegrator(const Basis&& basis, Scalar time_step) = delete;
@@ -253,37 +223,13 @@ class SpectralHeatIntegrator {
 
   /// u ← Φ diag(e^{−λδt}) Φᵀ M u, in place (two passes over Φ, on threads() threads). No
   /// allocation, no thread creation.
-  void step(Eigen::Ref<Vector> u) noexcept {
-    eigen_assert(u.size() == size());
-    u_ = u.data();
-    team_.run(job(true));
-  }
+  void step(Eigen::Ref<Vector> u) noexcept;
 
   /// a = Φᵀ M u (nK spectral coefficients; the step's pass 1, same rounding). No allocation.
-  void project(const Eigen::Ref<const Vector>& u, Eigen::Ref<Vector> a) noexcept {
-    eigen_assert(u.size() == size() && a.size() == n_eigen());
-    u_ = const_cast<Scalar*>(u.data());  // read only: the job has no second phase
-    team_.run(job(false));
-    detail::heat_sum(partials_.data(), blocks_, n_eigen(), a.data());
-  }
+  void project(const Eigen::Ref<const Vector>& u, Eigen::Ref<Vector> a) noexcept;
 
   /// u = Φ a (calling thread only; reads the Φ storage the step uses). No allocation.
-  void reconstruct(const Eigen::Ref<const Vector>& a, Eigen::Ref<Vector> u) const noexcept {
-    eigen_assert(u.size() == size() && a.size() == n_eigen());
-    if constexpr (std::is_same_v<Scalar, double>) {
-      if (use_float_) {
-        detail::heat_reconstruct_rows(phi_float_.data(), n_eigen(), 0, size(), a.data(), u.data());
-        return;
-      }
-#ifdef TEC_HEAT_AVX2_KERNELS
-      if (use_avx2_) {
-        detail::heat_reconstruct_rows_avx2(basis_->phi().data(), n_eigen(), 0, size(), a.data(), u.data());
-        return;
-      }
-#endif
-    }
-    detail::heat_reconstruct_rows(basis_->phi().data(), n_eigen(), 0, size(), a.data(), u.data());
-  }
+  void reconstruct(const Eigen::Ref<const Vector>& a, Eigen::Ref<Vector> u) const noexcept;
 
   /// Blocks of the last step or projection computed by worker threads (0 with threads() = 1,
   /// or when the workers were asleep or descheduled and the caller did everything).
@@ -299,22 +245,7 @@ class SpectralHeatIntegrator {
   // The step as a two-phase block job (detail/worker_team.hpp): phase 1 = one block's
   // partial projection; prepare = the participant's own d = e ⊙ Σ_b partials (block order);
   // phase 2 = one block's rows of u⁺. The same arithmetic whichever thread runs a block.
-  [[nodiscard]] detail::TwoPhaseJob job(bool two_phases) noexcept {
-    detail::TwoPhaseJob j;
-    j.context = this;
-    j.blocks = blocks_;
-    if constexpr (std::is_same_v<Scalar, double>)
-      if (use_float_) {
-        j.phase1 = &phase1<float>;
-        j.prepare = &prepare<float>;
-        j.phase2 = two_phases ? &phase2<float> : nullptr;
-        return j;
-      }
-    j.phase1 = &phase1<Scalar>;
-    j.prepare = &prepare<Scalar>;
-    j.phase2 = two_phases ? &phase2<Scalar> : nullptr;
-    return j;
-  }
+  [[nodiscard]] detail::TwoPhaseJob job(bool two_phases) noexcept;
 
   template <class S>
   static constexpr bool kF32 = std::is_same_v<S, float> && std::is_same_v<Scalar, double>;
@@ -390,6 +321,93 @@ class SpectralHeatIntegrator {
   Scalar* u_ = nullptr;
   detail::WorkerTeamHandle team_;  // last: destroyed (workers joined) before the buffers
 };
+
+// The heavy members, defined outside the class (not implicitly inline): with tec::compiled
+// linked, `extern template class` in <tec/compiled/> then keeps them out of the user's
+// translation unit (docs/build-time.md). Header-only, they instantiate as before.
+template <RealScalar Scalar_>
+SpectralHeatIntegrator<Scalar_>::SpectralHeatIntegrator(const Basis& basis, Scalar time_step, const SpectralHeatOptions& options)
+    : basis_(&basis), dt_(time_step) {
+  detail::check_time_step(time_step, "SpectralHeatIntegrator");
+  if (basis.n_eigen() < 1 || basis.n_points() < 1)
+    throw InvalidArgument("SpectralHeatIntegrator: the eigenbasis is empty");
+  if (options.threads < 0)
+    throw InvalidArgument("SpectralHeatIntegrator: threads = " + std::to_string(options.threads) +
+                          " (0 = automatic, 1 = calling thread only, n = n threads)");
+  const Index nP = basis.n_points(), nK = basis.n_eigen();
+  decay_ = (-basis.eigenvalues().array() * time_step).exp().matrix();
+  mass_phi_ = basis.phi().transpose() * basis.mass();
+  blocks_ = detail::heat_block_count(nP);
+  int threads = options.threads;
+  if (threads == 0)
+    threads = (std::thread::hardware_concurrency() >= 2 && nP * nK >= options.auto_threshold_entries) ? 2 : 1;
+  threads = static_cast<int>(std::min<Index>(threads, blocks_));
+  if constexpr (std::is_same_v<Scalar, double>) {
+    if (options.kernel == HeatKernel::avx2 && !detail::heat_cpu_has_avx2())
+      throw InvalidArgument("SpectralHeatIntegrator: kernel = avx2 was asked for, but this CPU (or build) has no "
+                            "AVX2 + FMA; use HeatKernel::automatic or portable");
+    use_avx2_ = options.kernel != HeatKernel::portable && detail::heat_cpu_has_avx2();
+    use_float_ = options.phi_storage == PhiStorage::float32;
+    if (use_float_) {
+      phi_float_ = basis.phi().template cast<float>();
+      combined_float_.resize(static_cast<Index>(threads) * nK);
+    }
+  }
+  partials_.resize(blocks_ * nK);
+  combined_.resize(static_cast<Index>(threads) * nK);
+  team_ = detail::WorkerTeamHandle(threads, std::chrono::duration_cast<std::chrono::nanoseconds>(options.spin));
+}
+
+template <RealScalar Scalar_>
+void SpectralHeatIntegrator<Scalar_>::step(Eigen::Ref<Vector> u) noexcept {
+  eigen_assert(u.size() == size());
+  u_ = u.data();
+  team_.run(job(true));
+}
+
+template <RealScalar Scalar_>
+void SpectralHeatIntegrator<Scalar_>::project(const Eigen::Ref<const Vector>& u, Eigen::Ref<Vector> a) noexcept {
+  eigen_assert(u.size() == size() && a.size() == n_eigen());
+  u_ = const_cast<Scalar*>(u.data());  // read only: the job has no second phase
+  team_.run(job(false));
+  detail::heat_sum(partials_.data(), blocks_, n_eigen(), a.data());
+}
+
+template <RealScalar Scalar_>
+void SpectralHeatIntegrator<Scalar_>::reconstruct(const Eigen::Ref<const Vector>& a, Eigen::Ref<Vector> u) const noexcept {
+  eigen_assert(u.size() == size() && a.size() == n_eigen());
+  if constexpr (std::is_same_v<Scalar, double>) {
+    if (use_float_) {
+      detail::heat_reconstruct_rows(phi_float_.data(), n_eigen(), 0, size(), a.data(), u.data());
+      return;
+    }
+#ifdef TEC_HEAT_AVX2_KERNELS
+    if (use_avx2_) {
+      detail::heat_reconstruct_rows_avx2(basis_->phi().data(), n_eigen(), 0, size(), a.data(), u.data());
+      return;
+    }
+#endif
+  }
+  detail::heat_reconstruct_rows(basis_->phi().data(), n_eigen(), 0, size(), a.data(), u.data());
+}
+
+template <RealScalar Scalar_>
+detail::TwoPhaseJob SpectralHeatIntegrator<Scalar_>::job(bool two_phases) noexcept {
+  detail::TwoPhaseJob j;
+  j.context = this;
+  j.blocks = blocks_;
+  if constexpr (std::is_same_v<Scalar, double>)
+    if (use_float_) {
+      j.phase1 = &phase1<float>;
+      j.prepare = &prepare<float>;
+      j.phase2 = two_phases ? &phase2<float> : nullptr;
+      return j;
+    }
+  j.phase1 = &phase1<Scalar>;
+  j.prepare = &prepare<Scalar>;
+  j.phase2 = two_phases ? &phase2<Scalar> : nullptr;
+  return j;
+}
 
 /// Exact implicit Euler: (M + δt L) u⁺ = M u, sparse Cholesky factored once. Model of
 /// HeatIntegrator; the baseline of Figs. 4-5.
