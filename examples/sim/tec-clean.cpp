@@ -8,6 +8,7 @@
 #include <bench_util.hpp>
 #include <tool_cli.hpp>
 
+#include "clean_figure.hpp"
 #include "clean_view.hpp"
 
 #include <tec/cloud/kdtree.hpp>
@@ -49,7 +50,11 @@ struct Args {
   double k_null = std::nan(""), d_null = 0.5, object_x = std::nan(""), object_y = 0, tool_tilt_deg = std::nan(""), facet_deg = std::nan(""),
          max_tilt_deg = std::nan(""), angular_ff_time = std::nan(""), limit_margin = default_limit_margin, limit_gain = default_limit_gain;
   int angular_ff = -1;  // -1: on for the curved objects (bowl, cup), off on the plate
-  bool quiet = false, background = false, angular_ff_on = false, angular_ff_off = false;
+  bool quiet = false, background = false, angular_ff_on = false, angular_ff_off = false, figure = false;
+  std::string remeasure_at = "picture";
+  double predict_wipe = 0;
+  int pictures_every = 1;
+  double view_lift = tec::pipeline::CleaningOptions<double, 7>{}.view_lift, lift_speed = tec::pipeline::CleaningOptions<double, 7>{}.lift_speed;
 };
 
 using tec::tools::BadInput;
@@ -80,6 +85,8 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.real("--sensor-noise", a.sensor_noise, "F/T force noise sigma", "N", 0, 100);
   cli.flag("--background", a.background, "pre-process on a worker thread (as a real robot must)");
   cli.flag("--quiet", a.quiet, "no progress display");
+  cli.flag("--figure", a.figure, "write figure.png: a Fig. 12-style sheet (initial, intermediate and final state: the scene, "
+                                 "the measured dirt, heat and coverage on the model, the tool's path)");
   cli.group("Scene and camera");
   cli.custom("--view", [&a](const std::string& t) {
     const auto v = tec::tools::reals_in(t, "--view", {"TILT", "AZ", "D"}, 2, -360, 360);
@@ -97,6 +104,15 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.count<int>("--n-eigen", a.n_eigen, "eigenfunctions nK", 2, 2000);
   cli.real("--alpha", a.alpha, "diffusion time step dt = alpha h^2", "", 0, 1e6, true);
   cli.count<int>("--remeasure-steps", a.remeasure, "exploration steps between re-measurements", 0, 10000000);
+  cli.text("--remeasure-at", a.remeasure_at, "where a re-measurement takes its picture: back at the picture pose, or in place "
+                                             "(the tool backs off --view-lift along its axis, looks, and comes back)", {"picture", "in-place"}, "WHERE");
+  cli.real("--view-lift", a.view_lift, "in-place re-measurement: how far the pad backs off along the tool axis (the camera "
+                                       "then sees the surface 43.5 mm farther; its minimum range is 0.16 m)", "m", 0.05, 0.5);
+  cli.real("--predict-wipe", a.predict_wipe, "predict the dirt removed: model points this close to the tool in contact count "
+                                             "as clean at the next re-measurement (0 = off; the simulated pad wipes 0.012)", "m", 0, 0.1);
+  cli.count<int>("--pictures-every", a.pictures_every, "with --predict-wipe: a picture at every n-th re-measurement only, "
+                                                       "the prediction alone at the others (no robot time)", 1, 1000);
+  cli.real("--lift-speed", a.lift_speed, "in-place re-measurement: speed out and back", "m/s", 0, 0.5, true);
   cli.real("--agent-speed", a.agent_speed, "agent speed on the surface (bowl 0.02)", "m/s", 0, 1, true)->default_str("0.03");
   cli.real("--agent-radius", a.agent_radius, "footprint radius r_a", "m", 0, 0.2, true);
   cli.count<int>("--fit-neighbours", a.n_fit, "neighbours of the explorer's tangent fit nN (the paper: 20)", 3, 64);
@@ -232,6 +248,11 @@ int main(int argc, char** argv) try {
   opt.line_gains.damping.head<3>().setConstant(args.d_rot);
   opt.time_limit = args.time_limit;
   opt.remeasure_steps = args.remeasure;
+  opt.remeasure_at = args.remeasure_at == "in-place" ? tec::pipeline::RemeasureAt::in_place : tec::pipeline::RemeasureAt::picture_pose;
+  opt.view_lift = args.view_lift;
+  opt.lift_speed = args.lift_speed;
+  opt.predict_wipe_radius = args.predict_wipe;
+  opt.pictures_every = args.pictures_every;
   opt.agent_speed = args.agent_speed;
   opt.agent_radius = args.agent_radius;
   opt.model.n_eigen = args.n_eigen;
@@ -278,6 +299,31 @@ int main(int argc, char** argv) try {
   tec::bench::Csv joints_csv(out / "joints.csv", {"time", "stage", "q1", "q2", "q3", "q4", "q5", "q6", "q7"});
   tec::tools::Progress progress("simulating", args.time_limit, "s (simulated)", !args.quiet);
   tec::examples::CleanViewRecorder view_log;  // view.html: the tool, the line, the forces every 20 ms
+  // --figure: a snapshot at the first contact and at the end of every explore cycle.
+  std::optional<tec::examples::CleanFigure> figure;
+  if (args.figure) figure.emplace(world, look_at);
+  std::vector<tec::examples::FigureState> figure_rows, figure_cycles;
+  tec::pipeline::Stage figure_stage = tec::pipeline::Stage::move_to_picture;
+  double figure_picture_time = 0;  // the last capture: the explorer's coverage starts there
+  int figure_predictions = 0;
+  std::uint64_t figure_steps = 0;
+  auto figure_snapshot = [&](const std::string& label) {
+    tec::examples::FigureState f;
+    f.label = label;
+    f.time = world.scene().data()->time;
+    f.dirt_left = world.dirt().remaining_fraction();
+    f.cycle_start = figure_picture_time;
+    f.rgb = figure->photo();
+    if (task.model() && task.explorer()) {
+      const auto& P = task.model()->cloud().positions;
+      f.points = task.object_pose() * P;
+      f.target = task.target();
+      f.heat.resize(P.cols());
+      task.explorer()->potential_field(f.heat);
+      f.coverage = task.explorer()->coverage().values();
+    }
+    return f;
+  };
   world.set_observer([&] {
     const auto& t = world.truth();
     const tec::pipeline::Stage st = task.stage();
@@ -292,6 +338,21 @@ int main(int argc, char** argv) try {
       angle = std::acos(std::clamp(-z.dot(t.normal), -1.0, 1.0)) * 180.0 / M_PI;
     }
     const bool exploring = st == tec::pipeline::Stage::explore;
+    if (figure && task.report().predicted_updates != figure_predictions) {
+      figure_predictions = task.report().predicted_updates;
+      figure_picture_time = t.time;  // a re-measurement from the contact path: the coverage restarts here too
+    }
+    // The end of a cycle: the step before a re-measurement, its coverage complete.
+    if (figure && args.remeasure > 0 && task.report().exploration_steps != figure_steps) {
+      figure_steps = task.report().exploration_steps;
+      if (figure_steps % std::uint64_t(args.remeasure) == std::uint64_t(args.remeasure - 1))
+        figure_cycles.push_back(figure_snapshot("after cycle " + std::to_string(figure_cycles.size() + 1)));
+    }
+    if (figure && st != figure_stage) {
+      if (exploring && figure_rows.empty()) figure_rows.push_back(figure_snapshot("initial"));
+      if (st == tec::pipeline::Stage::capture) figure_picture_time = t.time;
+      figure_stage = st;
+    }
     if (exploring && contact_since < 0) contact_since = t.time;
     if (!exploring) contact_since = -1;
     double tool_exact = std::nan(""), contact_exact = std::nan(""), line_exact = std::nan(""), contact_off = std::nan("");
@@ -438,6 +499,14 @@ int main(int argc, char** argv) try {
   const std::size_t n95 = static_cast<std::size_t>(std::ceil(0.95 * double(times.size())));
   const double t95 = n95 > 0 && n95 <= times.size() && std::isfinite(times[n95 - 1]) && times[n95 - 1] >= 0 ? times[n95 - 1] : std::nan("");
   const double removed = 100.0 * (1.0 - world.dirt().remaining_fraction());
+  // Re-measurement cost: robot time from leaving the explore stage to the next contact.
+  std::vector<double> remeasure_costs(rep.remeasure_seconds.begin(), rep.remeasure_seconds.end());
+  const double remeasure_median = percentile(remeasure_costs, 0.5);
+  const double remeasure_max = remeasure_costs.empty() ? std::nan("") : *std::max_element(remeasure_costs.begin(), remeasure_costs.end());
+  // The goal: 30 % below the time to 95 % of the 18 Dec default runs (5 N,
+  // docs/closed-loop.md "Results": plate 88.4 s, bowl 86.1 s); no baseline for the cup.
+  const double t95_baseline = args.force == 5 ? (args.object == "plate" ? 88.4 : args.object == "bowl" ? 86.1 : 0) : 0;
+  const double t95_target = 0.7 * t95_baseline;
 
   tec::bench::gnuplot(out, "force",
                       "set xlabel 'time (s)'\nset ylabel 'force along the tool axis (N)'\nset key top left\n"
@@ -470,6 +539,8 @@ int main(int argc, char** argv) try {
   std::printf("  simulated %.1f s in %.1f s wall (%.1fx real time), %lu ticks, %d measurements, %d contacts, %d contact losses, %lu exploration steps\n",
               world.scene().data()->time, wall, world.scene().data()->time / wall, (unsigned long)result.ticks, rep.measurements,
               rep.contacts, rep.contact_losses, (unsigned long)rep.exploration_steps);
+  std::printf("  re-measurements: %zu with a picture that returned to the surface, %d from the contact path alone\n",
+              rep.remeasure_seconds.size(), rep.predicted_updates);
   std::printf("  agent re-seeded at the tool %d times, fitted-normal turns not followed %d\n", rep.reseeds, rep.normal_turns_rejected);
   std::printf("  goal                                   measured        target\n");
   std::printf("  force RMS error after 0.5 s (sensor)   %6.3f N        <= %.2f N (10 %%)\n", rms, 0.1 * args.force);
@@ -485,6 +556,12 @@ int main(int argc, char** argv) try {
               percentile(line_exact_explore, 0.5));
   std::printf("  median distance off the line           %6.3f mm       <= 2 mm\n", percentile(dist, 0.5));
   std::printf("  dirt removed                           %6.1f %%        >= 95 %% (95 %% reached at t = %.1f s)\n", removed, t95);
+  std::printf("  re-measurement cost (median / max)     %6.2f / %.2f s <= 3 s of robot time, explore left to next contact (%zu, %s)\n",
+              remeasure_median, remeasure_max, rep.remeasure_seconds.size(), args.remeasure_at.c_str());
+  if (t95_target > 0)
+    std::printf("  time to 95 %% of the dirt removed       %6.1f s        <= %.1f s (30 %% below the 18 Dec %.1f s)\n", t95, t95_target, t95_baseline);
+  else
+    std::printf("  time to 95 %% of the dirt removed       %6.1f s\n", t95);
   std::printf("  max torque rate                        %6.0f Nm/s     <= 1000 Nm/s\n", max_rate);
   std::printf("  explore ticks at the torque-rate limit %6.1f %%        (diagnostic: chatter of the force loop)\n",
               explore_ticks ? 100.0 * double(rate_limited_ticks) / double(explore_ticks) : 0.0);
@@ -503,9 +580,27 @@ int main(int argc, char** argv) try {
         percentile(true_angle_explore, 0.5) <= 3},
        {"median distance off the line", "<= 2 mm", std::to_string(percentile(dist, 0.5)) + " mm", percentile(dist, 0.5) <= 2},
        {"dirt removed", ">= 95 %", std::to_string(removed) + " %", removed >= 95},
+       {"re-measurement cost (max)", "<= 3 s", std::to_string(remeasure_max) + " s", !(remeasure_max > 3)},
        {"max torque rate", "<= 1000 Nm/s", std::to_string(max_rate) + " Nm/s", max_rate <= 1000},
        {"non-finite commands / joint-limit hits", "0 / 0", std::to_string(nan_commands) + " / " + std::to_string(limit_hits),
         nan_commands == 0 && limit_hits == 0}});
+  if (figure && !figure_rows.empty()) {
+    // Rows: the first contact, the cycle in the middle, and the end (the photo and the dirt
+    // as measured now; heat and coverage as the last cycle left them: a re-measurement resets
+    // the coverage).
+    if (figure_cycles.size() >= 2) figure_rows.push_back(figure_cycles[(figure_cycles.size() - 1) / 2]);
+    tec::examples::FigureState last = figure_snapshot("final");
+    if (!figure_cycles.empty()) {
+      last.heat = figure_cycles.back().heat;
+      last.coverage = figure_cycles.back().coverage;
+      last.cycle_start = figure_cycles.back().cycle_start;
+    }
+    figure_rows.push_back(std::move(last));
+    std::string err;
+    if (!tec::examples::CleanFigure::write(out, "figure", "tec-clean: " + args.object + ", " + tec::pipeline::to_string(rep.outcome) +
+                                                            " (re-measured " + args.remeasure_at + ")", figure_rows, &err))
+      std::fprintf(stderr, "warning: no %s: %s\n", (out / "figure.png").string().c_str(), err.c_str());
+  }
   std::printf("  outputs in %s\n", out.string().c_str());
 
   // summary.json: the goal table above, the set-up and the timings.
@@ -516,7 +611,11 @@ int main(int argc, char** argv) try {
                       {"tool_tilt_deg", args.tool_tilt_deg},
                       {"facet_deg", args.facet_deg},
                       {"max_tilt_deg", args.max_tilt_deg},
-                      {"angular_feedforward", opt.angular_feedforward}};
+                      {"angular_feedforward", opt.angular_feedforward},
+                      {"remeasure_at", args.remeasure_at},
+                      {"view_lift_m", args.view_lift},
+                      {"predict_wipe_m", args.predict_wipe},
+                      {"pictures_every", args.pictures_every}};
   record["timings_s"]["laplacian"] = rep.laplacian_seconds;
   record["timings_s"]["eigenbasis"] = rep.eigen_seconds;
   record["timings_s"]["acquisition"] = rep.acquisition_seconds;
@@ -527,6 +626,7 @@ int main(int argc, char** argv) try {
                    {"interrupted_at_s", interrupted ? tec::tools::Json(stop_time) : tec::tools::Json(nullptr)},
                    {"ticks", result.ticks},
                    {"measurements", rep.measurements},
+                   {"predicted_updates", rep.predicted_updates},
                    {"contacts", rep.contacts},
                    {"contact_losses", rep.contact_losses},
                    {"exploration_steps", rep.exploration_steps},
@@ -546,7 +646,13 @@ int main(int argc, char** argv) try {
   const double dist_median = percentile(dist, 0.5);
   record.goal("median distance off the line", dist_median, "mm", "<= 2 mm", dist_median <= 2);
   record.goal("dirt removed", removed, "%", ">= 95 %", removed >= 95);
-  record.goal("time to 95 % of the dirt removed", t95, "s");
+  if (t95_target > 0)
+    record.goal("time to 95 % of the dirt removed", t95, "s", "<= " + tec::tools::show(t95_target) + " s (30 % below " +
+                tec::tools::show(t95_baseline) + " s)", t95 <= t95_target);
+  else
+    record.goal("time to 95 % of the dirt removed", t95, "s");
+  record.goal("re-measurement cost (median)", remeasure_median, "s");
+  record.goal("re-measurement cost (max)", remeasure_max, "s", "<= 3 s of robot time", !(remeasure_max > 3));
   record.goal("max torque rate", max_rate, "Nm/s", "<= 1000 Nm/s", max_rate <= 1000 + 1e-9);
   record.goal("explore ticks at the torque-rate limit",
               explore_ticks ? 100.0 * double(rate_limited_ticks) / double(explore_ticks) : 0.0, "%");

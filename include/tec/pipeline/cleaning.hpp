@@ -81,6 +81,7 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -122,6 +123,23 @@ enum class Outcome : std::uint8_t { running, clean, time_limit, failed };
 }
 
 enum class Preprocessing : std::uint8_t { synchronous, background };
+
+/// Where a re-measurement takes its picture.
+/// - `at_picture_pose` (the default, as before): retract, rise, joint moves back to
+///   `picture_q`, picture, joint move to the hover pose, approach. 17-28 s of robot time per
+///   re-measurement on the bowl.
+/// - `in_place`: the tool backs off along its own axis by `view_lift` at `lift_speed`, holds
+///   still, takes the picture from there (the wrist camera looks along the tool axis at the
+///   agent's surroundings), and comes back down the same line, slowing to `approach_speed`
+///   `approach_margin` before the surface it left. No joint move, no IK: about 2.5 s.
+///   The partial view is matched to the model points by nearest neighbour within
+///   `AcquisitionOptions::match_radius` (remeasure_target); model points it does not see keep
+///   their value.
+enum class RemeasureAt : std::uint8_t { picture_pose, in_place };
+
+[[nodiscard]] inline const char* to_string(RemeasureAt r) noexcept {
+  return r == RemeasureAt::in_place ? "in_place" : "picture_pose";
+}
 
 template <RealScalar Scalar, int Dof>
 struct CleaningOptions {
@@ -210,6 +228,29 @@ struct CleaningOptions {
   Scalar joint_limit_margin{0.3};
   Scalar joint_limit_gain{1.0};
   Scalar clean_fraction{0.03};             ///< clean when target points ≤ this × the first count
+  /// Where re-measurements are taken (the first picture is always at `picture_q`).
+  RemeasureAt remeasure_at = RemeasureAt::picture_pose;
+  /// m the pad backs off along the tool axis for an in-place picture. The camera then sees the
+  /// surface at this plus its own offset behind the pad (sim: 43.5 mm), which must exceed the
+  /// camera's minimum range (RealSense-like: 0.16 m). 0.14 m: depth 0.18 m, a view of about
+  /// 0.20 × 0.27 m round the agent.
+  Scalar view_lift{0.14};
+  /// m/s out and back for an in-place picture. Measured (tec-clean, 5 N): 0.15 costs 3.1 s per
+  /// re-measurement on the plate; 0.25 costs 2.4 s, but on the bowl its run took the agent onto the rim (force RMS
+  /// 0.55 N, 31 N peak); 0.2 met every goal on both (2.4 s median, 2.9 s max).
+  Scalar lift_speed{0.2};
+  Scalar approach_margin{0.015};           ///< m before the surface left where the descent slows to approach_speed
+  /// m (0 = off): predict the dirt removed from the contact path. At every exploration step in
+  /// contact (measured f_z ≥ contact_threshold) the model points within this radius of the
+  /// tool point are marked wiped; before a re-measurement's picture is matched, the marked
+  /// points are set clean (the picture then overrides what it sees). Model points a partial
+  /// in-place view does not see are thus not left dirty after the pad has passed over them.
+  /// The simulated pad removes dirt within 12 mm (sim::CleaningWorldOptions::wipe_radius).
+  Scalar predict_wipe_radius{0};
+  /// With the prediction on: a picture at every n-th re-measurement only; at the others the
+  /// predicted target replaces the old one where the arm is, without stopping (no robot time).
+  /// A prediction that says clean is always checked with a picture.
+  int pictures_every = 1;
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
   Preprocessing preprocessing = Preprocessing::synchronous;
   AcquisitionOptions<Scalar> acquisition{};
@@ -290,6 +331,10 @@ struct CleaningReport {
   std::vector<Event> events;
   std::vector<float> explore_tick_us;   ///< law time of every explore-stage tick
   std::vector<std::pair<double, Index>> target_history;  ///< (time, target points) per measurement
+  /// Robot time of each re-measurement that returned to the surface: from the end of the
+  /// explore stage it interrupted to the next contact (s).
+  std::vector<double> remeasure_seconds;
+  int predicted_updates = 0;  ///< re-measurements taken from the contact path alone (no picture)
 };
 
 /// The joint pose of a picture: a wrist camera (`tool_T_camera`, optical axis +z) at
@@ -377,6 +422,15 @@ class CleaningTask {
     report_.explore_tick_us.reserve(static_cast<std::size_t>(opt_.time_limit * 1000.0) + 1000);
     report_.events.reserve(4096);
     report_.target_history.reserve(1024);
+    report_.remeasure_seconds.reserve(1024);
+    if (!(opt_.predict_wipe_radius >= Scalar(0)) || !std::isfinite(double(opt_.predict_wipe_radius)) || opt_.pictures_every < 1)
+      throw InvalidArgument("CleaningTask: predict_wipe_radius = " + std::to_string(double(opt_.predict_wipe_radius)) +
+                            " m must be finite and >= 0, pictures_every = " + std::to_string(opt_.pictures_every) + " >= 1");
+    if (!(opt_.view_lift > Scalar(0)) || !(opt_.lift_speed > Scalar(0)) || !(opt_.approach_margin >= Scalar(0)) ||
+        !(opt_.approach_margin < opt_.view_lift) || !std::isfinite(double(opt_.view_lift)) || !std::isfinite(double(opt_.lift_speed)))
+      throw InvalidArgument("CleaningTask: view_lift = " + std::to_string(double(opt_.view_lift)) + " m and lift_speed = " +
+                            std::to_string(double(opt_.lift_speed)) + " m/s must be finite and > 0, approach_margin = " +
+                            std::to_string(double(opt_.approach_margin)) + " m in [0, view_lift)");
     tau_last_ = Vector::Zero(n);
     zero_ = Vector::Zero(n);
   }
@@ -552,13 +606,13 @@ class CleaningTask {
     line_.reset(c.tau);
     line_.set_force_loop(false);
     Vector6 ff = Vector6::Zero();
-    ff(5) = line_.gains().damping(5) * (st == Stage::retract ? -opt_.retract_speed : opt_.approach_speed);
+    ff(5) = line_.gains().damping(5) * (st == Stage::retract ? -(in_place_ ? opt_.lift_speed : opt_.retract_speed) : opt_.approach_speed);
     line_.set_feedforward_wrench(ff);
     line_.set_desired_wrench(Vector6::Zero());
     stage_origin_ = data_.world_M_tool.translation();
     below_since_ = -1;
     holding_ = false;
-    if (st == Stage::retract && opt_.retract_turn_time <= Scalar(0)) {
+    if (st == Stage::retract && (opt_.retract_turn_time <= Scalar(0) || in_place_)) {
       // Out along the tool axis (off the surface), then straight up with the orientation
       // held: the pad ends `retract_distance` above where it left, over a bowl's rim, and the
       // wrist does not move.
@@ -607,6 +661,7 @@ class CleaningTask {
       enter(Stage::done, clean ? "clean" : "time_limit");
       return;
     }
+    if (in_place_) return start_descent(s, c);
     plan_hover(s, c);
   }
   // Runs in the tick (synchronous) or on the worker (background): touches no robot state.
@@ -624,7 +679,9 @@ class CleaningTask {
         report_.model_points = model_->cloud().size();
         make_explorer();
       } else {
+        apply_prediction();
         const TargetUpdate<Scalar> u = remeasure_target(model_->tree(), target_, object_pose_, frame_, frame_pose_, opt_.acquisition, rule_);
+        std::fill(wiped_.begin(), wiped_.end(), std::uint8_t(0));  // the picture is the new truth
         target_ = u.target;
         report_.target_points = u.target_points;
         if (u.target_points > 0) explorer_->set_target(target_, true, false);
@@ -661,6 +718,10 @@ class CleaningTask {
                                                std::span<const Vector3<Scalar>>(starts), &model_->cloud().normals);
     explorer_->set_object_pose(object_pose_);
     next_nb_.reserve(std::max(opt_.explorer.n_fit, opt_.line_normal_max_points));
+    if (opt_.predict_wipe_radius > Scalar(0)) {
+      wiped_.assign(static_cast<std::size_t>(model_->cloud().size()), std::uint8_t(0));
+      wipe_nb_.reserve(wipe_max_points);
+    }
   }
   // Hover above the agent, tool +z into the surface, keeping the tool's x axis as it is.
   void plan_hover(const hw::RobotState<Scalar, Dof>& s, const hw::TorqueCommand<Scalar, Dof>& c) {
@@ -720,8 +781,19 @@ class CleaningTask {
   void tick_approach(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
     const auto st = line_step(s, c);
     if (st.safe_stop) return fail(std::string("approach: safe stop (") + control::to_string(st.fault) + ")");
+    if (descending_ && travelled() >= lifted_ - opt_.approach_margin) {
+      descending_ = false;  // near the surface it left: the ordinary approach speed
+      Vector6 ff = Vector6::Zero();
+      ff(5) = line_.gains().damping(5) * opt_.approach_speed;
+      line_.set_feedforward_wrench(ff);
+    }
     if (st.wrench_issue == control::WrenchIssue::none && force_ >= opt_.contact_threshold) {
       ++report_.contacts;
+      if (remeasure_start_ >= 0 && report_.remeasure_seconds.size() < report_.remeasure_seconds.capacity())
+        report_.remeasure_seconds.push_back(now_ - remeasure_start_);
+      remeasure_start_ = -1;
+      descending_ = false;
+      in_place_ = false;
       line_.set_force_loop(true);  // bumpless: the PID integral takes over the approach push
       line_.set_feedforward_wrench(Vector6::Zero());
       ramp_from_ = std::max(Scalar(0), force_);
@@ -736,7 +808,7 @@ class CleaningTask {
     if (now_ - stage_start_ > 2.0 * double(opt_.max_approach_distance / opt_.approach_speed) + 2.0)
       return fail("approach: no contact and no progress along the normal line after " + std::to_string(now_ - stage_start_) +
                   " s (travelled " + std::to_string(double(travelled())) + " m)");
-    if (travelled() > opt_.max_approach_distance)
+    if (travelled() > opt_.max_approach_distance + (in_place_ ? opt_.view_lift : Scalar(0)))
       fail("approach: no contact after " + std::to_string(double(opt_.max_approach_distance)) +
            " m along the normal line (is the surface where the camera saw it?)");
   }
@@ -811,10 +883,39 @@ class CleaningTask {
     }
     const bool remeasure = opt_.remeasure_steps > 0 && steps_since_measure_ >= opt_.remeasure_steps;
     const bool out_of_time = now_ - start_time_ >= opt_.time_limit;
-    if (remeasure || out_of_time) {
+    if (remeasure && !out_of_time && predict_only()) {
+      // A re-measurement from the contact path alone: the arm goes on where it is.
       steps_since_measure_ = 0;
+      ++remeasure_points_;
+      apply_prediction();
+      report_.target_points = (target_.array() > Scalar(0)).count();
+      report_.target_history.emplace_back(now_, report_.target_points);
+      ++report_.predicted_updates;
+      event("predicted", double(report_.target_points));
+      if (report_.target_points > 0) explorer_->set_target(target_, true, false);
+      return;
+    }
+    if (remeasure || out_of_time) {
+      if (remeasure) ++remeasure_points_;
+      steps_since_measure_ = 0;
+      in_place_ = remeasure && !out_of_time && opt_.remeasure_at == RemeasureAt::in_place;
+      remeasure_start_ = remeasure && !out_of_time ? now_ : -1;
+      resume_line_ = line_now_;
       start_line_stage(s, c, Stage::retract);
     }
+  }
+  // This re-measurement point takes no picture: the prediction is on, it is not the n-th, and
+  // the prediction does not say clean (that is always checked with a picture).
+  bool predict_only() const noexcept {
+    if (!(opt_.predict_wipe_radius > Scalar(0)) || opt_.pictures_every <= 1 || (remeasure_points_ + 1) % opt_.pictures_every == 0) return false;
+    Index left = 0;
+    for (Index i = 0; i < target_.size(); ++i) left += target_(i) > Scalar(0) && !wiped_[static_cast<std::size_t>(i)] ? 1 : 0;
+    return left > Index(std::floor(opt_.clean_fraction * Scalar(report_.initial_target_points)));
+  }
+  void apply_prediction() noexcept {
+    if (wiped_.size() != static_cast<std::size_t>(target_.size())) return;
+    for (Index i = 0; i < target_.size(); ++i)
+      if (wiped_[static_cast<std::size_t>(i)]) target_(i) = Scalar(0);
   }
   // n turned towards world +z until it is at most `limit` from it (unit result).
   static Vector3<Scalar> limit_tilt(const Vector3<Scalar>& n_in, Scalar limit) noexcept {
@@ -884,6 +985,10 @@ class CleaningTask {
     } else {
       line_velocity_.setZero();
     }
+    if (opt_.predict_wipe_radius > Scalar(0) && force_ >= opt_.contact_threshold && tool.allFinite()) {
+      model_->tree().radius(Vector3<Scalar>(object_pose_.inverse() * tool), opt_.predict_wipe_radius, wipe_max_points, wipe_nb_);
+      for (const Index i : wipe_nb_.indices) wiped_[static_cast<std::size_t>(i)] = 1;
+    }
     ticks_since_step_ = 0;
     ++steps_since_measure_;
     ++report_.exploration_steps;
@@ -898,6 +1003,7 @@ class CleaningTask {
     }
   }
   void tick_retract(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    if (in_place_) return tick_lift(s, c);
     if (opt_.retract_turn_time <= Scalar(0)) return tick_retract_up(s, c);
     const Scalar turn = std::min(Scalar(1), Scalar(now_ - stage_start_) / std::max(Scalar(1e-3), opt_.retract_turn_time));
     line_now_ = Motor::exp(cga::Twist<Scalar>(xi_.mv() * turn)).apply(line_from_);
@@ -933,6 +1039,44 @@ class CleaningTask {
     }
     joint_.start(clamp_to_limits(s.q), opt_.picture_q);
     enter(Stage::move_to_picture);
+  }
+  // In-place picture: out along the tool axis at lift_speed (the line law has no stiffness
+  // along the line; the push is fed through its damping), then coast to rest and hold.
+  void tick_lift(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    if (!retract_rising_ && travelled() >= opt_.view_lift - lift_brake_distance()) {
+      retract_rising_ = true;  // here: the push is off, the damping brakes
+      line_.set_feedforward_wrench(Vector6::Zero());
+      rise_start_ = now_;
+    }
+    const auto st = line_step(s, c);
+    if (st.safe_stop) return fail(std::string("lift: safe stop (") + control::to_string(st.fault) + ")");
+    const Scalar speed = line_.last_tool_twist().template tail<3>().norm();
+    const bool still = retract_rising_ && speed < Scalar(0.005) && now_ - rise_start_ >= double(opt_.settle_time) * 0.5;
+    const bool stuck = now_ - stage_start_ > 2.0 * double(opt_.view_lift / opt_.lift_speed) + 2.0;
+    if (still || stuck) {
+      if (!still) event("lift_incomplete", double(travelled()));
+      lifted_ = travelled();
+      joint_.reset(c.tau);
+      holding_ = false;
+      capture_started_ = false;
+      enter(Stage::capture);
+    }
+  }
+  // The coasting distance once the push is off: v · m/D with the tool's mass along its axis of
+  // about 2 kg (measured: the Panda's end effector, 1.5-3 kg) and D_z.
+  Scalar lift_brake_distance() const noexcept {
+    return opt_.lift_speed * Scalar(2) / std::max(Scalar(1), line_.gains().damping(5));
+  }
+  // Back down the line the explore stage left, fast, then at approach_speed for the last
+  // approach_margin; the approach stage makes the contact.
+  void start_descent(const hw::RobotState<Scalar, Dof>& s, const hw::TorqueCommand<Scalar, Dof>& c) {
+    start_line_stage(s, c, Stage::approach);
+    line_from_ = line_now_ = resume_line_;
+    xi_ = cga::Twist<Scalar>();
+    Vector6 ff = Vector6::Zero();
+    ff(5) = line_.gains().damping(5) * opt_.lift_speed;
+    line_.set_feedforward_wrench(ff);
+    descending_ = true;
   }
   void tick_retract_up(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
     const Vector3<Scalar> tool = line_.data().world_M_tool.translation();
@@ -989,6 +1133,14 @@ class CleaningTask {
   Scalar ramp_from_{0};
   Vector3<Scalar> stage_origin_ = Vector3<Scalar>::Zero(), rise_origin_ = Vector3<Scalar>::Zero();
   bool retract_rising_ = false, via_pending_ = false;
+  bool in_place_ = false, descending_ = false;  ///< an in-place re-measurement is under way; its fast descent
+  double remeasure_start_ = -1;                 ///< robot time the current re-measurement left the explore stage
+  Line resume_line_;                            ///< the target line the explore stage left
+  static constexpr Index wipe_max_points = 512;
+  std::vector<std::uint8_t> wiped_;             ///< per model point: under the pad in contact since the last picture
+  Neighbors<Scalar> wipe_nb_;
+  Scalar lifted_{0};                            ///< m the last in-place lift went out
+  int remeasure_points_ = 0;                    ///< re-measurement points reached (pictures or predictions)
   Neighbors<Scalar> next_nb_;
   double rise_start_ = 0;
   Line line_from_, line_now_;
