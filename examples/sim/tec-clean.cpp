@@ -14,6 +14,7 @@
 #include <tec/cloud/ply.hpp>
 #include <tec/pipeline/pipeline.hpp>
 #include <tec/robot/robot.hpp>
+#include <tec/sim/reach.hpp>
 #include <tec/sim/world.hpp>
 #include <tec/hw/run.hpp>
 
@@ -35,8 +36,38 @@ const double default_angular_ff_time = tec::pipeline::CleaningOptions<double, 7>
 const double default_limit_margin = tec::pipeline::CleaningOptions<double, 7>{}.joint_limit_margin;
 const double default_limit_gain = tec::pipeline::CleaningOptions<double, 7>{}.joint_limit_gain;
 
+// Each object's set-up, as data: the values tec-clean uses unless an option overrides them.
+// Why each value (the measurement that chose it): docs/closed-loop.md, "Set-up per object".
+struct ObjectSetup {
+  const char* name;
+  double x, y;                 // m: default centre on the table (robot base frame)
+  double agent_speed;          // m/s
+  double k_rot, k_null, d_null;
+  double tool_tilt_deg, facet_deg, max_tilt_deg, angular_ff_time;
+  bool angular_ff;
+  double view_tilt_deg, view_azimuth_deg, view_distance;  // the picture: tilt from straight down, azimuth, distance
+  Eigen::Vector3d look_at;     // object frame: where the camera looks
+};
+const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
+  static const ObjectSetup plate{"plate", 0.45, 0, 0.03, 30, 5, 0.5, 0, 6, 0, default_angular_ff_time, false, 0, 0, 0.42, {0.0, 0.0, 0.0}};
+  static const ObjectSetup bowl{"bowl", 0.45, 0, 0.02, 60, 10, 3, 45, 4, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}};
+  // Lying cup (the paper's experiment): the X is on the upward wall. 0.4 m in front of the robot
+  // and 7 cm high the arm is folded (q4 near its limit) and a straight tool brings the wrist
+  // near q6 = pi: the bowl's 45° holder, posture and speed; 3° tiles on the 36 mm cylinder.
+  static const ObjectSetup cup{"cup", 0.40, 0, 0.02, 60, 10, 3, 45, 3, 0, 0.1, true, 0, 0, 0.42,
+                               {0.0, 0.0, tec::sim::lying_cup_params().height / 2}};
+  // Upright cup, X on the side wall facing the robot: the camera looks at the wall from the
+  // robot's side, tilted 60° from straight down.
+  static const ObjectSetup upright{"cup (upright)", 0.45, 0, 0.02, 60, 10, 3, 45, 3, 0, 0.1, true, 60, 180, 0.30, {0.0, 0.0, 0.05}};
+  if (object == "bowl") return bowl;
+  if (object == "cup") return upright_cup ? upright : cup;
+  return plate;
+}
+
 struct Args {
   std::string object = "plate", out = "out/clean";
+  bool upright_cup = false, check_reach_only = false;
+  double object_yaw_deg = 0;
   double force = 5, time_limit = 240, alpha = 10, agent_speed = std::nan(""), agent_radius = 0.015, sensor_noise = 0, move_at = -1;
   int n_eigen = 100, remeasure = 200, n_fit = 20;
   double kp = default_gains.pid.kp, ki = default_gains.pid.ki, kd = default_gains.pid.kd, force_ff = default_gains.pid.desired_feedforward,
@@ -88,8 +119,14 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
     a.view_tilt = v[0], a.view_azimuth = v[1];
     if (v.size() == 3) a.view_distance = v[2]; },
              "picture: camera D m (default 0.42) from the object, its view tilted TILT deg from straight down towards "
-             "azimuth AZ deg (cup: 35,180,0.35, over the rim onto the inner wall nearer the robot)", "TILT,AZ[,D]", "0,0");
-  pair("--object-at", a.object_x, a.object_y, "X", "Y", -2, 2, "put the object's centre at (X, Y) on the table (m, robot base frame)", "");
+             "azimuth AZ deg (upright cup: 60,180,0.3, onto the side wall from the robot's side)", "TILT,AZ[,D]", "0,0");
+  pair("--object-at", a.object_x, a.object_y, "X", "Y", -2, 2, "put the object's centre at (X, Y) on the table (m, robot base frame; "
+       "plate and bowl 0.45,0, the lying cup 0.4,0)", "");
+  cli.real("--object-yaw", a.object_yaw_deg, "turn the object about the vertical through its centre", "deg", -360, 360);
+  cli.flag("--upright-cup", a.upright_cup, "the cup standing, its X on the side wall facing the robot (default: lying on its "
+                                          "side, the X on the upward wall, as in the paper's experiment)");
+  cli.flag("--check-reach", a.check_reach_only, "only check that the target can be reached (IK and tool collisions over the "
+                                                "dirt), print the report and exit (0 reachable, 2 not)");
   cli.real("--facet", a.facet_deg, "facet angle of the curved objects' collision tiles (bowl 4)", "deg", 0, 45, true)->default_str("6");
   cli.real("--tool-tilt", a.tool_tilt_deg, "sponge holder turned about the flange y axis (bowl 45: it keeps the wrist away "
                                            "from its singularity on the bowl's far wall)", "deg", -90, 90)->default_str("0");
@@ -138,17 +175,18 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   if (a.angular_ff_on && a.angular_ff_off) return cli.bad_input("--angular-ff and --no-angular-ff exclude each other");
   a.angular_ff = a.angular_ff_on ? 1 : a.angular_ff_off ? 0 : -1;
   if (a.limit_margin > 1) return cli.bad_input("--limit-zone (M) = " + tec::tools::show(a.limit_margin) + " is outside [0, 1] rad");
-  if (std::isnan(a.agent_speed)) a.agent_speed = a.object == "bowl" ? 0.02 : 0.03;
-  // The bowl's set-up (docs/closed-loop.md, "Bowl"): an angled sponge holder, stiffer
-  // orientation and posture, a quicker turn-rate feed-forward, finer collision tiles and the
-  // line's tilt capped at 55°. Measured from nine bowl positions: every one clean.
-  const bool bowl = a.object == "bowl";
-  if (std::isnan(a.k_rot)) a.k_rot = bowl ? 60 : 30;  // damping 10 either way
-  if (std::isnan(a.k_null)) a.k_null = bowl ? 10 : 5, a.d_null = bowl ? 3 : 0.5;
-  if (std::isnan(a.tool_tilt_deg)) a.tool_tilt_deg = bowl ? 45 : 0;
-  if (std::isnan(a.facet_deg)) a.facet_deg = bowl ? 4 : 6;
-  if (std::isnan(a.max_tilt_deg)) a.max_tilt_deg = bowl ? 55 : 0;
-  if (std::isnan(a.angular_ff_time)) a.angular_ff_time = bowl ? 0.1 : default_angular_ff_time;
+  if (a.upright_cup && a.object != "cup") return cli.bad_input("--upright-cup needs --object cup");
+  // The object's set-up (setup_of, docs/closed-loop.md): every value an option did not set.
+  const ObjectSetup& o = setup_of(a.object, a.upright_cup);
+  if (std::isnan(a.agent_speed)) a.agent_speed = o.agent_speed;
+  if (std::isnan(a.k_rot)) a.k_rot = o.k_rot;  // damping 10 either way
+  if (std::isnan(a.k_null)) a.k_null = o.k_null, a.d_null = o.d_null;
+  if (std::isnan(a.tool_tilt_deg)) a.tool_tilt_deg = o.tool_tilt_deg;
+  if (std::isnan(a.facet_deg)) a.facet_deg = o.facet_deg;
+  if (std::isnan(a.max_tilt_deg)) a.max_tilt_deg = o.max_tilt_deg;
+  if (std::isnan(a.angular_ff_time)) a.angular_ff_time = o.angular_ff_time;
+  if (std::isnan(a.object_x)) a.object_x = o.x, a.object_y = o.y;
+  if (a.view_tilt < 0) a.view_tilt = o.view_tilt_deg, a.view_azimuth = o.view_azimuth_deg, a.view_distance = o.view_distance;
   return -1;
 }
 
@@ -181,12 +219,21 @@ int main(int argc, char** argv) try {
     }
   } abandon_on_throw{out_folder};
 
+  tec::sim::ReachReport reach_summary;
   tec::sim::CleaningWorldOptions wopt;
   wopt.scene.object = args.object == "plate" ? tec::sim::ObjectKind::plate : args.object == "bowl" ? tec::sim::ObjectKind::bowl : tec::sim::ObjectKind::cup;
+  const ObjectSetup& setup = setup_of(args.object, args.upright_cup);
+  const double yaw = args.object_yaw_deg * M_PI / 180;
+  if (args.object == "cup" && !args.upright_cup) {
+    wopt.scene.cup = tec::sim::lying_cup_params();
+    wopt.scene.world_T_object = tec::sim::lying_cup_pose(wopt.scene.cup, args.object_x, args.object_y, yaw);
+  } else {
+    if (args.object == "cup") wopt.scene.cup = tec::sim::upright_cup_params();
+    wopt.scene.world_T_object = Eigen::Translation3d(args.object_x, args.object_y, 0) * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
+  }
   wopt.sensor.noise.force_sigma = args.sensor_noise;
   wopt.scene.tool_mount_angle = args.tool_tilt_deg * 3.14159265358979323846 / 180.0;
   wopt.scene.facet_angle = args.facet_deg * 3.14159265358979323846 / 180.0;
-  if (std::isfinite(args.object_x)) wopt.scene.world_T_object.translation() = Eigen::Vector3d(args.object_x, args.object_y, wopt.scene.world_T_object.translation().z());
   tec::sim::CleaningWorld world(wopt);
   auto& robot = world.robot();
   const auto chain = tec::robot::panda<double>(robot.flange_M_tool());
@@ -194,17 +241,40 @@ int main(int argc, char** argv) try {
 
   // Picture pose: tool pointing down, the wrist camera 0.42 m above the object's centre.
   tec::pipeline::CleaningOptions<double, 7> opt;
-  // The cup's dirt is on its vertical inner wall: look over the near rim at an angle, at the
-  // band's middle height.
-  // Default for the cup: 35° from straight down, from beyond the cup looking back towards the
-  // robot (the near side, from the robot, is out of reach for the camera), 0.35 m away.
-  const bool cup_view = args.view_tilt < 0 && args.object == "cup";
-  const double tilt = (cup_view ? 35.0 : std::max(0.0, args.view_tilt)) * M_PI / 180;
-  const double az = (cup_view ? 180.0 : args.view_azimuth) * M_PI / 180;
-  const double view_distance = cup_view ? 0.35 : args.view_distance;
+  // The picture: the object's set-up gives the view (straight down for the plate, the bowl and
+  // the lying cup; the upright cup's side wall from the robot's side).
+  const double tilt = args.view_tilt * M_PI / 180, az = args.view_azimuth * M_PI / 180;
   const Eigen::Vector3d view(std::sin(tilt) * std::cos(az), std::sin(tilt) * std::sin(az), -std::cos(tilt));
-  const Eigen::Vector3d look_at = object_pose.translation() + Eigen::Vector3d(0, 0, args.object == "cup" ? 0.055 : 0.0);
-  opt.picture_q = tec::pipeline::picture_pose(chain, world.tool_T_camera(), look_at, view, view_distance, tec::robot::panda_ready_pose<double>());
+  const Eigen::Vector3d look_at = object_pose * setup.look_at;
+  try {
+    opt.picture_q = tec::pipeline::picture_pose(chain, world.tool_T_camera(), look_at, view, args.view_distance, tec::robot::panda_ready_pose<double>());
+  } catch (const tec::RuntimeError& e) {
+    throw BadInput(std::string("the picture pose for this placement is out of reach: ") + e.what());
+  }
+  // Reachability before the arm moves: the tool on the normal line at the dirt's points (the
+  // scene's own dirt: the simulator knows it), inside the joint limits and without a tool part
+  // in the object. An unreachable placement is refused (exit 2), naming where.
+  {
+    const tec::PointCloudd dirt_cloud = world.object_frame_cloud(0.003);
+    const auto* target_field = dirt_cloud.field("target");
+    std::vector<tec::Index> on;
+    for (tec::Index i = 0; i < dirt_cloud.size(); ++i)
+      if (target_field && target_field->values(i) > 0.5) on.push_back(i);
+    Eigen::Matrix3Xd pts(3, tec::Index(on.size())), nrm(3, tec::Index(on.size()));
+    for (std::size_t k = 0; k < on.size(); ++k) {
+      pts.col(tec::Index(k)) = object_pose * Eigen::Vector3d(dirt_cloud.positions.col(on[k]));
+      nrm.col(tec::Index(k)) = object_pose.linear() * Eigen::Vector3d(dirt_cloud.normals.col(on[k]));
+    }
+    tec::sim::ReachOptions reach_opt;
+    reach_opt.max_tilt = args.max_tilt_deg * M_PI / 180;
+    reach_summary = tec::sim::check_reach(world.scene(), chain, pts, nrm, opt.picture_q, reach_opt);
+    std::printf("tec-clean: %s\n", reach_summary.summary().c_str());
+    if (!reach_summary.ok()) throw BadInput("this placement cannot be cleaned: " + reach_summary.summary());
+    if (args.check_reach_only) {
+      out_folder.abandon();
+      return tec::tools::exit_success;
+    }
+  }
   opt.desired_force = args.force;
   opt.line_gains.pid.kp = args.kp;
   opt.line_gains.pid.ki = args.ki;
@@ -213,7 +283,7 @@ int main(int argc, char** argv) try {
   opt.line_gains.pid.measurement_cutoff_hz = args.force_filter;
   opt.line_gains.force_damping = args.force_damping;
   opt.friction_compensation = args.friction;
-  opt.angular_feedforward = args.angular_ff < 0 ? args.object != "plate" : args.angular_ff == 1;
+  opt.angular_feedforward = args.angular_ff < 0 ? setup.angular_ff : args.angular_ff == 1;
   opt.spin_stiffness = args.spin;
   opt.line_gains.nullspace_stiffness = args.k_null;
   opt.line_gains.nullspace_damping = args.d_null;
@@ -462,9 +532,14 @@ int main(int argc, char** argv) try {
                       "plot 'exploration.csv' u 5:6 w l t 'tool path', 'exploration.csv' u 2:3 w p pt 7 ps 0.3 t 'agent'\n");
   }
 
-  std::printf("tec-clean: %s, desired force %.1f N, outcome %s (%s)\n", args.object.c_str(), args.force,
+  // A run in which a rigid part of the tool (holder, sensor, camera, flange) touched the object
+  // is not a clean run, whatever the dirt says.
+  const tec::sim::ToolCollisions& hits = world.tool_collisions();
+  const bool clean_run = !interrupted && rep.outcome == tec::pipeline::Outcome::clean && hits.object_steps == 0;
+  std::printf("tec-clean: %s, desired force %.1f N, outcome %s (%s)%s\n", args.object.c_str(), args.force,
               interrupted ? "interrupted" : tec::pipeline::to_string(rep.outcome),
-              interrupted ? tec::tools::stop_signal_name() : rep.message.c_str());
+              interrupted ? tec::tools::stop_signal_name() : rep.message.c_str(),
+              hits.object_steps > 0 ? " -- NOT a clean run: the tool hit the object" : "");
   std::printf("  model: %ld points, Laplacian %.1f ms, eigenbasis (nK = %d) %.1f ms, acquisition %.1f ms\n", long(rep.model_points),
               1e3 * rep.laplacian_seconds, args.n_eigen, 1e3 * rep.eigen_seconds, 1e3 * rep.acquisition_seconds);
   std::printf("  simulated %.1f s in %.1f s wall (%.1fx real time), %lu ticks, %d measurements, %d contacts, %d contact losses, %lu exploration steps\n",
@@ -485,6 +560,8 @@ int main(int argc, char** argv) try {
               percentile(line_exact_explore, 0.5));
   std::printf("  median distance off the line           %6.3f mm       <= 2 mm\n", percentile(dist, 0.5));
   std::printf("  dirt removed                           %6.1f %%        >= 95 %% (95 %% reached at t = %.1f s)\n", removed, t95);
+  std::printf("  tool (not pad) contacts with the object %5lu steps   0 (max %.2f N, first at %.2f s: %s; table %lu steps)\n",
+              (unsigned long)hits.object_steps, hits.max_object_force, hits.first_time, hits.first_geom, (unsigned long)hits.table_steps);
   std::printf("  max torque rate                        %6.0f Nm/s     <= 1000 Nm/s\n", max_rate);
   std::printf("  explore ticks at the torque-rate limit %6.1f %%        (diagnostic: chatter of the force loop)\n",
               explore_ticks ? 100.0 * double(rate_limited_ticks) / double(explore_ticks) : 0.0);
@@ -503,6 +580,8 @@ int main(int argc, char** argv) try {
         percentile(true_angle_explore, 0.5) <= 3},
        {"median distance off the line", "<= 2 mm", std::to_string(percentile(dist, 0.5)) + " mm", percentile(dist, 0.5) <= 2},
        {"dirt removed", ">= 95 %", std::to_string(removed) + " %", removed >= 95},
+       {"tool (holder, sensor, camera, flange) contacts with the object", "0 steps", std::to_string(hits.object_steps) + " steps",
+        hits.object_steps == 0},
        {"max torque rate", "<= 1000 Nm/s", std::to_string(max_rate) + " Nm/s", max_rate <= 1000},
        {"non-finite commands / joint-limit hits", "0 / 0", std::to_string(nan_commands) + " / " + std::to_string(limit_hits),
         nan_commands == 0 && limit_hits == 0}});
@@ -511,6 +590,10 @@ int main(int argc, char** argv) try {
   // summary.json: the goal table above, the set-up and the timings.
   const double sim_time = world.scene().data()->time;
   record["inputs"] = {{"object", args.object},
+                      {"upright_cup", args.upright_cup},
+                      {"object_x_m", args.object_x},
+                      {"object_y_m", args.object_y},
+                      {"object_yaw_deg", args.object_yaw_deg},
                       {"model_points", static_cast<long>(rep.model_points)},
                       {"agent_speed_m_s", args.agent_speed},
                       {"tool_tilt_deg", args.tool_tilt_deg},
@@ -532,6 +615,8 @@ int main(int argc, char** argv) try {
                    {"exploration_steps", rep.exploration_steps},
                    {"reseeds", rep.reseeds},
                    {"normal_turns_rejected", rep.normal_turns_rejected},
+                   {"clean_run", clean_run},
+                   {"reach", reach_summary.summary()},
                    {"log_truncated", rep.ticks_log.size() == rep.ticks_log.capacity()}};
   const double f = args.force;
   record.goal("force RMS error after 0.5 s (sensor)", rms, "N", "<= " + tec::tools::show(0.1 * f) + " N (10 %)", rms <= 0.1 * f);
@@ -546,6 +631,9 @@ int main(int argc, char** argv) try {
   const double dist_median = percentile(dist, 0.5);
   record.goal("median distance off the line", dist_median, "mm", "<= 2 mm", dist_median <= 2);
   record.goal("dirt removed", removed, "%", ">= 95 %", removed >= 95);
+  record.goal("tool contacts with the object (holder, sensor, camera, flange)", double(hits.object_steps), "steps", "0",
+              hits.object_steps == 0);
+  record.goal("tool contacts with the table", double(hits.table_steps), "steps");
   record.goal("time to 95 % of the dirt removed", t95, "s");
   record.goal("max torque rate", max_rate, "Nm/s", "<= 1000 Nm/s", max_rate <= 1000 + 1e-9);
   record.goal("explore ticks at the torque-rate limit",

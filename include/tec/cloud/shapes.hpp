@@ -42,8 +42,11 @@
 ///   with x ≥ D/2, tube radius `handle_tube_radius` = 0.005; the handle's surface inside the
 ///   wall (r < D/2) is left out. The handle is never dirty.
 ///
-/// Dirt (the target) is only on the cleanable surface (plate top, bowl and cup insides):
-/// a blob (points within `radius` of `center`, 3-D distance) or a band (z_min ≤ z ≤ z_max).
+/// Dirt (the target) is only on the cleanable surface (plate top, bowl and cup insides; the
+/// cup's outer wall and lip instead with `CupParams::dirt_outside`): a blob (points within
+/// `radius` of `center`, 3-D distance), a band (z_min ≤ z ≤ z_max), or strokes (points within
+/// `radius` of any of the segments, 3-D distance: drawn letters and marks, e.g. the X of the
+/// paper's cup, `cup_x_strokes`).
 ///
 /// ## Partial views
 /// `partial_view(cloud, camera)` keeps what a depth camera at `camera` looking at `look_at`
@@ -85,6 +88,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace tec {
@@ -92,11 +96,16 @@ namespace tec {
 /// Where the dirt (the target) is, on the cleanable surface.
 template <RealScalar Scalar>
 struct Dirt {
-  enum class Kind { none, blob, band };
+  enum class Kind { none, blob, band, strokes };
+  /// A straight piece of a stroke, from `a` to `b` (object frame).
+  struct Segment {
+    Vector3<Scalar> a = Vector3<Scalar>::Zero(), b = Vector3<Scalar>::Zero();
+  };
   Kind kind = Kind::none;
   Vector3<Scalar> center = Vector3<Scalar>::Zero();  ///< blob centre
-  Scalar radius = Scalar(0);                         ///< blob radius (3-D distance)
+  Scalar radius = Scalar(0);                         ///< blob radius, or the strokes' half-width (3-D distance)
   Scalar z_min = Scalar(0), z_max = Scalar(0);       ///< band limits
+  std::vector<Segment> segments;                     ///< strokes
 
   [[nodiscard]] static Dirt none() { return {}; }
   [[nodiscard]] static Dirt blob(const Vector3<Scalar>& c, Scalar r) {
@@ -113,10 +122,26 @@ struct Dirt {
     d.z_max = hi;
     return d;
   }
+  /// Strokes of half-width `r` along `segs` (each a polyline piece; a curved stroke is many).
+  [[nodiscard]] static Dirt strokes(std::vector<Segment> segs, Scalar r) {
+    Dirt d;
+    d.kind = Kind::strokes;
+    d.segments = std::move(segs);
+    d.radius = r;
+    return d;
+  }
   [[nodiscard]] bool contains(const Vector3<Scalar>& x) const {
     switch (kind) {
       case Kind::blob: return (x - center).squaredNorm() <= radius * radius;
       case Kind::band: return x.z() >= z_min && x.z() <= z_max;
+      case Kind::strokes:
+        for (const Segment& s : segments) {
+          const Vector3<Scalar> ab = s.b - s.a;
+          const Scalar l2 = ab.squaredNorm();
+          const Scalar t = l2 > Scalar(0) ? std::clamp((x - s.a).dot(ab) / l2, Scalar(0), Scalar(1)) : Scalar(0);
+          if ((x - s.a - t * ab).squaredNorm() <= radius * radius) return true;
+        }
+        return false;
       case Kind::none: break;
     }
     return false;
@@ -158,6 +183,9 @@ struct CupParams {
   Scalar handle_radius = Scalar(0.025);    ///< radius of the handle's centre circle
   Scalar handle_tube_radius = Scalar(0.005);
   Scalar handle_height = Scalar(0.05);     ///< z of the handle's centre
+  /// The dirt on the outer wall and the lip (needs `outer_surface`) instead of the inside:
+  /// the paper's cup (§V-C, Fig. 12) has its X on the outer wall.
+  bool dirt_outside = false;
   Rgb color{240, 240, 235};
   Dirt<Scalar> dirt = Dirt<Scalar>::band(Scalar(0.035), Scalar(0.075));
 };
@@ -383,11 +411,13 @@ template <RealScalar Scalar>
       throw InvalidArgument("cup: the handle (height ± radius + tube radius) must lie within 0 <= z <= height");
   }
   s::Builder<Scalar> b{{}, {}, {}, spacing};
-  b.segment(Scalar(0), p.bottom_thickness, ri, p.bottom_thickness, Scalar(1), true);  // inner bottom, +z
-  b.segment(ri, p.bottom_thickness, ri, p.height, Scalar(1), true);                    // inner wall, normal inwards
+  if (p.dirt_outside && !p.outer_surface) throw InvalidArgument("cup: dirt_outside needs outer_surface");
+  const bool inside = !p.dirt_outside;
+  b.segment(Scalar(0), p.bottom_thickness, ri, p.bottom_thickness, Scalar(1), inside);  // inner bottom, +z
+  b.segment(ri, p.bottom_thickness, ri, p.height, Scalar(1), inside);                    // inner wall, normal inwards
   if (p.outer_surface) {
-    b.segment(ri, p.height, R, p.height, Scalar(1), false);  // lip, +z
-    b.segment(R, p.height, R, Scalar(0), Scalar(1), false);  // outer wall downwards: normal outwards
+    b.segment(ri, p.height, R, p.height, Scalar(1), !inside);  // lip, +z
+    b.segment(R, p.height, R, Scalar(0), Scalar(1), !inside);  // outer wall downwards: normal outwards
   }
   if (p.handle) {
     // Half torus around (R, 0, z_h) in the xz-plane: centre line c + Rh (cos α, 0, sin α),
@@ -410,6 +440,28 @@ template <RealScalar Scalar>
     }
   }
   return b.finish(p.color, p.dirt);
+}
+
+/// An X drawn on a cup's outer wall (object frame; pass it to `Dirt::strokes`): two strokes
+/// from (φ_c − `half_angle`, `z_low`) to (φ_c + `half_angle`, `z_high`) and mirrored, each
+/// following the wall r = `radius` (as helices, in `pieces` straight pieces each, so that the
+/// 3-D distance to the stroke is the distance on the wall to within radius · (1 − cos(Δφ/2))).
+/// φ_c = `azimuth` (rad, about the cup's axis from +x). Throws for a non-positive radius or
+/// fewer than one piece.
+template <RealScalar Scalar>
+[[nodiscard]] std::vector<typename Dirt<Scalar>::Segment> cup_x_strokes(Scalar radius, Scalar azimuth, Scalar half_angle, Scalar z_low,
+                                                                      Scalar z_high, int pieces = 12) {
+  if (!(radius > Scalar(0)) || pieces < 1) throw InvalidArgument("cup_x_strokes: radius must be > 0 and pieces >= 1");
+  std::vector<typename Dirt<Scalar>::Segment> out;
+  auto at = [&](Scalar phi, Scalar z) { return Vector3<Scalar>(radius * std::cos(phi), radius * std::sin(phi), z); };
+  for (int side : {-1, 1})
+    for (int k = 0; k < pieces; ++k) {
+      const Scalar t0 = Scalar(k) / Scalar(pieces), t1 = Scalar(k + 1) / Scalar(pieces);
+      const Scalar p0 = azimuth + Scalar(side) * half_angle * (Scalar(2) * t0 - Scalar(1));
+      const Scalar p1 = azimuth + Scalar(side) * half_angle * (Scalar(2) * t1 - Scalar(1));
+      out.push_back({at(p0, z_low + t0 * (z_high - z_low)), at(p1, z_low + t1 * (z_high - z_low))});
+    }
+  return out;
 }
 
 // ---- partial single views -----------------------------------------------------------------

@@ -22,8 +22,10 @@
 /// y ∈ [−0.6, 0.6]).
 ///
 /// Geom groups (for `mj_ray`'s geomgroup filter): 0 environment (table, object), 1 robot
-/// links, 2 tool (sensor housing, holder, camera body, pad). Collisions: only the pad (geom
-/// "pad") against environment geoms (contype/conaffinity bits, see the XML header).
+/// links, 2 tool (sensor housing, holder, camera body, pad). Collisions: the pad (geom "pad")
+/// and the tool's rigid parts (`names::tool_colliders`: sensor housing, holder, camera body,
+/// the flange end of link7) against environment geoms (contype/conaffinity bits, see the XML
+/// header); a contact of a rigid part with the object is a collision (CleaningWorld counts it).
 ///
 /// \code
 /// tec::sim::MujocoModel sim = tec::sim::MujocoModel::from_file(tec::sim::panda_scene_path());
@@ -60,6 +62,9 @@ inline constexpr const char* wrist_camera = "wrist_camera";  ///< +z view direct
 inline constexpr const char* sponge_body = "sponge";      ///< the pad's body (moves along the tool axis)
 inline constexpr const char* sponge_joint = "sponge";     ///< slide joint, qpos < 0 = compressed
 inline constexpr const char* pad_geom = "pad";            ///< sphere, radius 15 mm, the only robot collider
+/// The tool's rigid geoms that collide with the environment besides the pad: any contact of
+/// theirs with the object is a collision, not cleaning.
+inline constexpr std::array<const char*, 4> tool_colliders{"ft_housing", "sponge_holder", "camera_body", "link7_flange"};
 inline constexpr const char* pad_site = "pad_site";       ///< pad contact face centre (moves)
 inline constexpr const char* table_geom = "table";        ///< box, top face z = 0
 inline constexpr const char* object_body = "object";      ///< mocap body of the kitchenware (scene.hpp)

@@ -247,6 +247,50 @@ inline void check_facet(double facet) {
   return g;
 }
 
+/// The cup of the paper's experiment (§V-C, Fig. 12), as a real single-view scan of it shows
+/// it: lying on its side, its outer wall a cylinder of radius 36 mm, an X on the wall that
+/// faces up (object +y; `lying_cup_pose`), the handle out to one side. The X: two strokes of
+/// half-width 3.5 mm (narrower than the pad) from 15° on one side of the top line to 15° on
+/// the other (so the dirt's normals lie within 15° + 3.5 mm / 36 mm = 20.6° of vertical, as
+/// the scan's ≈ 20°), from 20 mm to 75 mm along the 95 mm cup. On the simulated camera's first
+/// frame at the default placement the X is about 11 % of the model's points, as in the scan
+/// (docs/closed-loop.md, "Cup").
+[[nodiscard]] inline CupParams<double> lying_cup_params() {
+  CupParams<double> c;
+  c.diameter = 0.072;
+  c.outer_surface = true;
+  c.handle = true;
+  c.dirt_outside = true;
+  const double deg = detail::scene::pi / 180;
+  c.dirt = Dirt<double>::strokes(cup_x_strokes<double>(c.diameter / 2, 90 * deg, 15 * deg, 0.020, 0.075), 0.0035);
+  return c;
+}
+
+/// The harder case: the same cup standing, the X on its side wall facing world −x (towards
+/// the robot at yaw 0), the handle on the far side (object +x). The tool must then lie almost
+/// horizontal, pointing away from the robot.
+[[nodiscard]] inline CupParams<double> upright_cup_params() {
+  CupParams<double> c = lying_cup_params();
+  const double deg = detail::scene::pi / 180;
+  c.dirt = Dirt<double>::strokes(cup_x_strokes<double>(c.diameter / 2, 180 * deg, 15 * deg, 0.020, 0.075), 0.0035);
+  return c;
+}
+
+/// world_T_object of a cup lying on its side on the table (z = 0) with its object +y up: its
+/// axis horizontal, the middle of the axis at (x, y, D/2), the axis along world x turned by
+/// `yaw` (rad) about the vertical, the opening towards +x (yaw 0: away from the robot), the
+/// handle (object +x) towards world +y turned by `yaw`.
+[[nodiscard]] inline Eigen::Isometry3d lying_cup_pose(const CupParams<double>& cup, double x, double y, double yaw) {
+  Eigen::Matrix3d lie;
+  lie.col(0) = Eigen::Vector3d::UnitY();  // handle side
+  lie.col(1) = Eigen::Vector3d::UnitZ();  // up: the wall with the X
+  lie.col(2) = Eigen::Vector3d::UnitX();  // axis, bottom → opening
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * lie;
+  t.translation() = Eigen::Vector3d(x, y, cup.diameter / 2) - t.linear() * Eigen::Vector3d(0, 0, cup.height / 2);
+  return t;
+}
+
 /// What to build, see the file docs.
 struct SceneOptions {
   std::string robot_file;  ///< empty: panda_scene_path()

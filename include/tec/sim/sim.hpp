@@ -10,10 +10,12 @@
 /// - camera.hpp: the simulated RGB-D camera (ray casting)
 /// - dirt.hpp: dirt on the object's surface removed by the pad
 /// - world.hpp: everything wired together for the cleaning loop
+/// - reach.hpp: `check_reach`, IK and tool collisions over a target before the arm moves
 
 #include <tec/sim/camera.hpp>
 #include <tec/sim/dirt.hpp>
 #include <tec/sim/mujoco_model.hpp>
 #include <tec/sim/mujoco_robot.hpp>
+#include <tec/sim/reach.hpp>
 #include <tec/sim/scene.hpp>
 #include <tec/sim/world.hpp>

@@ -32,9 +32,13 @@
 
 #include <Eigen/Geometry>
 
+#include <cstdint>
 #include <functional>
 #include <memory>
+#include <string>
 #include <utility>
+#include <vector>
+#include <algorithm>
 
 namespace tec::sim {
 
@@ -60,6 +64,19 @@ struct ContactTruth {
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();     ///< unit, force-weighted, out of the object
   Eigen::Vector3d point = Eigen::Vector3d::Zero();      ///< force-weighted contact point (world)
   bool contact = false;
+  /// N, Σ over contacts of the tool's rigid parts (names::tool_colliders: holder, sensor,
+  /// camera, flange) with the object: a collision, never cleaning.
+  double tool_object_force = 0;
+  int tool_object_geom = -1;  ///< the tool geom of the strongest such contact (−1: none)
+};
+
+/// What the tool's rigid parts hit during a run (see `CleaningWorld::tool_collisions`).
+struct ToolCollisions {
+  std::uint64_t object_steps = 0;  ///< physics steps with a tool–object contact (rigid parts, not the pad)
+  std::uint64_t table_steps = 0;   ///< physics steps with a tool–table contact (rigid parts)
+  double max_object_force = 0;     ///< N, largest Σ tool–object normal force in one step
+  double first_time = -1;          ///< s, first tool–object contact (−1: none)
+  const char* first_geom = "";     ///< its tool geom's name (in the model's name buffer)
 };
 
 class CleaningWorld {
@@ -70,6 +87,10 @@ class CleaningWorld {
     const mjModel* m = scene_->model();
     mjData* d = scene_->data();
     pad_geom_ = scene_->sim().id(mjOBJ_GEOM, names::pad_geom);
+    table_geom_ = scene_->sim().find(mjOBJ_GEOM, names::table_geom);
+    // A robot file without the tool colliders (an older or user scene) has none to watch.
+    for (const char* name : names::tool_colliders)
+      if (const int g = scene_->sim().find(mjOBJ_GEOM, name); g >= 0) tool_geoms_.push_back(g);
     CameraOptions<double> co = options.camera;
     co.exclude_subtrees.push_back(scene_->sim().id(mjOBJ_BODY, names::links[0]));  // the robot does not see itself
     camera_ = std::make_unique<RayCastCamera<double>>(m, d, co);
@@ -97,6 +118,11 @@ class CleaningWorld {
   [[nodiscard]] DirtModel<double>& dirt() noexcept { return *dirt_; }
   [[nodiscard]] const DirtModel<double>& dirt() const noexcept { return *dirt_; }
   [[nodiscard]] const ContactTruth& truth() const noexcept { return truth_; }
+  /// Contacts of the tool's rigid parts (not the pad) with the object and the table since
+  /// construction (or `clear_tool_collisions`): a run with object_steps > 0 drove the holder
+  /// or the flange into the object and is not a clean run, whatever the dirt says.
+  [[nodiscard]] const ToolCollisions& tool_collisions() const noexcept { return collisions_; }
+  void clear_tool_collisions() { collisions_ = ToolCollisions{}; }
   [[nodiscard]] const CleaningWorldOptions& options() const noexcept { return options_; }
   /// The wrist camera's pose in the tool frame (tool_T_camera), from the model.
   [[nodiscard]] Eigen::Isometry3d tool_T_camera() const {
@@ -119,9 +145,24 @@ class CleaningWorld {
     ContactTruth t;
     t.time = d->time;
     mjtNum f[6];
+    bool table_hit = false;
+    double strongest = 0;
     for (int i = 0; i < d->ncon; ++i) {
       const mjContact& c = d->contact[i];
       if (c.efc_address < 0) continue;
+      const int rigid = is_tool_geom(c.geom1) ? c.geom1 : is_tool_geom(c.geom2) ? c.geom2 : -1;
+      if (rigid >= 0) {
+        const int other = rigid == c.geom1 ? c.geom2 : c.geom1;
+        if (other == table_geom_) {
+          table_hit = true;
+        } else if (dirt_ && dirt_->is_object_geom(other)) {
+          mj_contactForce(m, d, i, f);
+          const double fn = std::max(0.0, f[0]);
+          t.tool_object_force += fn;
+          if (t.tool_object_geom < 0 || fn > strongest) t.tool_object_geom = rigid, strongest = fn;
+        }
+        continue;
+      }
       const bool pad1 = c.geom1 == pad_geom_, pad2 = c.geom2 == pad_geom_;
       if (pad1 == pad2) continue;
       const int other = pad1 ? c.geom2 : c.geom1;
@@ -140,6 +181,16 @@ class CleaningWorld {
       t.point /= t.normal_force;
       t.normal.normalize();
     }
+    if (table_hit) ++collisions_.table_steps;
+    if (t.tool_object_geom >= 0) {
+      ++collisions_.object_steps;
+      collisions_.max_object_force = std::max(collisions_.max_object_force, t.tool_object_force);
+      if (collisions_.first_time < 0) {
+        collisions_.first_time = t.time;
+        const char* name = mj_id2name(m, mjOBJ_GEOM, t.tool_object_geom);
+        collisions_.first_geom = name ? name : "(unnamed tool geom)";
+      }
+    }
     truth_ = t;
     if (observer_) observer_();
   }
@@ -151,8 +202,14 @@ class CleaningWorld {
   std::unique_ptr<RayCastCamera<double>> camera_;
   std::unique_ptr<DirtModel<double>> dirt_;
   std::function<void()> observer_;
+  [[nodiscard]] bool is_tool_geom(int g) const noexcept {
+    return std::find(tool_geoms_.begin(), tool_geoms_.end(), g) != tool_geoms_.end();
+  }
+
   ContactTruth truth_{};
-  int pad_geom_ = -1;
+  ToolCollisions collisions_{};
+  std::vector<int> tool_geoms_;
+  int pad_geom_ = -1, table_geom_ = -1;
 };
 
 }  // namespace tec::sim
