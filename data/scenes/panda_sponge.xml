@@ -27,12 +27,13 @@
     geom "pad"          sphere, radius 15 mm: the sponge, the only geom that should touch.
     site "pad_site"     the pad's contact face centre (moves with the sponge).
 
-  Collision filter: the robot's link geoms have contype = conaffinity = 0 (they never collide);
-  the pad and the tool's rigid parts near the surface, geoms "ft_housing", "sponge_holder",
-  "camera_body" and link7's "link7_flange", have contype 0, conaffinity 2; environment geoms
-  (table, objects) have contype 2, conaffinity 0: only tool-environment pairs collide. A
-  contact of any tool geom but the pad with an object is a collision the run must report
-  (tec::sim::CleaningWorld counts them).
+  Collision filter: robot and tool geoms have contype = conaffinity = 0 except the pad
+  (contype 0, conaffinity 2); environment geoms (table, objects) have contype 2,
+  conaffinity 0: only pad-environment pairs collide. SceneOptions::tool_collides turns on,
+  after loading, the tool's rigid parts near the surface, geoms "ft_housing",
+  "sponge_holder", "camera_body" and link7's "link7_flange" (conaffinity 2): a contact of
+  any of them with an object is a collision the run must report (tec::sim::CleaningWorld
+  counts them).
   Geom groups: 0 environment, 1 robot links, 2 tool.
 -->
 <mujoco model="tec_panda_sponge">
@@ -96,14 +97,14 @@
                     <inertial mass="0.735522" pos="0.010517 -0.004252 0.061597"
                               fullinertia="0.012516 0.010027 0.004815 -0.000428 -0.001196 -0.000741"/>
                     <joint name="joint7" range="-2.8973 2.8973"/>
-                    <geom name="link7_flange" type="cylinder" size="0.045 0.04" pos="0 0 0.06" conaffinity="2"/>
+                    <geom name="link7_flange" type="cylinder" size="0.045 0.04" pos="0 0 0.06"/>
                     <site name="flange" pos="0 0 0.107" size="0.005"/>
 
                     <!-- F/T sensor + camera mount + sponge; sensor frame = flange frame -->
                     <body name="ft_sensor" pos="0 0 0.107">
                       <inertial mass="0.25" pos="0.01 0 0.02" diaginertia="0.0003 0.0003 0.0002"/>
                       <site name="ft_site" pos="0 0 0" size="0.004"/>
-                      <geom name="ft_housing" type="cylinder" size="0.035 0.015" pos="0 0 0.015" group="2" conaffinity="2"
+                      <geom name="ft_housing" type="cylinder" size="0.035 0.015" pos="0 0 0.015" group="2"
                             rgba="0.2 0.2 0.22 1"/>
                       <!-- The tool mount at the sensor face: straight in this file; SceneOptions::
                            tool_mount_angle turns it about the flange y axis after loading. Its
@@ -112,10 +113,10 @@
                            sponge whatever the angle. -->
                       <body name="tool_mount" pos="0 0 0.03">
                         <inertial mass="1e-6" pos="0 0 0" diaginertia="1e-12 1e-12 1e-12"/>
-                        <geom name="sponge_holder" type="cylinder" size="0.012 0.02" pos="0 0 0.02" group="2" conaffinity="2"
+                        <geom name="sponge_holder" type="cylinder" size="0.012 0.02" pos="0 0 0.02" group="2"
                               rgba="0.3 0.3 0.3 1"/>
                         <geom name="camera_body" type="box" size="0.0125 0.05 0.0115" pos="0.055 0 0.015"
-                              group="2" conaffinity="2" rgba="0.1 0.1 0.1 1"/>
+                              group="2" rgba="0.1 0.1 0.1 1"/>
                         <site name="wrist_camera" pos="0.055 0 0.0265" size="0.004"/>
                         <site name="tool_site" pos="0 0 0.07" size="0.004"/>
                         <body name="sponge" pos="0 0 0.04">

@@ -47,18 +47,19 @@ struct ObjectSetup {
   bool angular_ff;
   double view_tilt_deg, view_azimuth_deg, view_distance;  // the picture: tilt from straight down, azimuth, distance
   Eigen::Vector3d look_at;     // object frame: where the camera looks
+  bool tool_collides;          // holder, sensor, camera and flange collide (SceneOptions::tool_collides)
 };
 const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
-  static const ObjectSetup plate{"plate", 0.45, 0, 0.03, 30, 5, 0.5, 0, 6, 0, default_angular_ff_time, false, 0, 0, 0.42, {0.0, 0.0, 0.0}};
-  static const ObjectSetup bowl{"bowl", 0.45, 0, 0.02, 60, 10, 3, 45, 4, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}};
+  static const ObjectSetup plate{"plate", 0.45, 0, 0.03, 30, 5, 0.5, 0, 6, 0, default_angular_ff_time, false, 0, 0, 0.42, {0.0, 0.0, 0.0}, true};
+  static const ObjectSetup bowl{"bowl", 0.45, 0, 0.02, 60, 10, 3, 45, 4, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}, false};
   // Lying cup (the paper's experiment): the X is on the upward wall. 0.4 m in front of the robot
   // and 7 cm high the arm is folded (q4 near its limit) and a straight tool brings the wrist
   // near q6 = pi: the bowl's 45° holder, posture and speed; 3° tiles on the 36 mm cylinder.
   static const ObjectSetup cup{"cup", 0.40, 0, 0.02, 60, 10, 3, 45, 3, 0, 0.1, true, 0, 0, 0.42,
-                               {0.0, 0.0, tec::sim::lying_cup_params().height / 2}};
+                               {0.0, 0.0, tec::sim::lying_cup_params().height / 2}, true};
   // Upright cup, X on the side wall facing the robot: the camera looks at the wall from the
   // robot's side, tilted 60° from straight down.
-  static const ObjectSetup upright{"cup (upright)", 0.45, 0, 0.02, 60, 10, 3, 45, 3, 0, 0.1, true, 60, 180, 0.30, {0.0, 0.0, 0.05}};
+  static const ObjectSetup upright{"cup (upright)", 0.45, 0, 0.02, 60, 10, 3, 45, 3, 0, 0.1, true, 60, 180, 0.30, {0.0, 0.0, 0.05}, true};
   if (object == "bowl") return bowl;
   if (object == "cup") return upright_cup ? upright : cup;
   return plate;
@@ -233,6 +234,7 @@ int main(int argc, char** argv) try {
   }
   wopt.sensor.noise.force_sigma = args.sensor_noise;
   wopt.scene.tool_mount_angle = args.tool_tilt_deg * 3.14159265358979323846 / 180.0;
+  wopt.scene.tool_collides = setup.tool_collides;
   wopt.scene.facet_angle = args.facet_deg * 3.14159265358979323846 / 180.0;
   tec::sim::CleaningWorld world(wopt);
   auto& robot = world.robot();
@@ -560,8 +562,12 @@ int main(int argc, char** argv) try {
               percentile(line_exact_explore, 0.5));
   std::printf("  median distance off the line           %6.3f mm       <= 2 mm\n", percentile(dist, 0.5));
   std::printf("  dirt removed                           %6.1f %%        >= 95 %% (95 %% reached at t = %.1f s)\n", removed, t95);
-  std::printf("  tool (not pad) contacts with the object %5lu steps   0 (max %.2f N, first at %.2f s: %s; table %lu steps)\n",
-              (unsigned long)hits.object_steps, hits.max_object_force, hits.first_time, hits.first_geom, (unsigned long)hits.table_steps);
+  if (setup.tool_collides)
+    std::printf("  tool (not pad) contacts with the object %5lu steps   0 (max %.2f N, first at %.2f s: %s; table %lu steps)\n",
+                (unsigned long)hits.object_steps, hits.max_object_force, hits.first_time, hits.first_geom, (unsigned long)hits.table_steps);
+  else
+    std::printf("  tool (not pad) contacts with the object   not simulated (only the pad collides on the %s: docs/closed-loop.md)\n",
+                setup.name);
   std::printf("  max torque rate                        %6.0f Nm/s     <= 1000 Nm/s\n", max_rate);
   std::printf("  explore ticks at the torque-rate limit %6.1f %%        (diagnostic: chatter of the force loop)\n",
               explore_ticks ? 100.0 * double(rate_limited_ticks) / double(explore_ticks) : 0.0);

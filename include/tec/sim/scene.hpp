@@ -307,6 +307,12 @@ struct SceneOptions {
   /// MujocoRobot reads the turned flange → tool transform from it. Why a bowl wants it:
   /// docs/closed-loop.md. Must be finite and within ±π/2.
   double tool_mount_angle = 0.0;
+  /// false: only the pad collides, as in the shipped file. true: the tool's rigid parts near
+  /// the surface (names::tool_colliders: F/T housing, sponge holder, camera body, flange end)
+  /// collide with the table and the object too, so a run that drives them into the object is
+  /// seen (CleaningWorld::tool_collisions) and check_reach can test them. tec-clean turns it on
+  /// for the plate and the cup; the bowl's wall is out of reach with it (docs/closed-loop.md).
+  bool tool_collides = false;
 };
 
 /// Deviation of a cloud from the collision surface (see `collision_deviation`).
@@ -324,6 +330,7 @@ class Scene {
  public:
   explicit Scene(const SceneOptions& options = {}) : options_(options), sim_(load(options_, mjcf_)) {
     if (options_.tool_mount_angle != 0.0) turn_tool_mount(options_.tool_mount_angle);
+    if (options_.tool_collides) make_tool_collide();
     object_body_ = sim_.find(mjOBJ_BODY, names::object_body);
     if (object_body_ >= 0) {
       mocap_ = sim_.model()->body_mocapid[object_body_];
@@ -440,6 +447,17 @@ class Scene {
  private:
   // body_quat of the mount (fixed to ft_sensor, no joint) is read by every kinematics pass,
   // so changing it in the loaded model turns the whole tool sub-tree; reset recomputes.
+  // The pad's collision bits for the tool's rigid parts (see SceneOptions::tool_collides).
+  void make_tool_collide() {
+    mjModel* m = sim_.model();
+    for (const char* name : names::tool_colliders) {
+      const int g = mj_name2id(m, mjOBJ_GEOM, name);
+      if (g < 0) throw InvalidArgument(std::string("tec::sim::Scene: tool_collides needs a geom \"") + name + "\" in the robot file");
+      m->geom_contype[g] = 0;
+      m->geom_conaffinity[g] = pad_conaffinity;
+    }
+  }
+
   void turn_tool_mount(double angle) {
     if (!std::isfinite(angle) || std::abs(angle) > detail::scene::pi / 2)
       throw InvalidArgument("tec::sim::Scene: tool_mount_angle = " + std::to_string(angle) +
