@@ -24,12 +24,16 @@
                         +y image down.
     body "sponge"       slide joint "sponge" along the tool axis: a Hookean sponge, k = 2000
                         N/m, d = 10 Ns/m, 20 mm travel (qpos < 0: compressed).
-    geom "pad"          sphere, radius 15 mm: the only robot geom that collides.
+    geom "pad"          sphere, radius 15 mm: the sponge, the only geom that should touch.
     site "pad_site"     the pad's contact face centre (moves with the sponge).
 
   Collision filter: robot and tool geoms have contype = conaffinity = 0 except the pad
   (contype 0, conaffinity 2); environment geoms (table, objects) have contype 2,
-  conaffinity 0: only pad-environment pairs collide.
+  conaffinity 0: only pad-environment pairs collide. SceneOptions::tool_collides turns on,
+  after loading, the tool's rigid parts near the surface, geoms "ft_housing",
+  "sponge_holder", "camera_body" and link7's "link7_flange" (conaffinity 2): a contact of
+  any of them with an object is a collision the run must report (tec::sim::CleaningWorld
+  counts them).
   Geom groups: 0 environment, 1 robot links, 2 tool.
 -->
 <mujoco model="tec_panda_sponge">
@@ -93,7 +97,7 @@
                     <inertial mass="0.735522" pos="0.010517 -0.004252 0.061597"
                               fullinertia="0.012516 0.010027 0.004815 -0.000428 -0.001196 -0.000741"/>
                     <joint name="joint7" range="-2.8973 2.8973"/>
-                    <geom type="cylinder" size="0.045 0.04" pos="0 0 0.06"/>
+                    <geom name="link7_flange" type="cylinder" size="0.045 0.04" pos="0 0 0.06"/>
                     <site name="flange" pos="0 0 0.107" size="0.005"/>
 
                     <!-- F/T sensor + camera mount + sponge; sensor frame = flange frame -->
