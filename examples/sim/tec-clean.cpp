@@ -83,7 +83,7 @@ struct Args {
          max_tilt_deg = std::nan(""), angular_ff_time = std::nan(""), limit_margin = default_limit_margin, limit_gain = default_limit_gain;
   int angular_ff = -1;  // -1: on for the curved objects (bowl, cup), off on the plate
   bool quiet = false, background = false, angular_ff_on = false, angular_ff_off = false, figure = false;
-  std::string remeasure_at = "picture";
+  std::string remeasure_at = "in-place";
   double predict_wipe = 0;
   int pictures_every = 1;
   double view_lift = tec::pipeline::CleaningOptions<double, 7>{}.view_lift, lift_speed = tec::pipeline::CleaningOptions<double, 7>{}.lift_speed;
