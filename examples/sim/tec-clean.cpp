@@ -633,8 +633,12 @@ int main(int argc, char** argv) try {
               percentile(line_exact_explore, 0.5));
   std::printf("  median distance off the line           %6.3f mm       <= 2 mm\n", percentile(dist, 0.5));
   std::printf("  dirt removed                           %6.1f %%        >= 95 %% (95 %% reached at t = %.1f s)\n", removed, t95);
-  std::printf("  re-measurement cost (median / max)     %6.2f / %.2f s <= 3 s of robot time, explore left to next contact (%zu, %s)\n",
-              remeasure_median, remeasure_max, rep.remeasure_seconds.size(), args.remeasure_at.c_str());
+  if (remeasure_costs.empty())
+    std::printf("  re-measurement cost (median / max)       none    <= 3 s of robot time (no re-measurement: the run ended before one, %s)\n",
+                args.remeasure_at.c_str());
+  else
+    std::printf("  re-measurement cost (median / max)     %6.2f / %.2f s <= 3 s of robot time, explore left to next contact (%zu, %s)\n",
+                remeasure_median, remeasure_max, rep.remeasure_seconds.size(), args.remeasure_at.c_str());
   if (t95_target > 0)
     std::printf("  time to 95 %% of the dirt removed       %6.1f s        <= %.1f s (30 %% below the 18 Dec %.1f s)\n", t95, t95_target, t95_baseline);
   else
