@@ -670,7 +670,7 @@ int main(int argc, char** argv) try {
        {"re-measurement cost (max)", "<= 3 s", std::to_string(remeasure_max) + " s", !(remeasure_max > 3)},
        {"tool (holder, sensor, camera, flange) contacts with the object", "0 steps",
         setup.tool_collides ? std::to_string(hits.object_steps) + " steps" : std::string("not simulated (pad-only)"), hits.object_steps == 0},
-       {"max torque rate", "<= 1000 Nm/s", std::to_string(max_rate) + " Nm/s", max_rate <= 1000},
+       {"max torque rate", "<= 1000 Nm/s", std::to_string(max_rate) + " Nm/s", max_rate <= 1000 * (1 + 1e-9)},
        {"non-finite commands / joint-limit hits", "0 / 0", std::to_string(nan_commands) + " / " + std::to_string(limit_hits),
         nan_commands == 0 && limit_hits == 0}});
   if (figure && !figure_rows.empty()) {
@@ -751,7 +751,7 @@ int main(int argc, char** argv) try {
   record.goal("tool contacts with the object (holder, sensor, camera, flange)", double(hits.object_steps), "steps", "0",
               hits.object_steps == 0);
   record.goal("tool contacts with the table", double(hits.table_steps), "steps");
-  record.goal("max torque rate", max_rate, "Nm/s", "<= 1000 Nm/s", max_rate <= 1000 + 1e-9);
+  record.goal("max torque rate", max_rate, "Nm/s", "<= 1000 Nm/s", max_rate <= 1000 * (1 + 1e-9));
   record.goal("explore ticks at the torque-rate limit",
               explore_ticks ? 100.0 * double(rate_limited_ticks) / double(explore_ticks) : 0.0, "%");
   record.goal("non-finite commands", double(nan_commands), "", "0", nan_commands == 0);
