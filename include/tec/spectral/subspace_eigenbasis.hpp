@@ -224,31 +224,6 @@ std::vector<std::int32_t> poisson_centres(const LengthGraph<Scalar>& g, Index n,
   return centres;
 }
 
-/// (A − σB)⁻¹ for Spectra with a sparse B (the reduced pencil), through a sparse LDLᵀ.
-template <class Scalar_>
-class SparsePencilShiftInvert {
- public:
-  using Scalar = Scalar_;
-  using Sparse = Eigen::SparseMatrix<Scalar>;
-  SparsePencilShiftInvert(const Sparse& A, const Sparse& B) : A_(A), B_(B), work_(A.rows()) {}
-  [[nodiscard]] Index rows() const { return A_.rows(); }
-  [[nodiscard]] Index cols() const { return A_.cols(); }
-  void set_shift(const Scalar& sigma) {
-    const Sparse S = A_ - sigma * B_;
-    ldlt_.compute(S);
-    if (ldlt_.info() != Eigen::Success)
-      throw NumericalError("subspace eigenbasis: the LDL^T factorisation of the reduced Ur - sigma*Mr failed at sigma = " +
-                           std::to_string(double(sigma)) + " (the basis functions are linearly dependent?)");
-  }
-  void perform_op(const Scalar* x, Scalar* y) const { factor_solve(ldlt_, work_.data(), x, y, A_.rows()); }
-
- private:
-  const Sparse& A_;
-  const Sparse& B_;
-  Eigen::SimplicialLDLT<Sparse, Eigen::Lower, Eigen::AMDOrdering<typename Sparse::StorageIndex>> ldlt_;
-  mutable Eigen::Matrix<Scalar, Eigen::Dynamic, 1> work_;
-};
-
 inline double seconds_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
@@ -437,10 +412,10 @@ Eigenbasis<Scalar> compute_subspace_eigenbasis(const Eigen::Matrix<Scalar, 3, Ei
       options.reduced.tolerance, 1e-8, 1000 * static_cast<double>(Eigen::NumTraits<Scalar>::epsilon())));
   const Scalar weyl = static_cast<Scalar>(4 * std::numbers::pi / area);
   const Scalar sigma = -static_cast<Scalar>(detail::default_or<Scalar>(options.reduced.shift_factor, 1e-6, 0.05)) * weyl;
-  detail::SparsePencilShiftInvert<Scalar> op(Ur, Mr);
+  detail::ShiftInvertLdlt<Scalar> op(Ur, Mr);  // Mr is sparse, not lumped
   Spectra::SparseSymMatProd<Scalar> bop(Mr);
   const Index ncv = detail::default_ncv(wanted, m, options.reduced.ncv);
-  Spectra::SymGEigsShiftSolver<detail::SparsePencilShiftInvert<Scalar>, Spectra::SparseSymMatProd<Scalar>,
+  Spectra::SymGEigsShiftSolver<detail::ShiftInvertLdlt<Scalar>, Spectra::SparseSymMatProd<Scalar>,
                                Spectra::GEigsMode::ShiftInvert>
       solver(op, bop, wanted, ncv, sigma);
   solver.init();

@@ -36,7 +36,8 @@ void factor_solve(const Factor& factor, Scalar* work, const Scalar* b, Scalar* x
   }
 }
 
-/// Spectra operator y = (L − σ M)⁻¹ x, M diagonal, through a sparse LDLᵀ (AMD ordering).
+/// Spectra operator y = (L − σ M)⁻¹ x through a sparse LDLᵀ (AMD ordering). M is the lumped
+/// (diagonal) mass, or any sparse SPD mass (the subspace eigenbasis's reduced pencil).
 /// The symbolic analysis is done once; `set_shift` refactorises numerically and records the
 /// inertia: by Sylvester's law the number of negative pivots of D equals the number of
 /// generalized eigenvalues of (L, M) below σ.
@@ -47,12 +48,12 @@ class ShiftInvertLdlt {
   using Sparse = Eigen::SparseMatrix<Scalar>;
   using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
 
-  ShiftInvertLdlt(const Sparse& L, const Vector& M) : L_(L), M_(M), work_(L.rows()) {
-    Sparse diag(L.rows(), L.cols());
-    diag.reserve(Eigen::VectorXi::Constant(L.cols(), 1));
-    for (Index i = 0; i < L.rows(); ++i) diag.insert(i, i) = M[i];
-    mass_ = diag;
+  ShiftInvertLdlt(const Sparse& L, const Vector& M) : L_(L), work_(L.rows()) {
+    mass_.resize(L.rows(), L.cols());
+    mass_.reserve(Eigen::VectorXi::Constant(L.cols(), 1));
+    for (Index i = 0; i < L.rows(); ++i) mass_.insert(i, i) = M[i];
   }
+  ShiftInvertLdlt(const Sparse& L, const Sparse& B) : L_(L), mass_(B), work_(L.rows()) {}
 
   [[nodiscard]] Index rows() const { return L_.rows(); }
   [[nodiscard]] Index cols() const { return L_.cols(); }
@@ -87,7 +88,6 @@ class ShiftInvertLdlt {
 
  private:
   const Sparse& L_;
-  const Vector& M_;
   Sparse mass_, A_;
   Eigen::SimplicialLDLT<Sparse, Eigen::Lower, Eigen::AMDOrdering<typename Sparse::StorageIndex>> ldlt_;
   mutable Vector work_;
