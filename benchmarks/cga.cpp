@@ -16,7 +16,7 @@
 // instructions for tec and baseline, both ratios. Writes OUTPUT_DIR/cga.csv, cga.png/svg (ns)
 // and cga_instructions.png/svg.
 
-#include "bench_util.hpp"
+#include "bench_cli.hpp"
 
 #include <tec/cga/cga.hpp>
 
@@ -140,19 +140,14 @@ EigenSphere fit4x4(const Eigen::Matrix<double, 3, Eigen::Dynamic>& p) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const auto dir = tec::bench::output_dir(argc, argv, "tec/cga operations vs Eigen (ns/op medians and callgrind instructions/op); writes cga.csv and cga.png/svg\n"
-                                                      "options: --quick (fewer repeats), --no-callgrind (skip the instruction counts)");
   bool quick = false, count_mode = false, callgrind = TEC_HAVE_CALLGRIND != 0;
-  for (int a = 2; a < argc; ++a) {
-    const std::string arg = argv[a];
-    if (arg == "--quick") quick = true;
-    else if (arg == "--count") count_mode = true;  // internal: the run under callgrind
-    else if (arg == "--no-callgrind") callgrind = false;
-    else {
-      std::cerr << "unknown option " << arg << "\n";
-      return 2;
-    }
-  }
+  tec::bench::BenchCli cli("cga", "tec/cga operations vs Eigen (ns/op medians and callgrind instructions/op); writes "
+                                  "cga.csv and cga.png/svg into OUT.");
+  cli.flag("--quick", quick, "fewer repeats (11 instead of 101)");
+  cli.flag("--no-callgrind", callgrind, "skip the instruction counts", false);
+  cli.flag("--count", count_mode, "internal: the run under callgrind")->group("");  // hidden
+  if (const int rc = cli.parse(argc, argv); rc >= 0) return rc;
+  const auto dir = cli.dir();
   const int repeats = quick ? 11 : 101;
   const std::size_t n = 1024;
   const std::string load_before = load_average();

@@ -5,7 +5,7 @@
 // (the 1 kHz tick budget is 1000 us).
 //
 // usage: control OUTPUT_DIR   -> control.csv, control.png, control.svg
-#include "bench_util.hpp"
+#include "bench_cli.hpp"
 
 #include <tec/control/control.hpp>
 #include <tec/robot/robot.hpp>
@@ -48,7 +48,10 @@ struct MatrixDh {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const auto dir = bench::output_dir(argc, argv, "Control-tick benchmark for the Panda (writes control.csv and plots).");
+  bench::BenchCli cli("control", "Control-tick benchmark for the Panda: forward kinematics, Jacobians and the "
+                                 "line-tracking law against a matrix baseline; writes control.csv and plots into OUT.");
+  if (const int rc = cli.parse(argc, argv); rc >= 0) return rc;
+  const auto dir = cli.dir();
   const int batch = 1000, batches = 301;
   const auto chain = robot::panda<double>(cga::Motord(cga::Rotord(), Eigen::Vector3d(0, 0, 0.15)));
   robot::ChainData<double, 7> data(chain);

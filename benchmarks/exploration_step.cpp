@@ -13,7 +13,7 @@
 //
 //   exploration_step OUT_DIR [--ticks N]
 
-#include "bench_util.hpp"
+#include "bench_cli.hpp"
 
 #include <tec/cloud/cloud.hpp>
 #include <tec/ergodic/ergodic.hpp>
@@ -74,10 +74,13 @@ Result measure(const Scene& s, tec::DiffusionMode mode, int ticks) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const auto dir = tec::bench::output_dir(argc, argv, "exploration_step");
   int ticks = 500;
-  for (int i = 2; i + 1 < argc; ++i)
-    if (std::string(argv[i]) == "--ticks") ticks = std::stoi(argv[i + 1]);
+  tec::bench::BenchCli cli("exploration_step", "The exploration tick (bunny + X, nK = 200) in its three diffusion modes, "
+                                               "per phase, against the dense two-pass loop; writes exploration_step.csv "
+                                               "into OUT.");
+  cli.count("--ticks", ticks, "ticks per mode (the medians are over these)", 10, 1000000);
+  if (const int rc = cli.parse(argc, argv); rc >= 0) return rc;
+  const auto dir = cli.dir();
   const Index nK = 200;
   const char* phase_names[7] = {"neighbours", "fit", "coverage", "source", "diffusion", "gradient", "dynamics"};
   tec::bench::Csv csv(dir / "exploration_step.csv",

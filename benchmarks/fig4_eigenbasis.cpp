@@ -15,7 +15,7 @@
 #include <tec/spectral/heat.hpp>
 #include <tec/spectral/laplacian.hpp>
 
-#include "bench_util.hpp"
+#include "bench_cli.hpp"
 
 #include <cstdio>
 #include <iomanip>
@@ -44,22 +44,23 @@ double superlu_reference(long n) { return n == 2996 ? 15 : n == 18001 ? 178 : -1
 
 int main(int argc, char** argv) {
   namespace bench = tec::bench;
-  const auto dir = bench::output_dir(argc, argv,
-                                     "Fig. 4: eigenbasis (and implicit factorisation) time vs n_points.\n"
-                                     "options: --sizes a,b,... --eigen k1,k2,... --repeats N --quick");
   std::vector<long> sizes{2996, 6070, 9097, 11910, 14993, 18001};
   std::vector<long> eigen{25, 50, 100, 200};
   int max_repeats = 11;
-  bool plot_only = false;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--sizes" && i + 1 < argc) sizes = bench::parse_long_list(argv[++i]);
-    else if (a == "--eigen" && i + 1 < argc) eigen = bench::parse_long_list(argv[++i]);
-    else if (a == "--repeats" && i + 1 < argc) max_repeats = std::stoi(argv[++i]);
-    else if (a == "--quick") { sizes = {2996, 6070}; max_repeats = 3; }
-    else if (a == "--plot-only") plot_only = true;
-    else { std::cerr << "unknown option " << a << "\n"; return 2; }
+  bool plot_only = false, quick = false;
+  bench::BenchCli cli("fig4_eigenbasis", "Fig. 4: eigenbasis (and implicit factorisation) time vs n_points; writes "
+                                         "fig4_eigenbasis.csv and its plots into OUT.");
+  cli.counts("--sizes", sizes, "bunny cloud sizes", 100, 2000000);
+  cli.counts("--eigen", eigen, "numbers of eigenpairs nK", 1, 5000);
+  cli.count("--repeats", max_repeats, "timed repeats per row (the first, cold run is reported apart)", 1, 1000);
+  cli.flag("--quick", quick, "sizes 2996,6070 and 3 repeats");
+  cli.flag("--plot-only", plot_only, "redraw the plots from OUT/fig4_eigenbasis.csv");
+  if (const int rc = cli.parse(argc, argv); rc >= 0) return rc;
+  if (quick) {
+    sizes = {2996, 6070};
+    max_repeats = 3;
   }
+  const auto dir = cli.dir();
 
   if (!plot_only) {
   bench::Csv csv(dir / "fig4_eigenbasis.csv",

@@ -29,7 +29,7 @@
 #include <tec/spectral/heat.hpp>
 #include <tec/spectral/laplacian.hpp>
 
-#include "bench_util.hpp"
+#include "bench_cli.hpp"
 
 #include <algorithm>
 #include <cstdlib>
@@ -82,20 +82,18 @@ bool numpy_importable() { return std::system("python3 -c 'import numpy' > /dev/n
 int main(int argc, char** argv) {
   namespace bench = tec::bench;
   using Vec = Eigen::VectorXd;
-  const auto dir = bench::output_dir(argc, argv,
-                                     "Fig. 5: per-step diffusion time vs n_points.\n"
-                                     "options: --sizes a,b,... --eigen k1,k2,... --quick");
   std::vector<long> sizes{2996, 6070, 9097, 11910, 14993, 18001};
   std::vector<long> eigen{25, 50, 100, 200};
-  bool plot_only = false;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--sizes" && i + 1 < argc) sizes = bench::parse_long_list(argv[++i]);
-    else if (a == "--eigen" && i + 1 < argc) eigen = bench::parse_long_list(argv[++i]);
-    else if (a == "--quick") sizes = {2996, 6070};
-    else if (a == "--plot-only") plot_only = true;
-    else { std::cerr << "unknown option " << a << "\n"; return 2; }
-  }
+  bool plot_only = false, quick = false;
+  bench::BenchCli cli("fig5_diffusion", "Fig. 5: per-step diffusion time vs n_points; writes fig5_diffusion.csv and "
+                                        "its plots into OUT.");
+  cli.counts("--sizes", sizes, "bunny cloud sizes", 100, 2000000);
+  cli.counts("--eigen", eigen, "numbers of eigenpairs nK", 1, 5000);
+  cli.flag("--quick", quick, "sizes 2996,6070 only");
+  cli.flag("--plot-only", plot_only, "redraw the plots from OUT/fig5_diffusion.csv");
+  if (const int rc = cli.parse(argc, argv); rc >= 0) return rc;
+  if (quick) sizes = {2996, 6070};
+  const auto dir = cli.dir();
   const long kmax = *std::max_element(eigen.begin(), eigen.end());
 
   if (!plot_only) {

@@ -12,7 +12,7 @@
 // The clouds: the bundled bunny, area-uniform samples voxel-filtered to n points, plus
 // Gaussian scan noise of `noise` × the mean spacing on every coordinate. Peak memory per stage:
 // VmHWM after resetting it with /proc/self/clear_refs ("5") at the stage's start.
-#include "bench_util.hpp"
+#include "bench_cli.hpp"
 
 #include <tec/cloud/kdtree.hpp>
 #include <tec/cloud/sampling.hpp>
@@ -88,30 +88,25 @@ double spread(const std::vector<double>& v) {  // sample standard deviation
 }  // namespace
 
 int main(int argc, char** argv) {
-  const auto dir = output_dir(argc, argv,
-                              "Large surfaces: cloud -> Laplacian -> eigenbasis -> first tick, subspace vs exact.\n"
-                              "options: --sizes LIST --million --exact-max N --nk N --starts N --ticks N "
-                              "--basis-factor X --refine N --noise X");
   std::vector<long> sizes{18001, 50000, 100000};
   long exact_max = 100000, nk_bunny = 200, starts = 10, ticks = 300, refine = 0;
   double basis_factor = 10, noise = 0.1;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::runtime_error("missing value after " + a);
-      return argv[++i];
-    };
-    if (a == "--sizes") sizes = parse_long_list(next());
-    else if (a == "--million") sizes.push_back(1000000);
-    else if (a == "--exact-max") exact_max = std::stol(next());
-    else if (a == "--nk") nk_bunny = std::stol(next());
-    else if (a == "--starts") starts = std::stol(next());
-    else if (a == "--ticks") ticks = std::stol(next());
-    else if (a == "--basis-factor") basis_factor = std::stod(next());
-    else if (a == "--refine") refine = std::stol(next());
-    else if (a == "--noise") noise = std::stod(next());
-    else throw std::runtime_error("unknown option " + a);
-  }
+  bool million = false;
+  BenchCli cli("large_surfaces", "Large surfaces: cloud -> Laplacian -> eigenbasis -> first tick, the subspace "
+                                 "eigenbasis against the exact one; writes large_surfaces.csv and "
+                                 "large_surfaces_stages.csv into OUT.");
+  cli.counts("--sizes", sizes, "bunny cloud sizes", 100, 20000000);
+  cli.flag("--million", million, "add a 1 000 000-point cloud to --sizes");
+  cli.count("--exact-max", exact_max, "largest size also solved exactly (the reference)", 0L, 20000000L, "points");
+  cli.count("--nk", nk_bunny, "eigenpairs at the bunny's area (others scale with their area, Weyl)", 1L, 5000L);
+  cli.count("--starts", starts, "exploration starts per size", 1L, 1000L);
+  cli.count("--ticks", ticks, "exploration ticks per start", 1L, 1000000L);
+  cli.real("--basis-factor", basis_factor, "subspace basis size over nK", "", 1, 1000);
+  cli.count("--refine", refine, "refinement sweeps of the subspace eigenbasis", 0L, 100L);
+  cli.real("--noise", noise, "scan-like noise on every coordinate", "x the voxel spacing", 0, 10);
+  if (const int rc = cli.parse(argc, argv); rc >= 0) return rc;
+  if (million) sizes.push_back(1000000);
+  const auto dir = cli.dir();
   Csv stages_csv(dir / "large_surfaces_stages.csv",
                  {"points", "basis", "stage", "wall_s", "cpu_s", "peak_rss_mb", "rss_after_mb"});
   Csv summary_csv(dir / "large_surfaces.csv",

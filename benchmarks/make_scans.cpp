@@ -37,6 +37,8 @@
 //    camera 0.50 m above; one red patch (a 55 mm disc with rounded-square corners) on the crown.
 // Deterministic: one seeded xoshiro (tec::Random) per object; same seed, same files.
 
+#include "bench_cli.hpp"
+
 #include <tec/cloud/cloud.hpp>
 
 #include <Eigen/Geometry>
@@ -339,21 +341,15 @@ std::vector<Scene> scenes(const std::filesystem::path& data_dir) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || std::string(argv[1]) == "--help") {
-    std::fprintf(stderr, "usage: make_scans OUT_DIR [--seed S]   (the committed set: make_scans data/scans)\n");
-    return argc < 2 ? 2 : 0;
-  }
-  const std::filesystem::path dir = argv[1];
   std::uint64_t seed = 1;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--seed" && i + 1 < argc) seed = std::stoull(argv[++i]);
-    else {
-      std::fprintf(stderr, "make_scans: unknown option '%s'\n", a.c_str());
-      return 2;
-    }
-  }
-  std::filesystem::create_directories(dir);
+  tec::bench::BenchCli cli("make_scans", "Simulated single-view depth scans of the plate, the cup, the bunny and the half "
+                                         "cylinder (ray-cast camera, depth noise, density falling with range and "
+                                         "incidence, holes, torn edges), voxel-filtered to 3 mm, pure red = target; "
+                                         "writes <object>.ply into OUT. The committed set is `make_scans data/scans`.");
+  cli.count("--seed", seed, "noise, holes and edges draw (1 = the committed set)", std::uint64_t(1),
+            std::uint64_t(1) << 40);
+  if (const int rc = cli.parse(argc, argv); rc >= 0) return rc;
+  const std::filesystem::path dir = cli.dir();
   std::uint64_t k = 0;
   for (const auto& sc : scenes(TEC_DATA_DIR)) {
     int raw = 0;

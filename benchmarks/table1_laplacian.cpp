@@ -19,7 +19,7 @@
 // Accuracy mode (docs/laplacian.md, "Which operator on real scans"): accurate vs compat on
 // simulated single-view scans of surfaces with a known spectrum (benchmarks/operator_study.hpp):
 //        table1_laplacian OUTPUT_DIR --scan-accuracy [--seeds N] [--quick]
-#include "bench_util.hpp"
+#include "bench_cli.hpp"
 #include "operator_study.hpp"
 
 #include <tec/cloud/sampling.hpp>
@@ -36,23 +36,23 @@
 
 int main(int argc, char** argv) {
   namespace bench = tec::bench;
-  const auto dir = bench::output_dir(argc, argv,
-                                     "Table I: robust Laplacian build time on the voxel-filtered bunny [repeats=9]\n"
-                                     "  or --scan-accuracy [--seeds N] [--quick]: accurate vs compat on simulated scans");
-  if (argc > 2 && std::string(argv[2]) == "--scan-accuracy") {
-    tec::bench::operator_study::Options opt;
-    for (int i = 3; i < argc; ++i) {
-      const std::string a = argv[i];
-      if (a == "--seeds" && i + 1 < argc) opt.seeds = std::max(1, std::atoi(argv[++i]));
-      else if (a == "--quick") opt.quick = true;
-      else {
-        std::fprintf(stderr, "table1_laplacian --scan-accuracy: unknown option '%s'\n", a.c_str());
-        return 2;
-      }
-    }
-    return tec::bench::operator_study::run(dir, opt);
-  }
-  const int repeats = argc > 2 ? std::max(7, std::atoi(argv[2])) : 9;
+  int repeats = 9;
+  bool scan_accuracy = false;
+  tec::bench::operator_study::Options opt;
+  bench::BenchCli cli("table1_laplacian", "Table I: robust Laplacian build time on the voxel-filtered bunny (accurate and "
+                                          "compat modes against the paper and upstream); or, with --scan-accuracy, the "
+                                          "accuracy of both modes on simulated scans against fine meshes.");
+  cli.app().add_option_function<std::string>(
+      "REPEATS", [&](const std::string& s) { repeats = tec::tools::integer_in<int>(s, "REPEATS", 7, 1000); },
+      "timed repeats per row (at least 7; default 9; same as --repeats)")->type_name("N");
+  cli.count("--repeats", repeats, "timed repeats per row", 7, 1000);
+  cli.group("Scan accuracy (--scan-accuracy)");
+  cli.flag("--scan-accuracy", scan_accuracy, "run the operator study instead of Table I");
+  cli.count("--seeds", opt.seeds, "noise draws per surface", 1, 1000);
+  cli.flag("--quick", opt.quick, "fewer surfaces and sizes");
+  if (const int rc = cli.parse(argc, argv); rc >= 0) return rc;
+  const auto dir = cli.dir();
+  if (scan_accuracy) return tec::bench::operator_study::run(dir, opt);
   struct Row {
     tec::Index n;
     double paper_ms, upstream_ms;

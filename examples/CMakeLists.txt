@@ -35,7 +35,7 @@ function(tec_tool_test tool exe name)
            COMMAND ${CMAKE_COMMAND} "-DEXE=${exe}" "-DARGS=${args}" "-DCODE=${T_CODE}"
                    "-DEXPECT=${T_EXPECT}" "-DFILES=${T_FILES}" "-DLINES=${T_LINES}" "-DCLEAN=${T_CLEAN}"
                    "-DABSENT=${T_ABSENT}" "-DFILE_EXPECT=${T_FILE_EXPECT}" "-DINTERRUPT=${T_INTERRUPT}"
-                   "-DWORKDIR=${T_WORKDIR}" -P ${tec_cli_dir}/run_cli.cmake)
+                   "-DWORKDIR=${T_WORKDIR}" -P ${PROJECT_SOURCE_DIR}/tests/cli/run_cli.cmake)
 endfunction()
 file(GLOB example_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir IN LISTS example_dirs)
