@@ -2,8 +2,13 @@
 # folder, writes CSV + plots there, and prints a table with the baseline beside each row.
 # Their options follow the tools' conventions (bench_cli.hpp, docs/cli.md): CLI11 and
 # nlohmann-json, Debian's libcli11-dev and nlohmann-json3-dev (header-only).
-find_package(CLI11 REQUIRED CONFIG)
-find_package(nlohmann_json REQUIRED CONFIG)
+find_package(CLI11 QUIET CONFIG)
+find_package(nlohmann_json QUIET CONFIG)
+if(NOT TARGET CLI11::CLI11 OR NOT TARGET nlohmann_json::nlohmann_json)
+  message(STATUS "tec: the benchmarks skipped: CLI11 or nlohmann_json not found "
+                 "(Debian: libcli11-dev nlohmann-json3-dev)")
+  return()
+endif()
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(NOT TEC_BUILD_COMPILED)
   list(FILTER bench_sources EXCLUDE REGEX "/build_time\\.cpp$")   # compares with tec::compiled
