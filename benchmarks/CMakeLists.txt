@@ -65,6 +65,10 @@ if(TEC_BUILD_TESTS AND COMMAND tec_tool_test)
   tec_bench_rejects(large_surfaces "--noise nan" "--noise expects a finite number in .0, 10., got 'nan'"
                     ${tec_bench_bad} --noise nan)
   tec_bench_rejects(control "an unknown option" "not expected: --bogus" ${tec_bench_bad} --bogus)
+  if(TARGET build_time)
+    tec_bench_rejects(build_time "--reference-include without tec/" "--reference-include '/nonexistent' has no tec/tec.hpp"
+                      ${tec_bench_bad} --reference-include /nonexistent)
+  endif()
   tec_tool_test(exploration_step $<TARGET_FILE:exploration_step> "--help" CODE 0
                 EXPECT "Usage: exploration_step .OPTIONS. OUT|--ticks N=500|Exit codes: 0 success" ARGS --help)
 endif()

@@ -10,9 +10,9 @@
 // `git archive <commit> include`), each TU is also compiled header-only against that tree in
 // the same run, and every row gets its ratio to that reference ("x reference").
 //
-// usage: build_time OUTPUT_DIR [--repeat N] [--syntax-only] [--reference-include DIR]
+// usage: build_time OUT [--repeat N] [--syntax-only] [--reference-include DIR]
 //        -> build_time.csv
-#include "bench_util.hpp"
+#include "bench_cli.hpp"
 #include "build_time_config.hpp"  // generated: compiler, include flags, the library's path
 
 #include <sys/resource.h>
@@ -69,25 +69,24 @@ Usage run(const std::vector<std::string>& command) {
 }  // namespace
 
 int main(int argc, char** argv) try {
-  const auto dir = tec::bench::output_dir(
-      argc, argv,
-      "Compiles the fixed user TUs header-only and with tec::compiled at -O2; CPU seconds of the compiler.\n"
-      "  --repeat N     builds per case, the median is reported (default 1)\n"
-      "  --syntax-only  -fsyntax-only instead of compiling and linking (no code generation)\n"
-      "  --reference-include DIR  also compile each TU header-only against DIR (an earlier tec's include/)");
   int repeat = 1;
   bool syntax_only = false;
   std::string reference;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--repeat" && i + 1 < argc) repeat = std::stoi(argv[++i]);
-    else if (a == "--syntax-only") syntax_only = true;
-    else if (a == "--reference-include" && i + 1 < argc) reference = argv[++i];
-    else throw std::runtime_error("build_time: unknown option '" + a + "'");
-  }
-  if (repeat < 1) throw std::runtime_error("build_time: --repeat must be >= 1");
-  if (!reference.empty() && !std::filesystem::exists(std::filesystem::path(reference) / "tec" / "tec.hpp"))
-    throw std::runtime_error("build_time: --reference-include '" + reference + "' has no tec/tec.hpp");
+  tec::bench::BenchCli cli("build_time", "Compiles the fixed user TUs (benchmarks/build_time/) header-only and with "
+                                         "tec::compiled at -O2 and reports the compiler's CPU seconds and peak memory; "
+                                         "writes build_time.csv into OUT.");
+  cli.count("--repeat", repeat, "builds per case (the median is reported)", 1, 100);
+  cli.flag("--syntax-only", syntax_only, "-fsyntax-only instead of compiling and linking (no code generation)");
+  cli.custom(
+      "--reference-include",
+      [&reference](const std::string& d) {
+        if (!std::filesystem::exists(std::filesystem::path(d) / "tec" / "tec.hpp"))
+          throw tec::tools::BadInput("--reference-include '" + d + "' has no tec/tec.hpp");
+        reference = d;
+      },
+      "also compile each TU header-only against DIR (an earlier tec's include/)", "DIR");
+  if (const int rc = cli.parse(argc, argv); rc >= 0) return rc;
+  const auto dir = cli.dir();
   const std::string sources = TEC_BUILD_TIME_SOURCES;
   enum class Variant { reference, header_only, compiled };
   struct Case {
