@@ -65,6 +65,7 @@ if(TEC_BUILD_TESTS AND TARGET tec-explore)
   string(REPLACE "\n-27.720 0.625 -11.162 128 128 128\n" "\nnan 0.625 -11.162 128 128 128\n" tec_cli_text "${tec_cli_text}")
   file(WRITE ${tec_cli_work}/nan_point.ply "${tec_cli_text}")
   file(WRITE ${tec_cli_work}/bad.toml "steps = 3e9\n")
+  file(WRITE ${tec_cli_work}/bad_flag.toml "disk = maybe\n")
   file(WRITE ${tec_cli_work}/good.toml "voxel = 0.003\nnk = 20\nsteps = 30\nlaplacian = \"compat\"\n")
   function(tec_explore_test name)
     tec_tool_test(tec-explore $<TARGET_FILE:tec-explore> "${name}" ${ARGN})
@@ -104,6 +105,10 @@ if(TEC_BUILD_TESTS AND TARGET tec-explore)
                       ${in} --target mask:${tec_cli_work}/no_such.pgm)
   tec_explore_rejects("--config with a bad value" "--steps expects a whole number in .1, 10000000., got '3e9'"
                       ${in} --config ${tec_cli_work}/bad.toml)
+  # (found by tests/fuzz/cli_fuzz.cpp: CLI11's flag conversion threw std::invalid_argument, exit 3)
+  tec_explore_rejects("--config with a bad flag value" "--disk expects no value, or true, false, .*, got 'maybe'"
+                      ${in} --config ${tec_cli_work}/bad_flag.toml)
+  tec_explore_rejects("a flag given a bad value" "--quiet expects no value, or true, .*, got 'x1'" ${in} --quiet=x1)
   tec_explore_rejects("--config missing" "no_such.toml was not readable" ${in} --config ${tec_cli_work}/no_such.toml)
   tec_explore_rejects("start index out of range"
                       "--start-index 100000 is out of range: '.*cylinder_patch.ply' has [0-9]+ points after --voxel"

@@ -111,6 +111,20 @@ class Cli {
       return bad_input(e.what());
     } catch (const BadInput& e) {
       return bad_input(e.what());
+    } catch (const std::logic_error&) {
+      // CLI11 2.1 converts a flag's value (--disk=x, "disk = x" in --config) with std::stoll,
+      // which throws std::invalid_argument/out_of_range past its own error types (found by
+      // tests/fuzz/cli_fuzz.cpp): name the flag and the value.
+      for (const CLI::Option* o : flags_)
+        for (const std::string& v : o->results()) {
+          try {
+            (void)CLI::detail::to_flag_value(v);
+          } catch (const std::logic_error&) {
+            return bad_input("--" + o->get_single_name() + " expects no value, or true, false, on, off, yes, no or a "
+                             "whole number, got '" + v + "'");
+          }
+        }
+      return bad_input("a flag's value is not true, false, on, off, yes, no or a whole number");
     }
   }
   /// Prints "<tool>: <problem>" and the --help hint; returns exit_bad_input.
