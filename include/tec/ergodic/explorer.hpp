@@ -153,6 +153,18 @@ struct ExplorerOptions {
   /// the Neumann condition of Eq. 5). 0 switches it off (the paper's loop: the agent may
   /// fly off an open boundary along its tangent plane). Metres; about 1.5 h at 3 mm voxels.
   Scalar surface_leash = Scalar(4e-3);
+  /// Look-ahead drive (a departure from Eq. 6; 0 = off, the paper's drive): the second-order
+  /// agent tries `lookahead` accelerations of norm a_max evenly spread over the tangent
+  /// plane, as many of norm a_max/2, a = 0 and braking, besides the gradient drive's own;
+  /// for each it predicts the next applied position x'_a + v dt + ½ a dt² and sums the
+  /// explorer's residual demand s_j = max(p̂_j − ĉ_j, 0)² under the footprint there. It takes
+  /// the best candidate when that sum beats the gradient drive's by the factor
+  /// 1 + `lookahead_margin`, and the gradient drive otherwise (also where no demand is in
+  /// reach, so the reach of ∇u far from the target is kept). Aims at the spill of a disk
+  /// swinging across strokes narrower than itself (docs/exploration.md, "ε against the
+  /// ideal"). One extra radius query of r + v_max dt + ½ a_max dt² per agent and tick.
+  Index lookahead = 0;
+  Scalar lookahead_margin = Scalar(0);
 
   void validate() const {
     if (n_fit < 3 || n_fit > static_cast<Index>(max_gradient_neighbours))
@@ -168,6 +180,11 @@ struct ExplorerOptions {
     if (!(surface_leash >= Scalar(0)) || !std::isfinite(static_cast<double>(surface_leash)))
       throw InvalidArgument("ExplorerOptions: surface_leash = " + std::to_string(double(surface_leash)) +
                             " must be finite and >= 0 (0 = off)");
+    if (lookahead < 0 || lookahead > 64)
+      throw InvalidArgument("ExplorerOptions: lookahead = " + std::to_string(lookahead) + " must be in [0, 64] (0 = off)");
+    if (!(lookahead_margin >= Scalar(0)) || !std::isfinite(static_cast<double>(lookahead_margin)))
+      throw InvalidArgument("ExplorerOptions: lookahead_margin = " + std::to_string(double(lookahead_margin)) +
+                            " must be finite and >= 0");
   }
 };
 
@@ -412,6 +429,11 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
     return n > Scalar(1e-6) ? Vector3<Scalar>(along / n) : Vector3<Scalar>::Zero();
   }
 
+  // `lookahead`: the acceleration to apply (see ExplorerOptions::lookahead); `drive` is the
+  // gradient after the leash, `pulled` the leash's direction.
+  Vector3<Scalar> lookahead_acceleration(const TangentFrame<Scalar>& f, const Vector3<Scalar>& velocity,
+                                         const Vector3<Scalar>& drive, const Vector3<Scalar>& pulled) noexcept;
+
   // A fit whose x'_a or normal overflowed: x'_a at the nearest point, the hint (or +z) as
   // the normal, ok = false (the contract of a degenerate fit, <tec/ergodic/tangent.hpp>).
   void fall_back_to_nearest(TangentFrame<Scalar>& f, const Neighbors<Scalar>& nb, const Vector3<Scalar>& hint) const noexcept;
@@ -435,7 +457,7 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
   std::vector<Vector3<Scalar>> hints_, prev_normal_;
   std::vector<Vector3<Scalar>> last_finite_;  // each agent's last finite x'_a (a start at first)
   std::vector<Neighbors<Scalar>> fit_nb_;
-  Neighbors<Scalar> cover_nb_;
+  Neighbors<Scalar> cover_nb_, ahead_nb_;
   Isometry pose_;
   Index ticks_ = 0, rows_ = 0, non_finite_restarts_ = 0;
   bool fresh_ = true;  // incremental mode: u = p̂ exactly (no tick since the potential reset)
@@ -487,6 +509,7 @@ Explorer<Scalar_, F>::Explorer(const KdTree<Scalar>& tree, const SpectralHeatInt
     hints_[static_cast<std::size_t>(a)] = h;
   }
   cover_nb_.reserve(opt_.max_coverage);
+  if (opt_.lookahead > 0) ahead_nb_.reserve(4 * opt_.max_coverage);
   heights_.resize(opt_.n_fit);
   beta_.resize(heat.n_eigen());
   c_.resize(heat.n_eigen());
@@ -644,6 +667,12 @@ void Explorer<Scalar_, F>::step(ExplorerPhaseTimes* times) noexcept {
       m.position = ag.position;
       m.velocity = ag.velocity;
       m.limits = opt_.limits;
+      if (opt_.lookahead > 0) {
+        // The chosen acceleration itself: a raw drive of gain 1 applies it as it is.
+        drive = lookahead_acceleration(frames_[k], ag.velocity, drive, pulled);
+        m.limits.drive = GradientDrive::raw;
+        m.limits.gain = Scalar(1);
+      }
       m.step(drive);
       ag.position = m.position;
       ag.velocity = m.velocity;
@@ -694,6 +723,54 @@ void Explorer<Scalar_, F>::screened_update() noexcept {
   }
   c_ = screen_.cwiseProduct(beta_);
   if (opt_.mode == DiffusionMode::dense) u_dense_.noalias() = phi * c_;
+}
+
+template <RealScalar Scalar_, Footprint<Scalar_> F>
+Vector3<Scalar_> Explorer<Scalar_, F>::lookahead_acceleration(const TangentFrame<Scalar>& f, const Vector3<Scalar>& velocity,
+                                                              const Vector3<Scalar>& drive, const Vector3<Scalar>& pulled) noexcept {
+  const auto& lim = opt_.limits;
+  const Scalar dt = lim.dt, a_max = lim.a_max;
+  const Vector3<Scalar> a_grad = drive_vector<Scalar>(drive, a_max, lim);
+  const Scalar reach = footprint_.support_radius() + lim.v_max * dt + Scalar(0.5) * a_max * dt * dt;
+  tree_->radius(f.origin, reach, 4 * opt_.max_coverage, ahead_nb_);
+  const auto& X = tree_->positions();
+  // Demand under the footprint centred at the predicted applied position for acceleration a.
+  auto demand = [&](const Vector3<Scalar>& a) {
+    const Vector3<Scalar> x1 = f.origin + velocity * dt + (Scalar(0.5) * dt * dt) * a;
+    Scalar sum = 0;
+    for (const Index j : ahead_nb_.indices) {
+      const Scalar d = p_hat_[j] - coverage_.normalized(j);
+      if (!(d > Scalar(0))) continue;
+      const Scalar w = static_cast<Scalar>(footprint_.weight((X.col(j) - x1).squaredNorm()));
+      if (w > Scalar(0)) sum += w * d * d;
+    }
+    return sum;
+  };
+  // A candidate may not push through the leash either.
+  auto admissible = [&](Vector3<Scalar> a) {
+    const Scalar push = a.dot(pulled);
+    if (push > Scalar(0)) a -= push * pulled;
+    return a;
+  };
+  const Scalar base = demand(a_grad);
+  Scalar best = base * (Scalar(1) + opt_.lookahead_margin);
+  Vector3<Scalar> chosen = a_grad;
+  auto consider = [&](const Vector3<Scalar>& a_in) {
+    const Vector3<Scalar> a = admissible(a_in);
+    const Scalar m = demand(a);
+    if (m > best) best = m, chosen = a;
+  };
+  const Index n = opt_.lookahead;
+  const Scalar two_pi = Scalar(6.283185307179586);
+  for (Index i = 0; i < n; ++i) {
+    const Scalar th = two_pi * Scalar(i) / Scalar(n);
+    const Vector3<Scalar> dir = std::cos(th) * f.t1 + std::sin(th) * f.t2;
+    consider(a_max * dir);
+    consider(Scalar(0.5) * a_max * dir);
+  }
+  consider(Vector3<Scalar>::Zero());
+  consider(-clip_norm<Scalar>(velocity / dt, a_max));
+  return chosen;
 }
 
 template <RealScalar Scalar_, Footprint<Scalar_> F>
