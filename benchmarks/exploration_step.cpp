@@ -11,7 +11,7 @@
 // the achieved rate is compared with the streaming-read bandwidth measured in this run on
 // an array the size of Φ.
 //
-//   exploration_step OUT_DIR [--ticks N]
+//   exploration_step OUT_DIR [--ticks N] [--lookahead N]
 
 #include "bench_util.hpp"
 
@@ -45,12 +45,13 @@ struct Result {
   double step = 0, phases[7] = {0, 0, 0, 0, 0, 0, 0}, rows = 0, bytes = 0, eps = 0;
 };
 
-Result measure(const Scene& s, tec::DiffusionMode mode, int ticks) {
+Result measure(const Scene& s, tec::DiffusionMode mode, int ticks, int lookahead) {
   tec::SpectralHeatIntegratord heat(s.basis, tec::diffusion_time_step(10.0, s.h));
   std::vector<Eigen::Vector3d> starts;
   for (const Index i : tec::random_start_points(s.cloud.size(), 1, 1)) starts.push_back(s.cloud.positions.col(i));
   tec::ExplorerOptions<double> opt;
   opt.mode = mode;
+  opt.lookahead = lookahead;
   tec::Explorerd ex(s.tree, heat, s.p, tec::GaussianFootprintd(7.5e-3), opt, starts, &s.cloud.normals);
   std::vector<double> total, ph[7], rows;
   for (int t = 0; t < ticks; ++t) {
@@ -75,9 +76,11 @@ Result measure(const Scene& s, tec::DiffusionMode mode, int ticks) {
 
 int main(int argc, char** argv) {
   const auto dir = tec::bench::output_dir(argc, argv, "exploration_step");
-  int ticks = 500;
-  for (int i = 2; i + 1 < argc; ++i)
+  int ticks = 500, lookahead = 0;
+  for (int i = 2; i + 1 < argc; ++i) {
     if (std::string(argv[i]) == "--ticks") ticks = std::stoi(argv[i + 1]);
+    if (std::string(argv[i]) == "--lookahead") lookahead = std::stoi(argv[i + 1]);  // ExplorerOptions::lookahead
+  }
   const Index nK = 200;
   const char* phase_names[7] = {"neighbours", "fit", "coverage", "source", "diffusion", "gradient", "dynamics"};
   tec::bench::Csv csv(dir / "exploration_step.csv",
@@ -86,7 +89,8 @@ int main(int argc, char** argv) {
                        "stream_GBps", "epsilon_end", "goal_us"});
   const Index sizes[2] = {2996, 18001};
   const double goals[2] = {100.0, 1000.0};
-  std::printf("exploration tick, bunny + X, nK = %ld, alpha = 10, 1 agent, %d ticks (medians)\n", static_cast<long>(nK), ticks);
+  std::printf("exploration tick, bunny + X, nK = %ld, alpha = 10, 1 agent, %d ticks (medians), look-ahead %d\n",
+              static_cast<long>(nK), ticks, lookahead);
   for (int si = 0; si < 2; ++si) {
     tec::bench::progress(std::size_t(si), 2, "building the scene at " + std::to_string(sizes[si]) + " points");
     const Scene s(sizes[si], nK);
@@ -99,7 +103,7 @@ int main(int argc, char** argv) {
     Result res[3];
     for (int m = 0; m < 3; ++m) {
       tec::bench::progress(std::size_t(si), 2, std::string("ticking, mode ") + mode_keys[m]);
-      res[m] = measure(s, modes[m], ticks);
+      res[m] = measure(s, modes[m], ticks, lookahead);
     }
     std::printf("\n%ld points (h = %.2f mm, target %ld points), Phi %.1f MB, streaming read %.1f GB/s\n",
                 static_cast<long>(s.cloud.size()), 1e3 * s.h, static_cast<long>((s.p.array() > 0).count()),

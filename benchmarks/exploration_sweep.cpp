@@ -29,7 +29,6 @@
 //     tec variants: [--laplacian accurate|compat] [--no-transport] [--raw-gradient] [--gaussian]
 //                   [--sharpness S] [--vmax MM] [--amax MM] [--h-scale F] [--accumulating]
 //                   [--screening N] [--leash MM] [--first-order] [--lookahead N]
-//                   [--lookahead-margin F]
 //     tec's defaults here are the library's (Eq. 4's screened potential, kappa = 10 dt, the unit
 //     drive, the 4 mm surface leash) with the disk footprint (ExplorerOptions, docs/exploration.md).
 //   defaults: 10 seeded starts, 500 steps, nK = 200, alpha = 10, r_a = 7.5 mm (plate also
@@ -204,7 +203,6 @@ int scan_mode(const std::filesystem::path& dir, int argc, char** argv) {
       else if (a == "--screening") st.tec.screening_ticks = std::stod(need(i, a));
       else if (a == "--leash") st.tec.leash = 1e-3 * std::stod(need(i, a));
       else if (a == "--lookahead") st.tec.lookahead = std::stoi(need(i, a));
-      else if (a == "--lookahead-margin") st.tec.lookahead_margin = std::stod(need(i, a));
       else if (a == "--sharpness") st.tec.sharpness = std::stod(need(i, a)), st.tec.disk = false;
       else if (a == "--vmax") st.tec.v_max = 1e-3 * std::stod(need(i, a));
       else if (a == "--amax") st.tec.a_max = 1e-3 * std::stod(need(i, a));

@@ -48,7 +48,6 @@ struct TecSwitches {
   double screening_ticks = 10;      // --screening N: kappa = N dt
   double leash = 4e-3;              // --leash MM (0 = off)
   int lookahead = 0;                // --lookahead N: ExplorerOptions::lookahead (0 = off)
-  double lookahead_margin = 0;      // --lookahead-margin F
 };
 
 struct Settings {
@@ -74,7 +73,6 @@ void with_tec_explorer(const TecSwitches& sw, const tec::KdTree<double>& tree, c
   opt.screening_ticks = sw.screening_ticks;
   opt.surface_leash = sw.leash;
   opt.lookahead = sw.lookahead;
-  opt.lookahead_margin = sw.lookahead_margin;
   const std::vector<Eigen::Vector3d> starts{start};
   if (sw.disk) {
     tec::Explorer<double, tec::DiskFootprintd> ex(tree, heat, p, tec::DiskFootprintd(radius), opt, starts);
@@ -93,11 +91,10 @@ inline std::string describe(const TecSwitches& s) {
   else std::snprintf(potential, sizeof potential, "screened potential (kappa = %g dt)", s.screening_ticks);
   std::snprintf(buf, sizeof buf,
                 "%s, %s%s drive, %s footprint (sharpness %g), %s velocity, leash %.1f mm, %s Laplacian, v_max %.1f mm, "
-                "a_max %.1f mm, h x %g, look-ahead %d (margin %g)",
+                "a_max %.1f mm, h x %g, look-ahead %d",
                 potential, s.first_order ? "first-order agent, " : "", s.unit ? "unit" : "raw", s.disk ? "disk" : "Gaussian", s.sharpness,
                 s.transport ? "transported" : "raw 3-D", 1e3 * s.leash,
-                s.laplacian == tec::LaplacianMode::compat ? "compat" : "accurate", 1e3 * s.v_max, 1e3 * s.a_max, s.h_scale,
-                s.lookahead, s.lookahead_margin);
+                s.laplacian == tec::LaplacianMode::compat ? "compat" : "accurate", 1e3 * s.v_max, 1e3 * s.a_max, s.h_scale, s.lookahead);
   return buf;
 }
 

@@ -216,6 +216,7 @@ int main(int argc, char** argv) try {
   std::optional<Eigen::Vector3d> start_point;
   bool disk = true, first_order = false, unit = true, raw = false, transport = true, accumulating = false;
   double screening = 10, leash = 0.004;
+  long lookahead = 0;
   bool disk_flag = false, gaussian_flag = false, quiet = false;
   constexpr double huge = 1e6;
   constexpr auto seed_max = std::numeric_limits<unsigned long long>::max();
@@ -250,6 +251,10 @@ int main(int argc, char** argv) try {
   cli.real("--amax", amax, "acceleration limit per tick^2", "m", 0, 10, true);
   cli.flag("--unit-gradient", unit, "drive a = a_max grad u/|grad u| (the authors' code; the default)");
   cli.flag("--raw-gradient", raw, "Eq. 6 as printed: a = clip(grad u, a_max)");
+  cli.count<long>("--lookahead", lookahead, "look-ahead drive: also try N tangent directions (at a_max and a_max/2), "
+                                           "no push and braking, never against grad u, and take the one whose next "
+                                           "footprint holds the most residual demand (0 = off, the default; "
+                                           "docs/exploration.md)", 0, 64);
   cli.group("Potential (docs/exploration.md, \"Real scans\")");
   cli.flag("--accumulating", accumulating, "the authors' loop: u <- Phi e^(-lambda dt) Phi^T M u + s each tick (Eq. 19) "
                                            "instead of Eq. 4's screened potential u = Phi (1 + kappa lambda)^-1 Phi^T M s");
@@ -452,12 +457,14 @@ int main(int argc, char** argv) try {
   opt.potential = accumulating ? tec::PotentialModel::accumulating : tec::PotentialModel::screened;
   opt.screening_ticks = screening;
   opt.surface_leash = leash;
+  opt.lookahead = lookahead;
   check_basis(settings, lambda_max);
   const Eigen::Matrix3Xd* normals = cloud.has_normals() ? &cloud.normals : nullptr;
   std::printf("exploring: %ld agent(s), %ld ticks, nK = %ld, alpha = %g (dt = %.3g m^2), r_a = %g m, %s footprint, "
-              "%s drive, %s velocity, %s potential, leash %g m, %zu run(s)\n",
+              "%s drive%s, %s velocity, %s potential, leash %g m, %zu run(s)\n",
               agents, steps, nk, alpha, heat.time_step(), radius,
               disk ? "disk" : ("Gaussian (sharpness " + show(sharpness) + ")").c_str(), unit ? "unit-gradient" : "raw-gradient",
+              lookahead > 0 ? (" with a " + std::to_string(lookahead) + "-direction look-ahead").c_str() : "",
               transport ? "transported" : "raw 3-D",
               accumulating ? "accumulating" : ("screened (kappa = " + show(screening) + " dt)").c_str(), leash, seeds.size());
 

@@ -437,3 +437,46 @@ TEST_CASE("bring your own robot: explorer → LineImpedanceController → adapte
   INFO("tool_direction: alignment " << flipped.worst_alignment << ", first |w| " << flipped.first_rotation_error);
   CHECK(flipped.first_rotation_error == Approx(std::numbers::pi).margin(1e-6));
 }
+
+// ExplorerOptions::lookahead (docs/exploration.md, "ε against the ideal"): on a flat sheet
+// whose target is a straight stroke 6 mm wide, narrower than the 15 mm disk, the unit drive
+// swings the disk across the stroke; the look-ahead drive puts more of each footprint on the
+// stroke. Spill = the share of the explorer's coverage that falls off the target.
+TEST_CASE("look-ahead drive: less spill on a stroke narrower than the disk, allocation-free") {
+  const double sp = 2e-3;
+  const Index nx = 61, ny = 31;
+  Eigen::Matrix3Xd X(3, nx * ny);
+  Vec p = Vec::Zero(nx * ny);
+  for (Index iy = 0; iy < ny; ++iy)
+    for (Index ix = 0; ix < nx; ++ix) {
+      const Index i = iy * nx + ix;
+      X.col(i) = Eigen::Vector3d(sp * double(ix), sp * double(iy), 0.0);
+      if (ix >= 10 && ix <= 50 && std::abs(iy - 15) <= 1) p[i] = 1.0;  // 3 rows: 6 mm wide, 80 mm long
+    }
+  const Eigen::Matrix3Xd normals = Eigen::Vector3d::UnitZ().replicate(1, X.cols());
+  const tec::KdTree<double> tree(X);
+  const tec::Eigenbasisd basis = tec::compute_eigenbasis(tec::point_cloud_laplacian(X), 80);
+  const tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(10.0, tec::point_spacing(tree)));
+  auto spill = [&](Index lookahead, bool check_allocation) {
+    double sum = 0;
+    for (const Index start : {Index(15 * nx + 12), Index(15 * nx + 30), Index(5 * nx + 30)}) {
+      tec::ExplorerOptions<double> opt;
+      opt.limits.a_max = 6e-3;  // the scan protocol's limits (v_max 3 mm per tick)
+      opt.lookahead = lookahead;
+      const std::vector<Eigen::Vector3d> starts{X.col(start)};
+      tec::Explorer<double, tec::DiskFootprintd> ex(tree, heat, p, tec::DiskFootprintd(7.5e-3), opt, starts, &normals);
+      for (int t = 0; t < 20; ++t) ex.step();
+      const long before = tec::test::allocation_count();
+      if (check_allocation) Eigen::internal::set_is_malloc_allowed(false);
+      for (int t = 20; t < 300; ++t) ex.step();
+      Eigen::internal::set_is_malloc_allowed(true);
+      if (check_allocation) CHECK(tec::test::allocation_count() - before == 0);
+      const Vec& c = ex.coverage().values();
+      sum += 1.0 - c.dot((p.array() > 0).cast<double>().matrix()) / c.sum();
+    }
+    return sum / 3.0;
+  };
+  const double plain = spill(0, false), ahead = spill(16, true);
+  INFO("spill, unit drive " << plain << ", look-ahead " << ahead);
+  CHECK(ahead < plain - 0.05);
+}

@@ -153,18 +153,18 @@ struct ExplorerOptions {
   /// the Neumann condition of Eq. 5). 0 switches it off (the paper's loop: the agent may
   /// fly off an open boundary along its tangent plane). Metres; about 1.5 h at 3 mm voxels.
   Scalar surface_leash = Scalar(4e-3);
-  /// Look-ahead drive (a departure from Eq. 6; 0 = off, the paper's drive): the second-order
-  /// agent tries `lookahead` accelerations of norm a_max evenly spread over the tangent
-  /// plane, as many of norm a_max/2, a = 0 and braking, besides the gradient drive's own;
-  /// for each it predicts the next applied position x'_a + v dt + ½ a dt² and sums the
-  /// explorer's residual demand s_j = max(p̂_j − ĉ_j, 0)² under the footprint there. It takes
-  /// the best candidate when that sum beats the gradient drive's by the factor
-  /// 1 + `lookahead_margin`, and the gradient drive otherwise (also where no demand is in
-  /// reach, so the reach of ∇u far from the target is kept). Aims at the spill of a disk
-  /// swinging across strokes narrower than itself (docs/exploration.md, "ε against the
-  /// ideal"). One extra radius query of r + v_max dt + ½ a_max dt² per agent and tick.
+  /// Look-ahead drive (a departure from Eq. 6, second-order agent only; 0 = off, the
+  /// default): besides the gradient drive's acceleration a_g, the agent tries `lookahead`
+  /// directions evenly spread over the tangent plane at a_max and at a_max/2, a = 0 and
+  /// braking, keeps those with a·a_g ≥ 0 (never against ∇u, so the potential's reach and the
+  /// way out of covered regions are kept), predicts the next applied position
+  /// x'_a + v dt + ½ a dt² for each and sums the explorer's own residual demand
+  /// s_j = max(p̂_j − ĉ_j, 0)² under the footprint there; it applies the candidate with the
+  /// largest sum, a_g on ties and wherever no point in reach has demand. It aims at the spill
+  /// of a disk that swings across strokes narrower than itself (docs/exploration.md,
+  /// "ε against the ideal"; measured there with 16). Cost: one radius query of
+  /// r + v_max dt + ½ a_max dt² and 2·lookahead + 3 footprint sums per agent and tick.
   Index lookahead = 0;
-  Scalar lookahead_margin = Scalar(0);
 
   void validate() const {
     if (n_fit < 3 || n_fit > static_cast<Index>(max_gradient_neighbours))
@@ -182,9 +182,6 @@ struct ExplorerOptions {
                             " must be finite and >= 0 (0 = off)");
     if (lookahead < 0 || lookahead > 64)
       throw InvalidArgument("ExplorerOptions: lookahead = " + std::to_string(lookahead) + " must be in [0, 64] (0 = off)");
-    if (!(lookahead_margin >= Scalar(0)) || !std::isfinite(static_cast<double>(lookahead_margin)))
-      throw InvalidArgument("ExplorerOptions: lookahead_margin = " + std::to_string(double(lookahead_margin)) +
-                            " must be finite and >= 0");
   }
 };
 
@@ -458,6 +455,8 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
   std::vector<Vector3<Scalar>> last_finite_;  // each agent's last finite x'_a (a start at first)
   std::vector<Neighbors<Scalar>> fit_nb_;
   Neighbors<Scalar> cover_nb_, ahead_nb_;
+  std::vector<Vector3<Scalar>> ahead_x_;  // lookahead: the points in reach with demand
+  std::vector<Scalar> ahead_s_;
   Isometry pose_;
   Index ticks_ = 0, rows_ = 0, non_finite_restarts_ = 0;
   bool fresh_ = true;  // incremental mode: u = p̂ exactly (no tick since the potential reset)
@@ -509,7 +508,11 @@ Explorer<Scalar_, F>::Explorer(const KdTree<Scalar>& tree, const SpectralHeatInt
     hints_[static_cast<std::size_t>(a)] = h;
   }
   cover_nb_.reserve(opt_.max_coverage);
-  if (opt_.lookahead > 0) ahead_nb_.reserve(4 * opt_.max_coverage);
+  if (opt_.lookahead > 0) {
+    ahead_nb_.reserve(4 * opt_.max_coverage);
+    ahead_x_.reserve(static_cast<std::size_t>(4 * opt_.max_coverage));
+    ahead_s_.reserve(static_cast<std::size_t>(4 * opt_.max_coverage));
+  }
   heights_.resize(opt_.n_fit);
   beta_.resize(heat.n_eigen());
   c_.resize(heat.n_eigen());
@@ -731,32 +734,34 @@ Vector3<Scalar_> Explorer<Scalar_, F>::lookahead_acceleration(const TangentFrame
   const auto& lim = opt_.limits;
   const Scalar dt = lim.dt, a_max = lim.a_max;
   const Vector3<Scalar> a_grad = drive_vector<Scalar>(drive, a_max, lim);
+  // Every candidate's next applied position lies within this distance of x'_a.
   const Scalar reach = footprint_.support_radius() + lim.v_max * dt + Scalar(0.5) * a_max * dt * dt;
   tree_->radius(f.origin, reach, 4 * opt_.max_coverage, ahead_nb_);
   const auto& X = tree_->positions();
-  // Demand under the footprint centred at the predicted applied position for acceleration a.
+  // The points in reach that still have demand, and their s_j = max(p̂_j − ĉ_j, 0)².
+  ahead_x_.clear();
+  ahead_s_.clear();
+  for (const Index j : ahead_nb_.indices) {
+    const Scalar d = p_hat_[j] - coverage_.normalized(j);
+    if (!(d > Scalar(0))) continue;
+    ahead_x_.push_back(X.col(j));
+    ahead_s_.push_back(d * d);
+  }
+  if (ahead_s_.empty()) return a_grad;  // nothing in reach: ∇u leads
+  // The demand under the footprint at the next applied position for acceleration a.
   auto demand = [&](const Vector3<Scalar>& a) {
     const Vector3<Scalar> x1 = f.origin + velocity * dt + (Scalar(0.5) * dt * dt) * a;
     Scalar sum = 0;
-    for (const Index j : ahead_nb_.indices) {
-      const Scalar d = p_hat_[j] - coverage_.normalized(j);
-      if (!(d > Scalar(0))) continue;
-      const Scalar w = static_cast<Scalar>(footprint_.weight((X.col(j) - x1).squaredNorm()));
-      if (w > Scalar(0)) sum += w * d * d;
-    }
+    for (std::size_t j = 0; j < ahead_s_.size(); ++j)
+      sum += static_cast<Scalar>(footprint_.weight((ahead_x_[j] - x1).squaredNorm())) * ahead_s_[j];
     return sum;
   };
-  // A candidate may not push through the leash either.
-  auto admissible = [&](Vector3<Scalar> a) {
-    const Scalar push = a.dot(pulled);
-    if (push > Scalar(0)) a -= push * pulled;
-    return a;
-  };
-  const Scalar base = demand(a_grad);
-  Scalar best = base * (Scalar(1) + opt_.lookahead_margin);
+  Scalar best = demand(a_grad);
   Vector3<Scalar> chosen = a_grad;
-  auto consider = [&](const Vector3<Scalar>& a_in) {
-    const Vector3<Scalar> a = admissible(a_in);
+  auto consider = [&](Vector3<Scalar> a) {
+    const Scalar push = a.dot(pulled);  // a candidate may not push through the leash either
+    if (push > Scalar(0)) a -= push * pulled;
+    if (a.dot(a_grad) < Scalar(0)) return;  // never against ∇u: the potential's reach is kept
     const Scalar m = demand(a);
     if (m > best) best = m, chosen = a;
   };
