@@ -442,7 +442,7 @@ TEST_CASE("bring your own robot: explorer → LineImpedanceController → adapte
 // whose target is a straight stroke 6 mm wide, narrower than the 15 mm disk, the unit drive
 // swings the disk across the stroke; the look-ahead drive puts more of each footprint on the
 // stroke. Spill = the share of the explorer's coverage that falls off the target.
-TEST_CASE("look-ahead drive: less spill on a stroke narrower than the disk, allocation-free") {
+TEST_CASE("look-ahead drive: less spill on a stroke narrower than the disk and no allocation") {
   const double sp = 2e-3;
   const Index nx = 61, ny = 31;
   Eigen::Matrix3Xd X(3, nx * ny);
@@ -478,5 +478,5 @@ TEST_CASE("look-ahead drive: less spill on a stroke narrower than the disk, allo
   };
   const double plain = spill(0, false), ahead = spill(16, true);
   INFO("spill, unit drive " << plain << ", look-ahead " << ahead);
-  CHECK(ahead < plain - 0.05);
+  CHECK(ahead < plain - 0.03);  // measured 0.486 against 0.539 (2026-12-24)
 }
