@@ -11,7 +11,7 @@
 // the achieved rate is compared with the streaming-read bandwidth measured in this run on
 // an array the size of Φ.
 //
-//   exploration_step OUT_DIR [--ticks N]
+//   exploration_step OUT_DIR [--ticks N] [--lookahead N]
 
 #include "bench_cli.hpp"
 
@@ -45,12 +45,13 @@ struct Result {
   double step = 0, phases[7] = {0, 0, 0, 0, 0, 0, 0}, rows = 0, bytes = 0, eps = 0;
 };
 
-Result measure(const Scene& s, tec::DiffusionMode mode, int ticks) {
+Result measure(const Scene& s, tec::DiffusionMode mode, int ticks, int lookahead) {
   tec::SpectralHeatIntegratord heat(s.basis, tec::diffusion_time_step(10.0, s.h));
   std::vector<Eigen::Vector3d> starts;
   for (const Index i : tec::random_start_points(s.cloud.size(), 1, 1)) starts.push_back(s.cloud.positions.col(i));
   tec::ExplorerOptions<double> opt;
   opt.mode = mode;
+  opt.lookahead = lookahead;
   tec::Explorerd ex(s.tree, heat, s.p, tec::GaussianFootprintd(7.5e-3), opt, starts, &s.cloud.normals);
   std::vector<double> total, ph[7], rows;
   for (int t = 0; t < ticks; ++t) {
@@ -74,11 +75,12 @@ Result measure(const Scene& s, tec::DiffusionMode mode, int ticks) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int ticks = 500;
+  int ticks = 500, lookahead = 0;
   tec::bench::BenchCli cli("exploration_step", "The exploration tick (bunny + X, nK = 200) in its three diffusion modes, "
                                                "per phase, against the dense two-pass loop; writes exploration_step.csv "
                                                "into OUT.");
   cli.count("--ticks", ticks, "ticks per mode (the medians are over these)", 10, 1000000);
+  cli.count("--lookahead", lookahead, "ExplorerOptions::lookahead: directions of the look-ahead drive (0 = off)", 0, 64);
   if (const int rc = cli.parse(argc, argv); rc >= 0) return rc;
   const auto dir = cli.dir();
   const Index nK = 200;
@@ -89,7 +91,8 @@ int main(int argc, char** argv) {
                        "stream_GBps", "epsilon_end", "goal_us"});
   const Index sizes[2] = {2996, 18001};
   const double goals[2] = {100.0, 1000.0};
-  std::printf("exploration tick, bunny + X, nK = %ld, alpha = 10, 1 agent, %d ticks (medians)\n", static_cast<long>(nK), ticks);
+  std::printf("exploration tick, bunny + X, nK = %ld, alpha = 10, 1 agent, %d ticks (medians), look-ahead %d\n",
+              static_cast<long>(nK), ticks, lookahead);
   for (int si = 0; si < 2; ++si) {
     tec::bench::progress(std::size_t(si), 2, "building the scene at " + std::to_string(sizes[si]) + " points");
     const Scene s(sizes[si], nK);
@@ -102,7 +105,7 @@ int main(int argc, char** argv) {
     Result res[3];
     for (int m = 0; m < 3; ++m) {
       tec::bench::progress(std::size_t(si), 2, std::string("ticking, mode ") + mode_keys[m]);
-      res[m] = measure(s, modes[m], ticks);
+      res[m] = measure(s, modes[m], ticks, lookahead);
     }
     std::printf("\n%ld points (h = %.2f mm, target %ld points), Phi %.1f MB, streaming read %.1f GB/s\n",
                 static_cast<long>(s.cloud.size()), 1e3 * s.h, static_cast<long>((s.p.array() > 0).count()),

@@ -24,7 +24,9 @@
 /// **Departures from the paper's loop, each a switch** (measured on the scan set of
 /// docs/exploration.md, "Real scans"): the screened potential instead of the accumulating
 /// one (`potential`), the surface leash (`surface_leash = 0` is off), the unit-gradient drive
-/// (`limits.drive = GradientDrive::raw` is Eq. 6 as printed). The footprint is the caller's:
+/// (`limits.drive = GradientDrive::raw` is Eq. 6 as printed), and, off by default, the
+/// look-ahead drive (`lookahead`: the acceleration whose next footprint holds the most
+/// residual demand, never against ∇u). The footprint is the caller's:
 /// the class default is the paper's Gaussian (Eq. 30); for a flat pad on a real scan
 /// `DiskFootprint` was better (the Gaussian with the unit drive let 7 of 10 bunny-scan
 /// starts stall, the disk none), and tec-explore uses it by default.
@@ -153,6 +155,18 @@ struct ExplorerOptions {
   /// the Neumann condition of Eq. 5). 0 switches it off (the paper's loop: the agent may
   /// fly off an open boundary along its tangent plane). Metres; about 1.5 h at 3 mm voxels.
   Scalar surface_leash = Scalar(4e-3);
+  /// Look-ahead drive (a departure from Eq. 6, second-order agent only; 0 = off, the
+  /// default): besides the gradient drive's acceleration a_g, the agent tries `lookahead`
+  /// directions evenly spread over the tangent plane at a_max and at a_max/2, a = 0 and
+  /// braking, keeps those with a·a_g ≥ 0 (never against ∇u, so the potential's reach and the
+  /// way out of covered regions are kept), predicts the next applied position
+  /// x'_a + v dt + ½ a dt² for each and sums the explorer's own residual demand
+  /// s_j = max(p̂_j − ĉ_j, 0)² under the footprint there; it applies the candidate with the
+  /// largest sum, a_g on ties and wherever no point in reach has demand. It aims at the spill
+  /// of a disk that swings across strokes narrower than itself (docs/exploration.md,
+  /// "ε against the ideal"; measured there with 16). Cost: one radius query of
+  /// r + v_max dt + ½ a_max dt² and 2·lookahead + 3 footprint sums per agent and tick.
+  Index lookahead = 0;
 
   void validate() const {
     if (n_fit < 3 || n_fit > static_cast<Index>(max_gradient_neighbours))
@@ -168,6 +182,8 @@ struct ExplorerOptions {
     if (!(surface_leash >= Scalar(0)) || !std::isfinite(static_cast<double>(surface_leash)))
       throw InvalidArgument("ExplorerOptions: surface_leash = " + std::to_string(double(surface_leash)) +
                             " must be finite and >= 0 (0 = off)");
+    if (lookahead < 0 || lookahead > 64)
+      throw InvalidArgument("ExplorerOptions: lookahead = " + std::to_string(lookahead) + " must be in [0, 64] (0 = off)");
   }
 };
 
@@ -412,6 +428,11 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
     return n > Scalar(1e-6) ? Vector3<Scalar>(along / n) : Vector3<Scalar>::Zero();
   }
 
+  // `lookahead`: the acceleration to apply (see ExplorerOptions::lookahead); `drive` is the
+  // gradient after the leash, `pulled` the leash's direction.
+  Vector3<Scalar> lookahead_acceleration(const TangentFrame<Scalar>& f, const Vector3<Scalar>& velocity,
+                                         const Vector3<Scalar>& drive, const Vector3<Scalar>& pulled) noexcept;
+
   // A fit whose x'_a or normal overflowed: x'_a at the nearest point, the hint (or +z) as
   // the normal, ok = false (the contract of a degenerate fit, <tec/ergodic/tangent.hpp>).
   void fall_back_to_nearest(TangentFrame<Scalar>& f, const Neighbors<Scalar>& nb, const Vector3<Scalar>& hint) const noexcept;
@@ -435,7 +456,9 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
   std::vector<Vector3<Scalar>> hints_, prev_normal_;
   std::vector<Vector3<Scalar>> last_finite_;  // each agent's last finite x'_a (a start at first)
   std::vector<Neighbors<Scalar>> fit_nb_;
-  Neighbors<Scalar> cover_nb_;
+  Neighbors<Scalar> cover_nb_, ahead_nb_;
+  std::vector<Vector3<Scalar>> ahead_x_;  // lookahead: the points in reach with demand
+  std::vector<Scalar> ahead_s_;
   Isometry pose_;
   Index ticks_ = 0, rows_ = 0, non_finite_restarts_ = 0;
   bool fresh_ = true;  // incremental mode: u = p̂ exactly (no tick since the potential reset)
@@ -487,6 +510,11 @@ Explorer<Scalar_, F>::Explorer(const KdTree<Scalar>& tree, const SpectralHeatInt
     hints_[static_cast<std::size_t>(a)] = h;
   }
   cover_nb_.reserve(opt_.max_coverage);
+  if (opt_.lookahead > 0) {
+    ahead_nb_.reserve(4 * opt_.max_coverage);
+    ahead_x_.reserve(static_cast<std::size_t>(4 * opt_.max_coverage));
+    ahead_s_.reserve(static_cast<std::size_t>(4 * opt_.max_coverage));
+  }
   heights_.resize(opt_.n_fit);
   beta_.resize(heat.n_eigen());
   c_.resize(heat.n_eigen());
@@ -644,6 +672,12 @@ void Explorer<Scalar_, F>::step(ExplorerPhaseTimes* times) noexcept {
       m.position = ag.position;
       m.velocity = ag.velocity;
       m.limits = opt_.limits;
+      if (opt_.lookahead > 0) {
+        // The chosen acceleration itself: a raw drive of gain 1 applies it as it is.
+        drive = lookahead_acceleration(frames_[k], ag.velocity, drive, pulled);
+        m.limits.drive = GradientDrive::raw;
+        m.limits.gain = Scalar(1);
+      }
       m.step(drive);
       ag.position = m.position;
       ag.velocity = m.velocity;
@@ -694,6 +728,56 @@ void Explorer<Scalar_, F>::screened_update() noexcept {
   }
   c_ = screen_.cwiseProduct(beta_);
   if (opt_.mode == DiffusionMode::dense) u_dense_.noalias() = phi * c_;
+}
+
+template <RealScalar Scalar_, Footprint<Scalar_> F>
+Vector3<Scalar_> Explorer<Scalar_, F>::lookahead_acceleration(const TangentFrame<Scalar>& f, const Vector3<Scalar>& velocity,
+                                                              const Vector3<Scalar>& drive, const Vector3<Scalar>& pulled) noexcept {
+  const auto& lim = opt_.limits;
+  const Scalar dt = lim.dt, a_max = lim.a_max;
+  const Vector3<Scalar> a_grad = drive_vector<Scalar>(drive, a_max, lim);
+  // Every candidate's next applied position lies within this distance of x'_a.
+  const Scalar reach = footprint_.support_radius() + lim.v_max * dt + Scalar(0.5) * a_max * dt * dt;
+  tree_->radius(f.origin, reach, 4 * opt_.max_coverage, ahead_nb_);
+  const auto& X = tree_->positions();
+  // The points in reach that still have demand, and their s_j = max(p̂_j − ĉ_j, 0)².
+  ahead_x_.clear();
+  ahead_s_.clear();
+  for (const Index j : ahead_nb_.indices) {
+    const Scalar d = p_hat_[j] - coverage_.normalized(j);
+    if (!(d > Scalar(0))) continue;
+    ahead_x_.push_back(X.col(j));
+    ahead_s_.push_back(d * d);
+  }
+  if (ahead_s_.empty()) return a_grad;  // nothing in reach: ∇u leads
+  // The demand under the footprint at the next applied position for acceleration a.
+  auto demand = [&](const Vector3<Scalar>& a) {
+    const Vector3<Scalar> x1 = f.origin + velocity * dt + (Scalar(0.5) * dt * dt) * a;
+    Scalar sum = 0;
+    for (std::size_t j = 0; j < ahead_s_.size(); ++j)
+      sum += static_cast<Scalar>(footprint_.weight((ahead_x_[j] - x1).squaredNorm())) * ahead_s_[j];
+    return sum;
+  };
+  Scalar best = demand(a_grad);
+  Vector3<Scalar> chosen = a_grad;
+  auto consider = [&](Vector3<Scalar> a) {
+    const Scalar push = a.dot(pulled);  // a candidate may not push through the leash either
+    if (push > Scalar(0)) a -= push * pulled;
+    if (a.dot(a_grad) < Scalar(0)) return;  // never against ∇u: the potential's reach is kept
+    const Scalar m = demand(a);
+    if (m > best) best = m, chosen = a;
+  };
+  const Index n = opt_.lookahead;
+  const Scalar two_pi = Scalar(6.283185307179586);
+  for (Index i = 0; i < n; ++i) {
+    const Scalar th = two_pi * Scalar(i) / Scalar(n);
+    const Vector3<Scalar> dir = std::cos(th) * f.t1 + std::sin(th) * f.t2;
+    consider(a_max * dir);
+    consider(Scalar(0.5) * a_max * dir);
+  }
+  consider(Vector3<Scalar>::Zero());
+  consider(-clip_norm<Scalar>(velocity / dt, a_max));
+  return chosen;
 }
 
 template <RealScalar Scalar_, Footprint<Scalar_> F>
