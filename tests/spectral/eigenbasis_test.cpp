@@ -192,6 +192,18 @@ TEST_CASE("float instantiation") {
   CHECK((phi.transpose() * g.M.asDiagonal() * phi - Eigen::MatrixXf::Identity(12, 12)).cwiseAbs().maxCoeff() < 1e-3f);
 }
 
+TEST_CASE("float is solved in double and rounded") {
+  // (Spectra instantiated once per program: docs/build-time.md)
+  const auto g = grid_laplacian<float>(16, 16);
+  const auto bf = tec::compute_eigenbasis(g.L, g.M, 10);
+  const Eigen::SparseMatrix<double> Ld = g.L.cast<double>();
+  const auto bd = tec::compute_eigenbasis(Ld, Eigen::VectorXd(g.M.cast<double>()), 10);
+  CHECK((bf.eigenvalues() - bd.eigenvalues().cast<float>()).norm() == 0.0f);
+  CHECK((bf.phi() - bd.phi().cast<float>()).norm() == 0.0f);
+  CHECK(bf.info().max_residual == bd.info().max_residual);
+  CHECK(bf.info().max_residual <= 1e-8);  // double's bound
+}
+
 TEST_CASE("bad arguments are InvalidArgument, naming the problem") {
   const auto g = grid_laplacian<double>(10, 10);
   CHECK_THROWS_AS(tec::compute_eigenbasis(g.L, g.M, 0), tec::InvalidArgument);

@@ -84,6 +84,25 @@ TEST_CASE("point_cloud_laplacian: float instantiation agrees with double", "[lap
   CHECK(r.cwiseAbs().maxCoeff() < 1e-4f * lf.L.diagonal().maxCoeff());
 }
 
+TEST_CASE("point_cloud_laplacian: a float cloud is built in double and rounded", "[laplacian]") {
+  // (one build per program instead of per scalar: docs/build-time.md)
+  const Eigen::Matrix<float, 3, Eigen::Dynamic> Pf = test::random_sphere(400, 6).cast<float>();
+  for (const auto mode : {LaplacianMode::accurate, LaplacianMode::compat}) {
+    LaplacianWorkspace<float> ws;
+    const auto lf = point_cloud_laplacian(Pf, {.mode = mode}, ws);
+    LaplacianWorkspace<double> wd;
+    const Eigen::Matrix<double, 3, Eigen::Dynamic> Pd = Pf.cast<double>();
+    const auto ld = point_cloud_laplacian(Pd, {.mode = mode}, wd);
+    const Eigen::SparseMatrix<float> rounded = ld.L.cast<float>();
+    CHECK((lf.L - rounded).norm() == 0.0f);
+    CHECK(lf.L.nonZeros() == ld.L.nonZeros());
+    CHECK((lf.M - ld.M.cast<float>()).norm() == 0.0f);
+    CHECK(lf.degenerate_points == ld.degenerate_points);
+    CHECK(ws.stats.flips == wd.stats.flips);
+    CHECK(ws.filled_triangles == wd.filled_triangles);
+  }
+}
+
 TEST_CASE("point_cloud_laplacian: the PointCloud overload equals the positions overload", "[laplacian]") {
   PointCloud<double> cloud;
   cloud.positions = test::random_torus(500, 3);

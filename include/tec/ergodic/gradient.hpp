@@ -14,7 +14,8 @@
 /// at the nearest neighbour, not at the agent; this follows the paper.)
 ///
 /// Numerics: coordinates are scaled by ℓ = RMS of r_i before forming the 10×10 normal
-/// equations (solved by a fixed-size LDLᵀ, no allocation). If that system is singular or
+/// equations (solved by a hand-written LDLᵀ with Eigen's diagonal pivoting, on fixed-size
+/// arrays, no allocation). If that system is singular or
 /// ill-conditioned (smallest pivot of the pivoted LDLᵀ below 1e3 ε times the largest:
 /// fewer than 10 effective points, collinear points) the fit falls back to a quadratic (6 monomials), then to a plane (3);
 /// `GradientFit::degree` says which was used (0 when even the plane fails: gradient 0).
@@ -30,12 +31,13 @@
 #include <tec/ergodic/concepts.hpp>
 #include <tec/ergodic/tangent.hpp>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <utility>
 
 namespace tec {
 
@@ -48,14 +50,17 @@ struct GradientFit {
 };
 
 namespace detail {
+/// The N×N weighted normal equations of one fit, solved by a diagonally pivoted LDLᵀ on
+/// plain arrays: a few hundred flops, and no Eigen decomposition to instantiate per size and
+/// scalar (cubic_gradient with Eigen's LDLT<Matrix<S, N, N>>, N = 10, 6, 3, was a quarter
+/// of a user TU's front-end time; docs/build-time.md). False when a pivot is not positive or the smallest is below
+/// 1e3 ε times the largest (rank deficient or ill-conditioned), or the solution is not finite.
 template <int N, class Scalar>
 bool solve_fit(const Scalar* xs, const Scalar* ys, const Scalar* hs, const Scalar* ws, std::size_t n, Scalar& gx,
                Scalar& gy) noexcept {
-  using Mat = Eigen::Matrix<Scalar, N, N>;
-  using Vec = Eigen::Matrix<Scalar, N, 1>;
-  Mat A = Mat::Zero();
-  Vec b = Vec::Zero();
-  Vec m;
+  Scalar A[N][N] = {};
+  Scalar b[N] = {};
+  Scalar m[N];
   for (std::size_t i = 0; i < n; ++i) {
     const Scalar x = xs[i], y = ys[i];
     m[0] = Scalar(1);
@@ -72,18 +77,58 @@ bool solve_fit(const Scalar* xs, const Scalar* ys, const Scalar* hs, const Scala
       m[8] = x * y * y;
       m[9] = y * y * y;
     }
-    A.template selfadjointView<Eigen::Lower>().rankUpdate(m, ws[i]);
-    b.noalias() += (ws[i] * hs[i]) * m;
+    for (int r = 0; r < N; ++r) {
+      const Scalar wr = ws[i] * m[r];
+      for (int c = 0; c <= r; ++c) A[r][c] += wr * m[c];
+      b[r] += wr * hs[i];
+    }
   }
-  A = A.template selfadjointView<Eigen::Lower>();
-  Eigen::LDLT<Mat> ldlt(A);
-  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
-  // pivoted LDLᵀ: the spread of D reveals (near) rank deficiency
-  const auto D = ldlt.vectorD();
-  const Scalar dmax = D.maxCoeff(), dmin = D.minCoeff();
+  for (int r = 0; r < N; ++r)
+    for (int c = r + 1; c < N; ++c) A[r][c] = A[c][r];
+  // Left-looking, pivoting on the largest remaining *original* diagonal, as Eigen's LDLT
+  // does: the same pivots, and so the same degree decisions, up to round-off.
+  int perm[N];
+  for (int k = 0; k < N; ++k) perm[k] = k;
+  Scalar D[N], t[N];
+  for (int k = 0; k < N; ++k) {
+    int p = k;
+    for (int j = k + 1; j < N; ++j)
+      if (std::abs(A[j][j]) > std::abs(A[p][p])) p = j;
+    if (p != k) {  // symmetric swap of rows and columns k, p (L's finished columns included)
+      for (int j = 0; j < N; ++j) std::swap(A[k][j], A[p][j]);
+      for (int j = 0; j < N; ++j) std::swap(A[j][k], A[j][p]);
+      std::swap(b[k], b[p]);
+      std::swap(perm[k], perm[p]);
+    }
+    Scalar d = A[k][k];
+    for (int j = 0; j < k; ++j) {
+      t[j] = D[j] * A[k][j];
+      d -= A[k][j] * t[j];
+    }
+    if (!(d > Scalar(0))) return false;  // not positive definite (or NaN)
+    D[k] = d;
+    for (int i = k + 1; i < N; ++i) {
+      Scalar v = A[i][k];
+      for (int j = 0; j < k; ++j) v -= A[i][j] * t[j];
+      A[i][k] = v / d;
+    }
+  }
+  Scalar dmax = D[0], dmin = D[0];
+  for (int k = 1; k < N; ++k) {
+    dmax = std::max(dmax, D[k]);
+    dmin = std::min(dmin, D[k]);
+  }
   if (!(dmin > Scalar(1000) * std::numeric_limits<Scalar>::epsilon() * dmax)) return false;
-  const Vec a = ldlt.solve(b);
-  if (!a.allFinite()) return false;
+  for (int i = 0; i < N; ++i)  // L y = P b
+    for (int j = 0; j < i; ++j) b[i] -= A[i][j] * b[j];
+  for (int i = 0; i < N; ++i) b[i] /= D[i];
+  for (int i = N - 1; i >= 0; --i)  // Lᵀ x = D⁻¹ y
+    for (int j = i + 1; j < N; ++j) b[i] -= A[j][i] * b[j];
+  Scalar a[N];
+  for (int i = 0; i < N; ++i) {
+    if (!std::isfinite(b[i])) return false;
+    a[perm[i]] = b[i];
+  }
   gx = a[1];
   gy = a[2];
   return true;

@@ -121,6 +121,7 @@
 #include <exception>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 namespace tec {
@@ -145,6 +146,10 @@ struct PointCloudLaplacianOptions {
   Index threads = 0;             ///< per-point stages on this many threads; 0 = hardware concurrency
 };
 
+namespace detail {
+struct NoWorkspace {};
+}  // namespace detail
+
 /// All buffers of a Laplacian build, reusable across calls (and across cloud sizes).
 template <RealScalar Scalar>
 struct LaplacianWorkspace {
@@ -168,6 +173,9 @@ struct LaplacianWorkspace {
   Index dropped_triangles = 0;  ///< of the last build (accurate mode): overlapping "fin" triangles removed
   detail::TuftedWorkspace<Scalar> tufted;
   detail::TuftedStats stats;  ///< of the last build: unique edges, flips, mollification ε
+  /// float: the buffers of the double build that point_cloud_laplacian runs (unused for double)
+  [[no_unique_address]] std::conditional_t<std::is_same_v<Scalar, float>, LaplacianWorkspace<double>,
+                                           detail::NoWorkspace> in_double;
 };
 
 namespace detail {
@@ -261,14 +269,13 @@ LaplacianMatrices<Scalar> merged_duplicates_laplacian(const Eigen::Matrix<Scalar
 
 }  // namespace detail
 
-/// Robust Laplacian of a point cloud (3 × n, one point per column). See the file documentation.
-/// \throws InvalidArgument for too few points, n_neighbors < 3, a negative or non-finite
-///         mollify_factor, or a non-finite coordinate (the message names the point index);
-///         Error if no triangle can be built at all.
+namespace detail {
+
+/// The point-cloud pipeline itself; point_cloud_laplacian runs it in double for every scalar.
 template <RealScalar Scalar>
-[[nodiscard]] LaplacianMatrices<Scalar> point_cloud_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& points,
-                                                              const PointCloudLaplacianOptions& options,
-                                                              LaplacianWorkspace<Scalar>& ws) {
+LaplacianMatrices<Scalar> point_cloud_laplacian_impl(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& points,
+                                                     const PointCloudLaplacianOptions& options,
+                                                     LaplacianWorkspace<Scalar>& ws) {
   const Index n = points.cols();
   const Index k = options.n_neighbors;
   if (k < 3)
@@ -426,6 +433,36 @@ template <RealScalar Scalar>
                            compat ? Scalar(1) / Scalar(3) : Scalar(1), compat, ws.tufted, out.L, out.M,
                            out.degenerate_points, &ws.stats, threads);
   return out;
+}
+
+}  // namespace detail
+
+/// Robust Laplacian of a point cloud (3 × n, one point per column). See the file documentation.
+/// A float cloud is built in double (its points are exact in double) and L and M are rounded
+/// to float at the end: the numerical kernels are instantiated once per program, not once per
+/// scalar (docs/build-time.md), and float gets the double build's discrete choices.
+/// \throws InvalidArgument for too few points, n_neighbors < 3, a negative or non-finite
+///         mollify_factor, or a non-finite coordinate (the message names the point index);
+///         Error if no triangle can be built at all.
+template <RealScalar Scalar>
+[[nodiscard]] LaplacianMatrices<Scalar> point_cloud_laplacian(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& points,
+                                                              const PointCloudLaplacianOptions& options,
+                                                              LaplacianWorkspace<Scalar>& ws) {
+  if constexpr (std::is_same_v<Scalar, float>) {
+    LaplacianWorkspace<double>& wd = ws.in_double;
+    const Eigen::Matrix<double, 3, Eigen::Dynamic> pd = points.template cast<double>();
+    LaplacianMatrices<double> d = detail::point_cloud_laplacian_impl(pd, options, wd);
+    ws.filled_triangles = wd.filled_triangles;
+    ws.dropped_triangles = wd.dropped_triangles;
+    ws.stats = wd.stats;
+    LaplacianMatrices<Scalar> out;
+    out.L = d.L.template cast<Scalar>();
+    out.M = d.M.template cast<Scalar>();
+    out.degenerate_points = d.degenerate_points;
+    return out;
+  } else {
+    return detail::point_cloud_laplacian_impl(points, options, ws);
+  }
 }
 
 template <RealScalar Scalar>
