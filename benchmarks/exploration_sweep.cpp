@@ -30,7 +30,8 @@
 //                   [--sharpness S] [--vmax MM] [--amax MM] [--h-scale F] [--accumulating]
 //                   [--screening N] [--leash MM] [--first-order] [--lookahead N]
 //     tec's defaults here are the library's (Eq. 4's screened potential, kappa = 10 dt, the unit
-//     drive, the 4 mm surface leash) with the disk footprint (ExplorerOptions, docs/exploration.md).
+//     drive, the 4 mm surface leash) with the disk footprint and the 16-direction look-ahead
+//     drive, as tec-explore's (ExplorerOptions, docs/exploration.md); --lookahead 0 turns it off.
 //   defaults: 10 seeded starts, 500 steps, nK = 200, alpha = 10, r_a = 7.5 mm (plate also
 //   15 mm; --radius for a --ply, default 7.5), v_max 3 mm, a_max 6 mm per tick (the authors'
 //   limits, used by both methods), tec's accurate Laplacian, the reference's compat one

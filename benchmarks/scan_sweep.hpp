@@ -47,7 +47,7 @@ struct TecSwitches {
   bool accumulating = false;        // --accumulating: the authors' potential (tec default: screened, Eq. 4)
   double screening_ticks = 10;      // --screening N: kappa = N dt
   double leash = 4e-3;              // --leash MM (0 = off)
-  int lookahead = 0;                // --lookahead N: ExplorerOptions::lookahead (0 = off)
+  int lookahead = 16;               // --lookahead N: ExplorerOptions::lookahead (0 = off; the tools' default 16)
 };
 
 struct Settings {

@@ -216,7 +216,7 @@ int main(int argc, char** argv) try {
   std::optional<Eigen::Vector3d> start_point;
   bool disk = true, first_order = false, unit = true, raw = false, transport = true, accumulating = false;
   double screening = 10, leash = 0.004;
-  long lookahead = 0;
+  long lookahead = 16;  // the tools' default since 24 Dec 2026 (docs/exploration.md); the library's is 0
   bool disk_flag = false, gaussian_flag = false, quiet = false;
   constexpr double huge = 1e6;
   constexpr auto seed_max = std::numeric_limits<unsigned long long>::max();
@@ -253,8 +253,8 @@ int main(int argc, char** argv) try {
   cli.flag("--raw-gradient", raw, "Eq. 6 as printed: a = clip(grad u, a_max)");
   cli.count<long>("--lookahead", lookahead, "look-ahead drive: also try N tangent directions (at a_max and a_max/2), "
                                            "no push and braking, never against grad u, and take the one whose next "
-                                           "footprint holds the most residual demand (0 = off, the default; "
-                                           "docs/exploration.md)", 0, 64);
+                                           "footprint holds the most residual demand (0 = off: the gradient drive alone; "
+                                           "docs/exploration.md, \"The look-ahead drive\")", 0, 64);
   cli.group("Potential (docs/exploration.md, \"Real scans\")");
   cli.flag("--accumulating", accumulating, "the authors' loop: u <- Phi e^(-lambda dt) Phi^T M u + s each tick (Eq. 19) "
                                            "instead of Eq. 4's screened potential u = Phi (1 + kappa lambda)^-1 Phi^T M s");
