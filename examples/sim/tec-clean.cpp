@@ -49,6 +49,9 @@ struct ObjectSetup {
   double view_tilt_deg, view_azimuth_deg, view_distance;  // the picture: tilt from straight down, azimuth, distance
   Eigen::Vector3d look_at;     // object frame: where the camera looks
   bool tool_collides;          // holder, sensor, camera and flange collide (SceneOptions::tool_collides)
+  // The picture's camera x axis (and so the tool's spin at the hover pose) turns with
+  // --object-yaw; off for the round plate and bowl, whose turn changes nothing to clean.
+  bool spin_with_object = false;
 };
 const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
   static const ObjectSetup plate{"plate", 0.45, 0, 0.03, 30, 5, 0.5, 0, 6, 0, default_angular_ff_time, false, 0, 0, 0.42, {0.0, 0.0, 0.0}, true};
@@ -57,10 +60,12 @@ const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
   // and 7 cm high the arm is folded (q4 near its limit) and a straight tool brings the wrist
   // near q6 = pi: the bowl's 45° holder, posture and speed; 3° tiles on the 36 mm cylinder.
   static const ObjectSetup cup{"cup", 0.40, 0, 0.02, 60, 10, 3, 45, 3, 0, 0.1, true, 0, 0, 0.42,
-                               {0.0, 0.0, tec::sim::lying_cup_params().height / 2}, true};
-  // Upright cup, X on the side wall facing the robot: the camera looks at the wall from the
-  // robot's side, tilted 60° from straight down.
-  static const ObjectSetup upright{"cup (upright)", 0.45, 0, 0.02, 60, 10, 3, 45, 3, 0, 0.1, true, 60, 180, 0.30, {0.0, 0.0, 0.05}, true};
+                               {0.0, 0.0, tec::sim::lying_cup_params().height / 2}, true, true};
+  // Upright cup, X on the side wall facing the robot: the tool lies almost horizontal, pointing
+  // away from the robot. At 0.45 m 41 of 91 dirt points have no IK solution (the hand is too
+  // close to the base); from 0.5 m all are reachable. The camera looks at the wall from the
+  // robot's side, 30° from straight down (45°/60° put it too close to the base to reach).
+  static const ObjectSetup upright{"cup (upright)", 0.55, 0, 0.02, 60, 10, 3, 45, 3, 0, 0.1, true, 30, 0, 0.30, {0.0, 0.0, 0.05}, true, true};
   if (object == "bowl") return bowl;
   if (object == "cup") return upright_cup ? upright : cup;
   return plate;
@@ -127,9 +132,10 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
     a.view_tilt = v[0], a.view_azimuth = v[1];
     if (v.size() == 3) a.view_distance = v[2]; },
              "picture: camera D m (default 0.42) from the object, its view tilted TILT deg from straight down towards "
-             "azimuth AZ deg (upright cup: 60,180,0.3, onto the side wall from the robot's side)", "TILT,AZ[,D]", "0,0");
+             "azimuth AZ deg in the object's frame (turned with --object-yaw; upright cup: 30,0,0.3, onto the side wall from "
+             "the robot's side)", "TILT,AZ[,D]", "0,0");
   pair("--object-at", a.object_x, a.object_y, "X", "Y", -2, 2, "put the object's centre at (X, Y) on the table (m, robot base frame; "
-       "plate and bowl 0.45,0, the lying cup 0.4,0)", "");
+       "plate and bowl 0.45,0, the lying cup 0.4,0, the upright cup 0.55,0)", "");
   cli.real("--object-yaw", a.object_yaw_deg, "turn the object about the vertical through its centre", "deg", -360, 360);
   cli.flag("--upright-cup", a.upright_cup, "the cup standing, its X on the side wall facing the robot (default: lying on its "
                                           "side, the X on the upward wall, as in the paper's experiment)");
@@ -261,11 +267,14 @@ int main(int argc, char** argv) try {
   tec::pipeline::CleaningOptions<double, 7> opt;
   // The picture: the object's set-up gives the view (straight down for the plate, the bowl and
   // the lying cup; the upright cup's side wall from the robot's side).
-  const double tilt = args.view_tilt * M_PI / 180, az = args.view_azimuth * M_PI / 180;
+  // The azimuth is in the object's frame: it turns with --object-yaw.
+  const double tilt = args.view_tilt * M_PI / 180, az = (args.view_azimuth + args.object_yaw_deg) * M_PI / 180;
   const Eigen::Vector3d view(std::sin(tilt) * std::cos(az), std::sin(tilt) * std::sin(az), -std::cos(tilt));
   const Eigen::Vector3d look_at = object_pose * setup.look_at;
   try {
-    opt.picture_q = tec::pipeline::picture_pose(chain, world.tool_T_camera(), look_at, view, args.view_distance, tec::robot::panda_ready_pose<double>());
+    const Eigen::Vector3d camera_x = setup.spin_with_object ? Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0) : Eigen::Vector3d::UnitX();
+    opt.picture_q = tec::pipeline::picture_pose(chain, world.tool_T_camera(), look_at, view, args.view_distance,
+                                                tec::robot::panda_ready_pose<double>(), camera_x);
   } catch (const tec::RuntimeError& e) {
     throw BadInput(std::string("the picture pose for this placement is out of reach: ") + e.what());
   }

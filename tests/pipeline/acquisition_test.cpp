@@ -142,3 +142,28 @@ TEST_CASE("remeasure_target: cleaned points drop out, unseen points keep their v
   Eigen::VectorXd bad(3);
   CHECK_THROWS_AS(pipeline::remeasure_target(tree, bad, moved, view, cam, o, rules::pure_red()), InvalidArgument);
 }
+
+TEST_CASE("remeasure_target: a view with nothing in the box observes nothing and keeps every value") {
+  // A lifted wrist camera can look past the object: every point of its frame is cropped. An
+  // empty crop has no colour channel either; it must not read as "no colours" (a failed run on
+  // the bowl at 30°, 21 Dec 2026), nor as "no target left" (which would end the run as clean).
+  PlateParams<double> p;
+  const Eigen::Vector3d eye(0.25, 0.0, 0.45);
+  const Iso cam = look_from(eye, Eigen::Vector3d::Zero());
+  pipeline::AcquisitionOptions<double> o;
+  const auto s = pipeline::acquire_surface(frame_of(plate_scene_view(p, eye), cam), cam, o, rules::pure_red());
+  REQUIRE(s.target_points > 0);
+  const KdTreed tree(s.cloud);
+  pipeline::AcquisitionOptions<double> away = o;
+  away.workspace = Eigen::AlignedBox3d(Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(2, 2, 2));
+  const auto u = pipeline::remeasure_target(tree, s.target, Iso::Identity(), frame_of(plate_scene_view(p, eye), cam), cam, away,
+                                            rules::pure_red());
+  CHECK(u.camera_points == 0);
+  CHECK(u.observed == 0);
+  CHECK(u.target_points == s.target_points);
+  CHECK(u.target == s.target);
+  // A frame without colours at all is still an error.
+  PointCloudd grey = frame_of(plate_scene_view(p, eye), cam);
+  grey.colors.resize(3, 0);
+  CHECK_THROWS_WITH(pipeline::remeasure_target(tree, s.target, Iso::Identity(), grey, cam, o, rules::pure_red()), Catch::Contains("no colours"));
+}

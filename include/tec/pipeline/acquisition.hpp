@@ -144,12 +144,18 @@ template <RealScalar Scalar, ColorRule Rule>
                           std::to_string(model_tree.size()) + " model points");
   if (!camera_cloud.has_colors()) throw InvalidArgument("remeasure_target: the camera cloud has no colours");
   const PointCloud<Scalar> w = detail::to_world_and_crop(camera_cloud, world_T_camera, o);
-  const auto is_target = target_from_colors(w, rule);
-  const Eigen::Transform<Scalar, 3, Eigen::Isometry> object_T_world = world_T_object.inverse();
   TargetUpdate<Scalar> u;
   u.camera_points = w.size();
   u.target = old_target;
-  if (w.size() == 0) return u;
+  // A view with nothing in the box (e.g. a lifted wrist camera looking past a tilted wall)
+  // observes no model point: every point keeps its value. (An empty crop has no colour
+  // channel either, so this must come before the colours are read.)
+  if (w.size() == 0) {
+    u.target_points = (u.target.array() > Scalar(0)).count();
+    return u;
+  }
+  const auto is_target = target_from_colors(w, rule);
+  const Eigen::Transform<Scalar, 3, Eigen::Isometry> object_T_world = world_T_object.inverse();
   // The camera points in the object frame, and per model point the majority label of its
   // nearest camera points within match_radius (a vote, not "any": a single red point must not
   // dilate the dirt by the radius, and depth noise must not flip a point).

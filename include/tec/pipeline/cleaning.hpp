@@ -78,6 +78,7 @@
 #include <tec/pipeline/surface_model.hpp>
 #include <tec/robot/inverse_kinematics.hpp>
 #include <tec/robot/serial_chain.hpp>
+#include <numbers>
 
 #include <Eigen/Geometry>
 
@@ -240,6 +241,13 @@ struct CleaningOptions {
   /// 0.55 N, 31 N peak); 0.2 met every goal on both (2.4 s median, 2.9 s max).
   Scalar lift_speed{0.2};
   Scalar approach_margin{0.015};           ///< m before the surface left where the descent slows to approach_speed
+  /// s: in the fast part of an in-place descent, contact counts only when f_z stays at or above
+  /// `contact_threshold` this long. The descent's push starts as a step (D_z · lift_speed, 10 N),
+  /// and accelerating the tool reads on the F/T sensor as a push on the tool: on the bowl at
+  /// (0.46, −0.02), −60°, it passed 1 N 6 ms into a descent 0.14 m above the wall, the task took
+  /// it for contact, lost it 55 ms later and failed the approach from there (24 Dec 2026). A
+  /// real contact at lift_speed is held by the sponge at that push (< 30 N) until confirmed.
+  double descent_contact_time{0.05};
   /// m (0 = off): predict the dirt removed from the contact path. At every exploration step in
   /// contact (measured f_z ≥ contact_threshold) the model points within this radius of the
   /// tool point are marked wiped; before a re-measurement's picture is matched, the marked
@@ -339,16 +347,19 @@ struct CleaningReport {
 
 /// The joint pose of a picture: a wrist camera (`tool_T_camera`, optical axis +z) at
 /// `distance` from `look_at`, looking along `view` (unit: from the camera to `look_at`), the
-/// camera's x axis as close to world +x as the view allows (world +y when the view is along x).
-/// An oblique view sees what a camera straight above cannot, e.g. a cup's vertical inner wall
-/// over the near rim. Throws Error when the arm cannot reach it (the message gives the IK residual).
+/// camera's x axis as close to `camera_x` (default world +x) as the view allows (world +y when
+/// the view is along it). The hover pose keeps the tool's spin about its axis from here, so
+/// `camera_x` also chooses the spin the tool cleans with. An oblique view sees what a camera
+/// straight above cannot, e.g. a cup's vertical inner wall over the near rim. Throws Error when
+/// the arm cannot reach it (the message gives the IK residual).
 template <RealScalar Scalar, int Dof>
 [[nodiscard]] Eigen::Matrix<Scalar, Dof, 1> picture_pose(const robot::SerialChain<Scalar, Dof>& chain,
                                                          const Eigen::Transform<Scalar, 3, Eigen::Isometry>& tool_T_camera,
                                                          const Vector3<Scalar>& look_at, const Vector3<Scalar>& view, Scalar distance,
-                                                         const Eigen::Matrix<Scalar, Dof, 1>& seed) {
-  if (!(view.norm() > Scalar(0)) || !view.allFinite() || !(distance > Scalar(0)))
-    throw InvalidArgument("picture_pose: the view direction must be finite and non-zero, the distance > 0");
+                                                         const Eigen::Matrix<Scalar, Dof, 1>& seed,
+                                                         const Vector3<Scalar>& camera_x = Vector3<Scalar>::UnitX()) {
+  if (!(view.norm() > Scalar(0)) || !view.allFinite() || !(distance > Scalar(0)) || !(camera_x.norm() > Scalar(0)) || !camera_x.allFinite())
+    throw InvalidArgument("picture_pose: the view direction and camera_x must be finite and non-zero, the distance > 0");
   Eigen::Transform<Scalar, 3, Eigen::Isometry> tool = Eigen::Transform<Scalar, 3, Eigen::Isometry>::Identity();
   // The camera is rotated with the tool, so aim the camera's axis: solve for the tool rotation
   // that puts camera z along the view, then place the tool so that the camera sits at
@@ -356,8 +367,13 @@ template <RealScalar Scalar, int Dof>
   const Eigen::Matrix<Scalar, 3, 3> r_tc = tool_T_camera.linear();
   Eigen::Matrix<Scalar, 3, 3> r_wc;
   r_wc.col(2) = view.normalized();
-  Vector3<Scalar> x = Vector3<Scalar>::UnitX() - r_wc.col(2).x() * r_wc.col(2);
-  if (x.norm() < Scalar(1e-3)) x = Vector3<Scalar>::UnitY() - r_wc.col(2).y() * r_wc.col(2);
+  const Vector3<Scalar> cx = camera_x.normalized();
+  Vector3<Scalar> x = cx - r_wc.col(2).dot(cx) * r_wc.col(2);
+  if (x.norm() < Scalar(1e-3)) {
+    const Vector3<Scalar> cy = Vector3<Scalar>::UnitZ().cross(cx).norm() > Scalar(1e-3) ? Vector3<Scalar>(Vector3<Scalar>::UnitZ().cross(cx))
+                                                                                         : Vector3<Scalar>(Vector3<Scalar>::UnitY());
+    x = cy - r_wc.col(2).dot(cy) * r_wc.col(2);
+  }
   r_wc.col(0) = x.normalized();
   r_wc.col(1) = r_wc.col(2).cross(r_wc.col(0));
   tool.linear() = r_wc * r_tc.transpose();
@@ -431,6 +447,8 @@ class CleaningTask {
       throw InvalidArgument("CleaningTask: view_lift = " + std::to_string(double(opt_.view_lift)) + " m and lift_speed = " +
                             std::to_string(double(opt_.lift_speed)) + " m/s must be finite and > 0, approach_margin = " +
                             std::to_string(double(opt_.approach_margin)) + " m in [0, view_lift)");
+    if (!(opt_.descent_contact_time >= 0) || !std::isfinite(opt_.descent_contact_time))
+      throw InvalidArgument("CleaningTask: descent_contact_time = " + std::to_string(opt_.descent_contact_time) + " s must be finite and >= 0");
     tau_last_ = Vector::Zero(n);
     zero_ = Vector::Zero(n);
   }
@@ -754,10 +772,26 @@ class CleaningTask {
     Isometry pose = Isometry::Identity();
     pose.linear() = r;
     pose.translation() = x0 + opt_.hover_height * n;
-    const auto ik = robot::inverse_kinematics(chain_, Motor::from_isometry(pose), clamp_to_limits(s.q));
+    auto ik = robot::inverse_kinematics(chain_, Motor::from_isometry(pose), clamp_to_limits(s.q));
+    // The spin about the tool axis is free (the line law leaves it to damping): when the
+    // arm's present spin has no solution, try others, 0, +1, −1, +2, … eighths of a turn from it
+    // (as sim::check_reach does). The upright cup's side wall, seen 30° from straight down,
+    // needs this: its picture pose's spin has none (IK error 0.12 m, 24 Dec 2026).
+    for (int k = 1; k < 8 && !ik.converged; ++k) {
+      const int step = (k + 1) / 2 * (k % 2 == 1 ? 1 : -1);
+      const Vector3<Scalar> xs = Eigen::AngleAxis<Scalar>(Scalar(2 * std::numbers::pi * step / 8.0), z) * x;
+      Isometry spun = pose;
+      spun.linear().col(0) = xs;
+      spun.linear().col(1) = z.cross(xs);
+      const auto alt = robot::inverse_kinematics(chain_, Motor::from_isometry(spun), clamp_to_limits(s.q));
+      if (alt.converged) {
+        ik = alt;
+        x = xs;
+      }
+    }
     if (!ik.converged)
       return fail("hover: no joint solution " + std::to_string(double(opt_.hover_height)) + " m above the start point (IK error " +
-                  std::to_string(double(ik.linear_error)) + " m, " + std::to_string(double(ik.angular_error)) + " rad)");
+                  std::to_string(double(ik.linear_error)) + " m, " + std::to_string(double(ik.angular_error)) + " rad, 8 spins tried)");
     line_from_ = line_now_ = Line(x0, n);
     spin_reference_ = x;
     xi_ = cga::Twist<Scalar>();
@@ -787,8 +821,12 @@ class CleaningTask {
       ff(5) = line_.gains().damping(5) * opt_.approach_speed;
       line_.set_feedforward_wrench(ff);
     }
-    if (st.wrench_issue == control::WrenchIssue::none && force_ >= opt_.contact_threshold) {
+    const bool touching = st.wrench_issue == control::WrenchIssue::none && force_ >= opt_.contact_threshold;
+    if (!touching || !descending_) descent_touch_since_ = -1;
+    else if (descent_touch_since_ < 0) descent_touch_since_ = now_;
+    if (touching && (!descending_ || now_ - descent_touch_since_ >= opt_.descent_contact_time)) {
       ++report_.contacts;
+      descent_touch_since_ = -1;
       if (remeasure_start_ >= 0 && report_.remeasure_seconds.size() < report_.remeasure_seconds.capacity())
         report_.remeasure_seconds.push_back(now_ - remeasure_start_);
       remeasure_start_ = -1;
@@ -1077,6 +1115,7 @@ class CleaningTask {
     ff(5) = line_.gains().damping(5) * opt_.lift_speed;
     line_.set_feedforward_wrench(ff);
     descending_ = true;
+    descent_touch_since_ = -1;
   }
   void tick_retract_up(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
     const Vector3<Scalar> tool = line_.data().world_M_tool.translation();
@@ -1135,6 +1174,7 @@ class CleaningTask {
   bool retract_rising_ = false, via_pending_ = false;
   bool in_place_ = false, descending_ = false;  ///< an in-place re-measurement is under way; its fast descent
   double remeasure_start_ = -1;                 ///< robot time the current re-measurement left the explore stage
+  double descent_touch_since_ = -1;             ///< robot time f_z reached the contact threshold in the fast descent
   Line resume_line_;                            ///< the target line the explore stage left
   static constexpr Index wipe_max_points = 512;
   std::vector<std::uint8_t> wiped_;             ///< per model point: under the pad in contact since the last picture

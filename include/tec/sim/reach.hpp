@@ -9,9 +9,10 @@
 /// least-squares IK (`robot::inverse_kinematics`, inside the joint limits) for up to `spins`
 /// spins, seeded from the previous point's solution, and puts the arm there in a scratch copy
 /// of the scene's MuJoCo data: the pose counts only if none of the tool's rigid parts
-/// (`names::tool_colliders`: sensor housing, holder, camera body, flange) touches the object.
+/// (`names::tool_colliders`: sensor housing, holder, camera body, flange) touches the object
+/// or the table.
 /// A point fails with the IK residual when no spin converges, or with the name of the tool
-/// part that hits the object when every converged spin collides.
+/// part that hits the object or the table when every converged spin collides.
 ///
 /// The report says which part is out of reach: how many points fail and why, and the world
 /// box and centroid of the failing points. tec-clean runs it on the scene's dirt before the
@@ -59,6 +60,7 @@ struct Unreachable {
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< world
   double ik_residual = 0;                           ///< m, best spin's (IK failures only)
   const char* collider = "";                        ///< the tool part that hits the object (collisions only)
+  bool on_table = false;                            ///< ... and it hits the table, not the object
 };
 
 struct ReachReport {
@@ -81,12 +83,15 @@ struct ReachReport {
       box.extend(u.point);
       mean += u.point;
       worst = std::max(worst, u.ik_residual);
-      if (*u.collider && parts.find(u.collider) == std::string::npos) parts += std::string(parts.empty() ? "" : ", ") + u.collider;
+      if (*u.collider) {
+        const std::string part = std::string(u.collider) + (u.on_table ? " on the table" : " on the object");
+        if (parts.find(part) == std::string::npos) parts += (parts.empty() ? "" : ", ") + part;
+      }
     }
     mean /= double(failures.size());
     std::snprintf(buf, sizeof buf,
                   "reachability: %ld of %ld checked target points out of reach (%ld: no IK solution, worst residual %.3f m; "
-                  "%ld: the tool's %s would hit the object), in the box (%.3f, %.3f, %.3f)-(%.3f, %.3f, %.3f) m, centroid "
+                  "%ld: the tool would hit something: %s), in the box (%.3f, %.3f, %.3f)-(%.3f, %.3f, %.3f) m, centroid "
                   "(%.3f, %.3f, %.3f) m (world frame)",
                   long(checked - reachable), long(checked), long(ik_failures), worst, long(collisions), parts.empty() ? "-" : parts.c_str(),
                   box.min().x(), box.min().y(), box.min().z(), box.max().x(), box.max().y(), box.max().z(), mean.x(), mean.y(), mean.z());
@@ -120,11 +125,13 @@ template <int Dof>
   for (const char* g : names::tool_colliders)
     if (const int id = mj_name2id(m, mjOBJ_GEOM, g); id >= 0) colliders.push_back(id);
   const auto& object_geoms = scene.object_geoms();
+  const int table_geom = mj_name2id(m, mjOBJ_GEOM, names::table_geom);
   std::unique_ptr<mjData, void (*)(mjData*)> d(mj_makeData(m), mj_deleteData);
   if (!d) throw RuntimeError("check_reach: mj_makeData failed");
   mj_copyData(d.get(), m, scene.data());  // object (mocap) pose, sponge at its current state
 
-  // Which tool part (if any) hits the object with the arm at q.
+  // Which tool part (if any) hits the object or the table with the arm at q.
+  bool hit_table = false;
   auto hit = [&](const Eigen::Matrix<double, Dof, 1>& q) -> const char* {
     for (std::size_t i = 0; i < qadr.size(); ++i) d->qpos[qadr[i]] = q(Index(i));
     mj_fwdPosition(m, d.get());
@@ -134,8 +141,11 @@ template <int Dof>
       const bool t2 = std::find(colliders.begin(), colliders.end(), k.geom2) != colliders.end();
       if (t1 == t2) continue;
       const int other = t1 ? k.geom2 : k.geom1;
-      if (std::find(object_geoms.begin(), object_geoms.end(), other) == object_geoms.end()) continue;
+      // The table too: a tool lying almost flat low on a side wall (the upright cup) puts the
+      // flange or camera on it, and the F/T sensor then reads the table's push (62 N, safe stop).
+      if (other != table_geom && std::find(object_geoms.begin(), object_geoms.end(), other) == object_geoms.end()) continue;
       const char* name = mj_id2name(m, mjOBJ_GEOM, t1 ? k.geom1 : k.geom2);
+      hit_table = other == table_geom;
       return name ? name : "(unnamed tool geom)";
     }
     return nullptr;
@@ -163,6 +173,7 @@ template <int Dof>
     ++rep.checked;
     double best_residual = 1e9;
     const char* collider = nullptr;
+    bool collider_on_table = false;
     bool reached = false, converged_any = false;
     for (int s = 0; s < options.spins && !reached; ++s) {
       // 0, +1, −1, +2, … steps from the seed's spin.
@@ -183,6 +194,7 @@ template <int Dof>
       converged_any = true;
       if (const char* h = hit(ik.q)) {
         collider = h;
+        collider_on_table = hit_table;
         continue;
       }
       reached = true;
@@ -197,6 +209,7 @@ template <int Dof>
     if (converged_any) {
       ++rep.collisions;
       u.collider = collider;
+      u.on_table = collider_on_table;
     } else {
       ++rep.ik_failures;
       u.ik_residual = best_residual;
