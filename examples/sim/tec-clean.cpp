@@ -62,10 +62,13 @@ const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
   static const ObjectSetup cup{"cup", 0.40, 0, 0.02, 60, 10, 3, 45, 3, 0, 0.1, true, 0, 0, 0.42,
                                {0.0, 0.0, tec::sim::lying_cup_params().height / 2}, true, true};
   // Upright cup, X on the side wall facing the robot: the tool lies almost horizontal, pointing
-  // away from the robot. At 0.45 m 41 of 91 dirt points have no IK solution (the hand is too
-  // close to the base); from 0.5 m all are reachable. The camera looks at the wall from the
-  // robot's side, 30° from straight down (45°/60° put it too close to the base to reach).
-  static const ObjectSetup upright{"cup (upright)", 0.55, 0, 0.02, 60, 10, 3, 45, 3, 0, 0.1, true, 30, 0, 0.30, {0.0, 0.0, 0.05}, true, true};
+  // away from the robot, so the holder is at 90° to the flange (the flange then points down,
+  // well above the table). With the 45° holder the flange or the F/T housing would hit the
+  // table below 2-3 cm on the wall (check_reach: 16 of 91 points at 0.55 m). At 0.45 m the
+  // 90° holder reaches every point, but the run ended at the force ceiling with the pad on the
+  // table at the wall's foot (24 Dec 2026). The camera looks at the wall from the robot's side, 30° from straight
+  // down (45° and 60° put it too close to the base to reach).
+  static const ObjectSetup upright{"cup (upright)", 0.55, 0, 0.02, 60, 10, 3, 90, 3, 0, 0.1, true, 30, 0, 0.30, {0.0, 0.0, 0.05}, true, true};
   if (object == "bowl") return bowl;
   if (object == "cup") return upright_cup ? upright : cup;
   return plate;

@@ -409,4 +409,9 @@ TEST_CASE("Cleaning options out of range are refused by name") {
   opt.joint_limit_margin = 0.3;
   opt.joint_limit_gain = -1;
   CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("joint_limit_gain"));
+  opt.joint_limit_gain = 1;
+  opt.descent_contact_time = -0.01;
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("descent_contact_time"));
+  opt.descent_contact_time = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("descent_contact_time"));
 }
