@@ -4,6 +4,7 @@
 #include <tec/hw/run.hpp>
 #include <tec/pipeline/pipeline.hpp>
 #include <tec/robot/robot.hpp>
+#include <tec/sim/reach.hpp>
 #include <tec/sim/world.hpp>
 
 #include <support/allocation_counter.hpp>
@@ -414,4 +415,51 @@ TEST_CASE("Cleaning options out of range are refused by name") {
   CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("descent_contact_time"));
   opt.descent_contact_time = std::numeric_limits<double>::infinity();
   CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("descent_contact_time"));
+}
+
+TEST_CASE("check_reach names a tool part that would sit on the table: the upright cup with the 45° holder, not with the 90° one") {
+  // The upright cup's X runs down to 2 cm on the side wall facing the robot. With the tool on
+  // the wall's normal (almost flat) and the holder at 45°, the flange or the F/T housing is on
+  // the table there; at 90° the flange points down, clear of it (tec-clean's set-up row).
+  auto reach_with = [](double holder_deg) {
+    sim::CleaningWorldOptions wo;
+    wo.scene.object = sim::ObjectKind::cup;
+    wo.scene.cup = sim::upright_cup_params();
+    wo.scene.world_T_object = Eigen::Isometry3d(Eigen::Translation3d(0.55, 0, 0));
+    wo.scene.tool_collides = true;
+    wo.scene.tool_mount_angle = holder_deg * M_PI / 180;
+    sim::CleaningWorld world(wo);
+    const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+    const Eigen::Vector3d view(std::sin(M_PI / 6), 0, -std::cos(M_PI / 6));
+    const auto q_picture = pipeline::picture_pose(chain, world.tool_T_camera(), Eigen::Vector3d(0.55, 0, 0.05), view, 0.30,
+                                                  robot::panda_ready_pose<double>());
+    const PointCloudd dirt = world.object_frame_cloud(0.003);
+    const auto* target = dirt.field("target");
+    REQUIRE(target != nullptr);
+    std::vector<Index> on;
+    for (Index i = 0; i < dirt.size(); ++i)
+      if (target->values(i) > 0.5) on.push_back(i);
+    REQUIRE(on.size() > 20);
+    const Eigen::Isometry3d pose = world.scene().object_pose();
+    Eigen::Matrix3Xd pts(3, Index(on.size())), nrm(3, Index(on.size()));
+    for (std::size_t k = 0; k < on.size(); ++k) {
+      pts.col(Index(k)) = pose * Eigen::Vector3d(dirt.positions.col(on[k]));
+      nrm.col(Index(k)) = pose.linear() * Eigen::Vector3d(dirt.normals.col(on[k]));
+    }
+    return sim::check_reach(world.scene(), chain, pts, nrm, q_picture);
+  };
+  const sim::ReachReport at45 = reach_with(45);
+  INFO(at45.summary());
+  CHECK_FALSE(at45.ok());
+  CHECK(at45.collisions > 0);
+  bool on_table = false;
+  for (const auto& u : at45.failures) {
+    on_table = on_table || u.on_table;
+    if (u.on_table) CHECK(u.point.z() < 0.035);  // only the low part of the X
+  }
+  CHECK(on_table);
+  CHECK_THAT(at45.summary(), Catch::Contains("on the table"));
+  const sim::ReachReport at90 = reach_with(90);
+  INFO(at90.summary());
+  CHECK(at90.ok());
 }
