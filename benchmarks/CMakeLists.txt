@@ -69,6 +69,16 @@ if(TEC_BUILD_TESTS AND COMMAND tec_tool_test)
     tec_bench_rejects(build_time "--reference-include without tec/" "--reference-include '/nonexistent' has no tec/tec.hpp"
                       ${tec_bench_bad} --reference-include /nonexistent)
   endif()
+  tec_bench_rejects(exploration_sweep "a study option in scan mode" "--quick applies to the study only"
+                    ${tec_bench_bad} --scans --quick)
+  tec_bench_rejects(exploration_sweep "a scan option in the study" "--lookahead applies to scan mode only"
+                    ${tec_bench_bad} --lookahead 8)
+  tec_bench_rejects(exploration_sweep "--lookahead out of range" "--lookahead = 65 is outside .0, 64."
+                    ${tec_bench_bad} --scans --lookahead 65)
+  tec_bench_rejects(exploration_sweep "--radius before any --ply" "--radius must follow a --ply FILE"
+                    ${tec_bench_bad} --radius 5 --scans)
+  tec_bench_rejects(exploration_sweep "--ply missing" "--ply '.*no_such.ply': no such file"
+                    ${tec_bench_bad} --ply ${CMAKE_CURRENT_BINARY_DIR}/no_such.ply)
   tec_tool_test(exploration_step $<TARGET_FILE:exploration_step> "--help" CODE 0
                 EXPECT "Usage: exploration_step .OPTIONS. OUT|--ticks N=500|Exit codes: 0 success" ARGS --help)
 endif()

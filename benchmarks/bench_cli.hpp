@@ -38,11 +38,16 @@ class BenchCli : public tec::tools::Cli {
         help + " [comma-separated, each in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]]", "LIST", shown);
   }
 
-  /// Parses argv, then creates OUT. Returns -1 to go on, or the exit code to return (0 after
-  /// --help/--version, 2 for a bad option or an output folder that cannot be created).
-  int parse(int argc, char** argv) {
+  /// Parses argv, then (unless `make_out` is false: the tool checks more first and calls
+  /// make_folder() itself) creates OUT. Returns -1 to go on, or the exit code to return (0
+  /// after --help/--version, 2 for a bad option or an output folder that cannot be created).
+  int parse(int argc, char** argv, bool make_out = true) {
     const int rc = Cli::parse(argc, argv);
-    if (rc >= 0) return rc;
+    if (rc >= 0 || !make_out) return rc;
+    return make_folder();
+  }
+  /// Creates OUT: -1 when it exists now, else 2 with the system's reason.
+  int make_folder() const {
     std::error_code ec;
     std::filesystem::create_directories(out_, ec);
     if (ec || !std::filesystem::is_directory(out_))

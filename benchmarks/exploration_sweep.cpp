@@ -46,7 +46,7 @@
 //   nz), and prints the side-by-side table with the ratio tec / reference.
 
 #include "../examples/view_common.hpp"
-#include "bench_util.hpp"
+#include "bench_cli.hpp"
 #include "scan_sweep.hpp"
 
 #include <tec/cloud/cloud.hpp>
@@ -56,6 +56,7 @@
 #include <atomic>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
@@ -166,90 +167,120 @@ double stdev(const std::vector<double>& v) {
   return v.size() > 1 ? std::sqrt(s / double(v.size() - 1)) : 0.0;
 }
 
-int scan_mode(const std::filesystem::path& dir, int argc, char** argv) {
-  namespace sc = tec::bench::scans;
-  sc::Settings st;
-  bool with_set = false;
-  std::vector<sc::UserPly> user;
-  auto need = [&](int& i, const std::string& a) -> std::string {
-    if (i + 1 >= argc) throw tec::InvalidArgument("exploration_sweep: " + a + " needs a value");
-    return argv[++i];
-  };
-  try {
-    for (int i = 2; i < argc; ++i) {
-      const std::string a = argv[i];
-      if (a == "--scans") with_set = true;
-      else if (a == "--ply") user.push_back({need(i, a), 7.5e-3});
-      else if (a == "--radius") {
-        if (user.empty()) throw tec::InvalidArgument("exploration_sweep: --radius must follow a --ply FILE");
-        user.back().radius = 1e-3 * std::stod(need(i, a));
-      } else if (a == "--starts") st.starts = std::stoi(need(i, a));
-      else if (a == "--steps") st.steps = std::stoi(need(i, a));
-      else if (a == "--nk") st.nK = std::stol(need(i, a));
-      else if (a == "--alpha") st.alpha = std::stod(need(i, a));
-      else if (a == "--tec-only") st.run_ref = false;
-      else if (a == "--ref-only") st.run_tec = false;
-      else if (a == "--laplacian") {
-        const std::string m = need(i, a);
-        if (m == "accurate") st.tec.laplacian = tec::LaplacianMode::accurate;
-        else if (m == "compat") st.tec.laplacian = tec::LaplacianMode::compat;
-        else throw tec::InvalidArgument("exploration_sweep: --laplacian '" + m + "' is not accurate or compat");
-      } else if (a == "--no-transport") st.tec.transport = false;
-      else if (a == "--unit-gradient") st.tec.unit = true;
-      else if (a == "--disk") st.tec.disk = true;
-      else if (a == "--gaussian") st.tec.disk = false;
-      else if (a == "--raw-gradient") st.tec.unit = false;
-      else if (a == "--first-order") st.tec.first_order = true;
-      else if (a == "--accumulating") st.tec.accumulating = true;
-      else if (a == "--screening") st.tec.screening_ticks = std::stod(need(i, a));
-      else if (a == "--leash") st.tec.leash = 1e-3 * std::stod(need(i, a));
-      else if (a == "--lookahead") st.tec.lookahead = std::stoi(need(i, a));
-      else if (a == "--sharpness") st.tec.sharpness = std::stod(need(i, a)), st.tec.disk = false;
-      else if (a == "--vmax") st.tec.v_max = 1e-3 * std::stod(need(i, a));
-      else if (a == "--amax") st.tec.a_max = 1e-3 * std::stod(need(i, a));
-      else if (a == "--h-scale") st.tec.h_scale = std::stod(need(i, a));
-      else throw tec::InvalidArgument("exploration_sweep: unknown option '" + a + "' in scan mode");
-    }
-    if (st.starts < 1 || st.steps < 1 || st.nK < 1 || !(st.alpha > 0))
-      throw tec::InvalidArgument("exploration_sweep: --starts, --steps, --nk and --alpha must be positive");
-    for (const auto& u : user)
-      if (!(u.radius > 0)) throw tec::InvalidArgument("exploration_sweep: --radius for '" + u.file + "' must be positive");
-    if (!st.run_tec && !st.run_ref) throw tec::InvalidArgument("exploration_sweep: --tec-only and --ref-only exclude each other");
-    return sc::run(dir, with_set, user, st);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s\n", e.what());
-    return 2;
-  }
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  const auto dir = tec::bench::output_dir(argc, argv, "exploration_sweep (see the file comment for the options)");
-  views_dir = dir / "views";
-  for (int i = 2; i < argc; ++i)
-    if (std::string(argv[i]) == "--scans" || std::string(argv[i]) == "--ply") return scan_mode(dir, argc, argv);
-  int n_starts = 10, base_steps = 500;
+  namespace sc = tec::bench::scans;
+  using tec::tools::BadInput;
+  using tec::tools::real_in;
+  tec::bench::BenchCli cli(
+      "exploration_sweep",
+      "The paper's exploration study (Figs. 6, 7, 9, 10, 11: every object x nK x alpha x start), or, with --scans "
+      "and/or --ply, tec's explorer against the authors' released loop on single-view scans (docs/exploration.md, "
+      "\"Real scans\"). See the file comment for the outputs.");
+  int n_starts = 10, n_steps = 500;
+  cli.count("--starts", n_starts, "seeded start points per object (scan mode: per scan and radius)", 1, 100000);
+  cli.count("--steps", n_steps, "ticks per exploration (the study's plate also runs twice as many)", 1, 10000000, "ticks");
+  std::optional<double> v_max, a_max;
+  cli.custom("--vmax", [&](const std::string& t) { v_max = 1e-3 * real_in(t, "--vmax", 0, 1000, true); },
+             "speed limit per tick [mm; (0, 1000]; default 3]", "MM");
+  cli.custom("--amax", [&](const std::string& t) { a_max = 1e-3 * real_in(t, "--amax", 0, 1000, true); },
+             "acceleration limit per tick^2 [mm; (0, 1000]; default 3 in the study (Table II), 6 in scan mode (the "
+             "authors' code)]", "MM");
+  double sharpness = 1, h_scale = 1;
+  cli.real("--sharpness", sharpness, "S of the Gaussian footprint, eps = S / r_a (selects the Gaussian)", "", 0, 100, true);
+  cli.real("--h-scale", h_scale, "h <- F h in dt = alpha h^2", "", 0, 100, true);
+  bool no_transport = false, unit = false, disk = false;
+  cli.flag("--no-transport", no_transport, "keep the raw 3-D velocity after the re-projection (before the trapping fix)");
+  cli.flag("--unit-gradient", unit, "a = a_max grad u/|grad u| (the authors' code; scan mode's default)");
+  cli.flag("--disk", disk, "flat disk footprint (scan mode's default)");
+
+  cli.group("The study (without --scans or --ply)");
   bool quick = false, headline = false;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--starts" && i + 1 < argc) n_starts = std::stoi(argv[++i]);
-    else if (a == "--steps" && i + 1 < argc) base_steps = std::stoi(argv[++i]);
-    else if (a == "--quick") quick = true;
-    else if (a == "--headline") headline = true;
-    else if (a == "--no-transport") config.transport = false;
-    else if (a == "--sharpness" && i + 1 < argc) config.sharpness = std::stod(argv[++i]);
-    else if (a == "--disk") config.disk = true;
-    else if (a == "--h-scale" && i + 1 < argc) config.h_scale = std::stod(argv[++i]);
-    else if (a == "--agents" && i + 1 < argc) config.agents = std::stoi(argv[++i]);
-    else if (a == "--unit-gradient") config.unit = true;
-    else if (a == "--vmax" && i + 1 < argc) config.v_max = 1e-3 * std::stod(argv[++i]);
-    else if (a == "--amax" && i + 1 < argc) config.a_max = 1e-3 * std::stod(argv[++i]);
-    else {
-      std::fprintf(stderr, "exploration_sweep: unknown option '%s'\n", a.c_str());
-      return 2;
+  int agents = 1;
+  cli.flag("--quick", quick, "nK 50, 200 and alpha 1, 10, 100 only");
+  cli.flag("--headline", headline, "only Fig. 11's pair, nK = 200 and alpha = 10");
+  cli.count("--agents", agents, "agents sharing one coverage field", 1, 1000);
+
+  cli.group("Scan mode (--scans, --ply; docs/exploration.md, \"Real scans\")");
+  sc::Settings st;
+  bool with_set = false, tec_only = false, ref_only = false, gaussian = false, raw = false;
+  std::vector<sc::UserPly> user;
+  std::string laplacian = "accurate";
+  double leash_mm = 1e3 * st.tec.leash;
+  long nk = st.nK;
+  cli.flag("--scans", with_set, "run the bundled scan set (data/scans/)");
+  cli.custom("--ply", [&](const std::string& f) {
+    if (!std::filesystem::is_regular_file(f)) throw BadInput("--ply '" + f + "': no such file");
+    user.push_back({f, 7.5e-3}); }, "also run this PLY (pure red = target); may be repeated", "FILE")
+      ->trigger_on_parse();
+  cli.custom("--radius", [&](const std::string& t) {
+    if (user.empty()) throw BadInput("--radius must follow a --ply FILE");
+    user.back().radius = 1e-3 * real_in(t, "--radius", 0, 1000, true); },
+             "r_a of the --ply before it [mm; (0, 1000]; default 7.5]", "MM")->trigger_on_parse();
+  cli.count("--nk", nk, "eigenpairs nK", 1L, 100000L);
+  cli.real("--alpha", st.alpha, "dt = alpha h^2", "", 0, 1e6, true);
+  cli.flag("--tec-only", tec_only, "run tec's explorer only");
+  cli.flag("--ref-only", ref_only, "run the reference loop only");
+  cli.text("--laplacian", laplacian, "tec's Laplacian (the reference always runs compat)", {"accurate", "compat"}, "MODE");
+  cli.flag("--gaussian", gaussian, "the paper's Gaussian footprint (Eq. 30) instead of the disk");
+  cli.flag("--raw-gradient", raw, "Eq. 6 as printed, a = clip(grad u, a_max)");
+  cli.flag("--first-order", st.tec.first_order, "first-order agents");
+  cli.flag("--accumulating", st.tec.accumulating, "the authors' accumulating potential instead of Eq. 4's screened one");
+  cli.real("--screening", st.tec.screening_ticks, "kappa = N dt of the screened potential", "ticks", 0, 1e6, true);
+  cli.real("--leash", leash_mm, "surface leash (0 = off)", "mm", 0, 1000);
+  cli.count("--lookahead", st.tec.lookahead, "directions of the look-ahead drive (0 = off)", 0, 64);
+  if (const int rc = cli.parse(argc, argv, false); rc >= 0) return rc;
+  const auto dir = cli.dir();
+  views_dir = dir / "views";
+
+  const bool scan_mode = with_set || !user.empty();
+  const std::vector<const char*> scan_only = {"--nk", "--alpha", "--tec-only", "--ref-only", "--laplacian", "--gaussian",
+                                   "--raw-gradient", "--first-order", "--accumulating", "--screening", "--leash",
+                                   "--lookahead"};
+  const std::vector<const char*> study_only = {"--quick", "--headline", "--agents"};
+  for (const char* o : scan_mode ? study_only : scan_only)
+    if (cli.given(o))
+      return cli.bad_input(std::string(o) + (scan_mode ? " applies to the study only (without --scans or --ply)"
+                                                       : " applies to scan mode only (--scans or --ply)"));
+  if (scan_mode) {
+    if (tec_only && ref_only) return cli.bad_input("--tec-only and --ref-only exclude each other");
+    if (disk && (gaussian || cli.given("--sharpness")))
+      return cli.bad_input("--disk and --gaussian/--sharpness exclude each other");
+    if (unit && raw) return cli.bad_input("--unit-gradient and --raw-gradient exclude each other");
+  }
+  if (const int rc = cli.make_folder(); rc >= 0) return rc;  // only once every option is valid
+  if (scan_mode) {
+    st.starts = n_starts;
+    st.steps = n_steps;
+    st.nK = nk;
+    st.run_tec = !ref_only;
+    st.run_ref = !tec_only;
+    st.tec.laplacian = laplacian == "compat" ? tec::LaplacianMode::compat : tec::LaplacianMode::accurate;
+    st.tec.transport = !no_transport;
+    st.tec.unit = !raw;
+    st.tec.disk = !(gaussian || cli.given("--sharpness"));
+    st.tec.sharpness = sharpness;
+    st.tec.h_scale = h_scale;
+    st.tec.leash = 1e-3 * leash_mm;
+    if (v_max) st.tec.v_max = *v_max;
+    if (a_max) st.tec.a_max = *a_max;
+    try {
+      return sc::run(dir, with_set, user, st);
+    } catch (const tec::Error& e) {  // a scan that cannot be read or explored: named by the library's message
+      std::fprintf(stderr, "exploration_sweep: %s\n", e.what());
+      return tec::tools::exit_bad_input;
     }
   }
+  const int base_steps = n_steps;
+  config.transport = !no_transport;
+  config.sharpness = sharpness;
+  config.disk = disk;
+  config.h_scale = h_scale;
+  config.agents = agents;
+  config.unit = unit;
+  if (v_max) config.v_max = *v_max;
+  if (a_max) config.a_max = *a_max;
   std::vector<Index> nks = quick ? std::vector<Index>{50, 200} : std::vector<Index>{25, 50, 100, 200};
   std::vector<double> alphas = quick ? std::vector<double>{1, 10, 100} : std::vector<double>{1, 5, 10, 50, 100};
   if (headline) {  // only Fig. 11's pair
