@@ -66,11 +66,121 @@ const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
   return plate;
 }
 
+// ---- Perturbations (robustness; docs/closed-loop.md, "Robustness") -------------------------
+// Everything tec-clean can do to the run on purpose, in one place: the F/T sensor's noise,
+// drop-outs and bias drift, the camera's depth noise, drop-outs and holes, the object moved
+// between pictures (told to the task by a "tracker", or not), and the contact lost (the table
+// with the object on it sinks). Defaults: none, except the camera's RealSense-like noise.
+struct Perturbations {
+  double sensor_noise = 0, sensor_dropout = 0, sensor_drift = 0;  // N, per sample, N/s (f_z)
+  bool retare = false;                                            // CleaningOptions::tare_in_air
+  double camera_noise = tec::sim::CleaningWorldOptions{}.camera.depth_sigma;  // m (σ0)
+  double camera_dropout = tec::sim::CleaningWorldOptions{}.camera.dropout;
+  double camera_holes = 0;
+  int camera_hole_size = tec::sim::CleaningWorldOptions{}.camera.hole_size;  // px
+  double move_at = -1, move_dx = 0.03, move_dy = -0.01, move_yaw_deg = 10;
+  bool move_at_picture = false, move_untracked = false;
+  double drop_at = -1, drop_mm = 10;
+};
+
+void perturbation_options(tec::tools::Cli& cli, Perturbations& p) {
+  cli.group("Perturbations (robustness: docs/closed-loop.md, \"Robustness\")");
+  cli.real("--sensor-noise", p.sensor_noise, "F/T force noise sigma (white, per axis and sample)", "N", 0, 100);
+  cli.real("--sensor-dropout", p.sensor_dropout, "probability that an F/T sample is lost (the task keeps the last one; "
+                                                 "older than 10 ms it switches the force loop off)", "", 0, 1);
+  cli.real("--sensor-drift", p.sensor_drift, "the F/T force along the tool axis drifts by this per second (from 0 at t = 0)",
+           "N/s", -1, 1);
+  cli.flag("--retare", p.retare, "tare the F/T sensor in free air before every picture (CleaningOptions::tare_in_air)");
+  cli.real("--camera-noise", p.camera_noise, "depth noise sigma0 of the camera (sigma = sigma0 + 0.002 z^2)", "m", 0, 0.05);
+  cli.real("--camera-dropout", p.camera_dropout, "probability that a camera pixel is lost", "", 0, 1);
+  cli.custom("--camera-holes", [&p](const std::string& t) {
+    const auto v = tec::tools::reals_in(t, "--camera-holes", {"FRACTION", "SIZE"}, 1, 0, 1000);
+    if (v[0] > 1) throw tec::tools::BadInput("--camera-holes (FRACTION) = " + tec::tools::show(v[0]) + " is outside [0, 1]");
+    if (v.size() == 2 && !(v[1] >= 1 && v[1] <= 200 && v[1] == std::floor(v[1])))
+      throw tec::tools::BadInput("--camera-holes (SIZE) = " + tec::tools::show(v[1]) + " must be a whole number of pixels in [1, 200]");
+    p.camera_holes = v[0];
+    if (v.size() == 2) p.camera_hole_size = int(v[1]); },
+             "per picture, holes of SIZE x SIZE pixels (default 8) at random places, FRACTION of the image in all", "FRACTION[,SIZE]",
+             "0");
+  cli.real("--move-object-at", p.move_at, "move the object rigidly by --move-object at this time (robustness)", "s", 0, 3600, true)
+      ->default_str("never");
+  cli.custom("--move-object", [&p](const std::string& t) {
+    const auto v = tec::tools::reals_in(t, "--move-object", {"DX", "DY", "YAW"}, 3, -360, 360);
+    if (std::abs(v[0]) > 0.2 || std::abs(v[1]) > 0.2) throw tec::tools::BadInput("--move-object (DX, DY) must lie in [-0.2, 0.2] m");
+    p.move_dx = v[0], p.move_dy = v[1], p.move_yaw_deg = v[2]; },
+             "the move of --move-object-at: DX, DY m along the table (world axes), YAW deg about the vertical through the "
+             "object's centre", "DX,DY,YAW", "0.03,-0.01,10");
+  cli.flag("--move-at-picture", p.move_at_picture, "the move waits for the first picture at or after --move-object-at: the "
+                                                   "object moves while the arm holds still for it (between pictures)");
+  cli.flag("--move-untracked", p.move_untracked, "no tracker: the task is not told of the move (default: it is, "
+                                                 "CleaningTask::set_object_pose)");
+  cli.custom("--drop-table", [&p](const std::string& t) {
+    const auto v = tec::tools::reals_in(t, "--drop-table", {"T", "MM"}, 1, 0, 3600);
+    if (v.size() == 2 && !(v[1] > 0 && v[1] <= 50)) throw tec::tools::BadInput("--drop-table (MM) = " + tec::tools::show(v[1]) + " is outside (0, 50] mm");
+    p.drop_at = v[0];
+    if (v.size() == 2) p.drop_mm = v[1]; },
+             "contact lost on purpose: at the first explore tick at or after T s the table with the object on it sinks by MM "
+             "(default 10) mm at once and stays there; the tracker reports the object's new pose", "T[,MM]", "never");
+}
+
+// The sensor's and the camera's settings.
+void apply_perturbations(const Perturbations& p, tec::sim::CleaningWorldOptions& w) {
+  w.sensor.noise.force_sigma = p.sensor_noise;
+  w.sensor.noise.drop_probability = p.sensor_dropout;
+  w.sensor.noise.bias_drift(5) = p.sensor_drift;
+  w.camera.depth_sigma = p.camera_noise;
+  w.camera.dropout = p.camera_dropout;
+  w.camera.holes = p.camera_holes;
+  w.camera.hole_size = p.camera_hole_size;
+}
+
+// The object move and the table drop, after every physics step.
+struct PerturbationRunner {
+  const Perturbations& p;
+  double moved_at = -1, dropped_at = -1;
+  template <class Task>
+  void step(tec::sim::CleaningWorld& world, Task& task, const Eigen::Isometry3d& initial_pose) {
+    const double t = world.truth().time;
+    const tec::pipeline::Stage st = task.stage();
+    bool changed = false;
+    if (p.move_at >= 0 && moved_at < 0 && t >= p.move_at && (!p.move_at_picture || (st == tec::pipeline::Stage::capture && task.report().measurements >= 1))) {
+      moved_at = t;
+      const Eigen::Isometry3d now = world.scene().object_pose();
+      const Eigen::Vector3d c = now.translation();
+      // Turned about the vertical through the centre, then shifted along the table.
+      world.scene().set_object_pose(Eigen::Translation3d(c + Eigen::Vector3d(p.move_dx, p.move_dy, 0)) *
+                                    Eigen::AngleAxisd(p.move_yaw_deg * M_PI / 180, Eigen::Vector3d::UnitZ()) * Eigen::Translation3d(-c) * now);
+      changed = !p.move_untracked;
+    }
+    if (p.drop_at >= 0 && dropped_at < 0 && t >= p.drop_at && st == tec::pipeline::Stage::explore) {
+      dropped_at = t;
+      mjModel* m = world.scene().sim().model();
+      const int table = world.scene().sim().id(mjOBJ_GEOM, tec::sim::names::table_geom);
+      m->geom_pos[3 * table + 2] -= 1e-3 * p.drop_mm;
+      world.scene().set_object_pose(Eigen::Translation3d(0, 0, -1e-3 * p.drop_mm) * world.scene().object_pose());
+      changed = true;
+    }
+    // What a tracker would report: the pipeline reuses L, M, Φ and only moves the frame.
+    if (changed) task.set_object_pose(world.scene().object_pose() * initial_pose.inverse());
+  }
+  [[nodiscard]] tec::tools::Json json() const {
+    return {{"sensor_noise_n", p.sensor_noise}, {"sensor_dropout", p.sensor_dropout}, {"sensor_drift_n_s", p.sensor_drift},
+            {"retare", p.retare}, {"camera_noise_m", p.camera_noise}, {"camera_dropout", p.camera_dropout},
+            {"camera_holes", p.camera_holes}, {"camera_hole_size_px", p.camera_hole_size},
+            {"move", {{"at_s", p.move_at}, {"dx_m", p.move_dx}, {"dy_m", p.move_dy}, {"yaw_deg", p.move_yaw_deg},
+                      {"at_picture", p.move_at_picture}, {"tracked", !p.move_untracked},
+                      {"done_at_s", moved_at >= 0 ? tec::tools::Json(moved_at) : tec::tools::Json(nullptr)}}},
+            {"drop_table", {{"at_s", p.drop_at}, {"mm", p.drop_mm},
+                            {"done_at_s", dropped_at >= 0 ? tec::tools::Json(dropped_at) : tec::tools::Json(nullptr)}}}};
+  }
+};
+// ---- end of perturbations --------------------------------------------------------------------
+
 struct Args {
   std::string object = "plate", out = "out/clean";
   bool upright_cup = false, check_reach_only = false;
   double object_yaw_deg = 0;
-  double force = 5, time_limit = 240, alpha = 10, agent_speed = std::nan(""), agent_radius = 0.015, sensor_noise = 0, move_at = -1;
+  double force = 5, time_limit = 240, alpha = 10, agent_speed = std::nan(""), agent_radius = 0.015;
   int n_eigen = 100, remeasure = 200, n_fit = 20;
   double kp = default_gains.pid.kp, ki = default_gains.pid.ki, kd = default_gains.pid.kd, force_ff = default_gains.pid.desired_feedforward,
          force_filter = default_gains.pid.measurement_cutoff_hz, force_damping = default_gains.force_damping;
@@ -87,6 +197,7 @@ struct Args {
   double predict_wipe = 0;
   int pictures_every = 1;
   double view_lift = tec::pipeline::CleaningOptions<double, 7>{}.view_lift, lift_speed = tec::pipeline::CleaningOptions<double, 7>{}.lift_speed;
+  Perturbations perturb;
 };
 
 using tec::tools::BadInput;
@@ -112,9 +223,6 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.text("--out", a.out, "output folder (created once the options are valid)", {}, "DIR");
   cli.real("--force", a.force, "desired contact force along the tool axis (below the 30 N ceiling)", "N", 0, 29, true);
   cli.real("--time-limit", a.time_limit, "simulated seconds before it stops", "s", 0, 3600, true);
-  cli.real("--move-object-at", a.move_at, "move the object rigidly by 3 cm / 10 deg at this time (robustness)", "s", 0, 3600, true)
-      ->default_str("never");
-  cli.real("--sensor-noise", a.sensor_noise, "F/T force noise sigma", "N", 0, 100);
   cli.flag("--background", a.background, "pre-process on a worker thread (as a real robot must)");
   cli.flag("--quiet", a.quiet, "no progress display");
   cli.flag("--figure", a.figure, "write figure.png: a Fig. 12-style sheet (initial, intermediate and final state: the scene, "
@@ -188,6 +296,7 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.real("--retract-distance", a.retract, "straight up before the move to the picture pose (clears a bowl's rim, so the "
                                             "joint move does not drag the pad through it)", "m", 0, 1);
   cli.real("--retract-turn", a.retract_turn, "time to turn the tool vertical in the retract (0: keep its orientation)", "s", 0, 60);
+  perturbation_options(cli, a.perturb);
   if (const int code = cli.parse(argc, argv); code >= 0) return code;
   if (a.angular_ff_on && a.angular_ff_off) return cli.bad_input("--angular-ff and --no-angular-ff exclude each other");
   a.angular_ff = a.angular_ff_on ? 1 : a.angular_ff_off ? 0 : -1;
@@ -248,7 +357,7 @@ int main(int argc, char** argv) try {
     if (args.object == "cup") wopt.scene.cup = tec::sim::upright_cup_params();
     wopt.scene.world_T_object = Eigen::Translation3d(args.object_x, args.object_y, 0) * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
   }
-  wopt.sensor.noise.force_sigma = args.sensor_noise;
+  apply_perturbations(args.perturb, wopt);
   wopt.scene.tool_mount_angle = args.tool_tilt_deg * 3.14159265358979323846 / 180.0;
   wopt.scene.tool_collides = setup.tool_collides;
   wopt.scene.facet_angle = args.facet_deg * 3.14159265358979323846 / 180.0;
@@ -325,6 +434,7 @@ int main(int argc, char** argv) try {
   opt.lift_speed = args.lift_speed;
   opt.predict_wipe_radius = args.predict_wipe;
   opt.pictures_every = args.pictures_every;
+  opt.tare_in_air = args.perturb.retare;
   opt.agent_speed = args.agent_speed;
   opt.agent_radius = args.agent_radius;
   opt.model.n_eigen = args.n_eigen;
@@ -346,7 +456,8 @@ int main(int argc, char** argv) try {
   double max_true_force = 0, last_print = -1, max_rate = 0, contact_since = -1;
   std::uint64_t nan_commands = 0, limit_hits = 0, ticks = 0, explore_ticks = 0, rate_limited_ticks = 0;
   Eigen::Matrix<double, 7, 1> tau_prev = Eigen::Matrix<double, 7, 1>::Zero();
-  bool have_prev = false, moved = false;
+  bool have_prev = false;
+  PerturbationRunner perturbation{args.perturb};
   int snapshot = 0;
   int last_measurements = 0;
   Eigen::Matrix<double, 7, 1> last_q = Eigen::Matrix<double, 7, 1>::Zero();
@@ -459,15 +570,7 @@ int main(int argc, char** argv) try {
       joints_csv.row(t.time, int(st), last_q(0), last_q(1), last_q(2), last_q(3), last_q(4), last_q(5), last_q(6));
     if (robot.steps() % 10 == 0)
       truth_csv.row(t.time, int(st), world.dirt().remaining_fraction(), t.normal_force, angle, task.report().ticks_log.empty() ? 0.0 : task.report().ticks_log.back().force);
-    if (args.move_at > 0 && !moved && t.time >= args.move_at) {
-      moved = true;
-      Eigen::Isometry3d p = object_pose;
-      p.translate(Eigen::Vector3d(0.03, -0.01, 0));
-      p.rotate(Eigen::AngleAxisd(10 * M_PI / 180, Eigen::Vector3d::UnitZ()));
-      world.scene().set_object_pose(p);
-      // A tracker would report this; the pipeline reuses L, M, Φ and only moves the frame.
-      task.set_object_pose(p * object_pose.inverse());
-    }
+    perturbation.step(world, task, object_pose);
     if (t.time - last_print >= 0.2) {
       last_print = t.time;
       char detail[128];
@@ -656,6 +759,8 @@ int main(int argc, char** argv) try {
   std::printf("  law per tick in explore (median, p99)  %6.1f / %.1f us  <= 1000 us\n", percentile(tick_us, 0.5), percentile(tick_us, 0.99));
   std::printf("  exploration step (median)              %6.1f us\n", percentile(step_tick_us, 0.5));
   std::printf("  wrench samples dropped / not usable    %lu / %lu ticks\n", (unsigned long)rep.dropped_samples, (unsigned long)rep.wrench_issue_ticks);
+  if (args.perturb.retare)
+    std::printf("  F/T tares in free air                  %d (%d refused), last f_z %.3f N\n", rep.tares, rep.tares_refused, double(rep.tare(5)));
   (void)tec::examples::write_clean_view(
       out, world, object_pose, view_log, "tec-clean: " + args.object + ", " + tec::pipeline::to_string(rep.outcome),
       {{"object", args.object}, {"desired force", std::to_string(args.force) + " N"}, {"nK", std::to_string(args.n_eigen)},
@@ -727,7 +832,10 @@ int main(int argc, char** argv) try {
                    {"normal_turns_rejected", rep.normal_turns_rejected},
                    {"clean_run", clean_run},
                    {"reach", reach_summary.summary()},
-                   {"log_truncated", rep.ticks_log.size() == rep.ticks_log.capacity()}};
+                   {"log_truncated", rep.ticks_log.size() == rep.ticks_log.capacity()},
+                   {"tares", rep.tares},
+                   {"tares_refused", rep.tares_refused}};
+  record["perturbations"] = perturbation.json();
   const double f = args.force;
   record.goal("force RMS error after 0.5 s (sensor)", rms, "N", "<= " + tec::tools::show(0.1 * f) + " N (10 %)", rms <= 0.1 * f);
   record.goal("force RMS error (true contact force)", true_rms, "N");

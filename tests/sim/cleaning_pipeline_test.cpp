@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 #include <functional>
 #include <limits>
@@ -246,6 +247,58 @@ TEST_CASE("Force-sensor noise, bias and dropped samples: the force loop keeps th
   check_safe(r);
 }
 
+TEST_CASE("A drifting F/T bias: the tare in free air before every picture removes it (no contact read in the air)") {
+  // The force along the tool axis drifts up by 0.08 N/s: 1 N (the contact threshold) after
+  // 12.5 s, 3.6 N at 45 s. Re-measured in place every 100 steps (10 s of exploring).
+  const double drift = 0.08;
+  auto w = small_plate();
+  w.scene.plate.dirt = Dirt<double>::blob(Eigen::Vector3d(0.02, 0.01, 0.004), 0.06);  // not clean within the run
+  w.sensor.noise.bias_drift(5) = drift;
+  w.sensor.noise.force_sigma = 0.05;
+  sim::CleaningWorld world(w);
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  opt.remeasure_at = pipeline::RemeasureAt::in_place;
+  opt.time_limit = 45;
+  opt.tare_in_air = true;
+  Task task(chain, world.sensor(), world.camera(), opt);
+  int contacts = 0;
+  std::vector<double> force_at_contact;           // the true pad force when the task declared contact
+  std::vector<std::pair<double, double>> pressed;  // (time, true force) while exploring
+  const Run r = run(world, task, chain, 50, [&](const hw::RobotState<double, 7>& s) {
+    if (task.report().contacts != contacts) {
+      contacts = task.report().contacts;
+      force_at_contact.push_back(world.truth().normal_force);
+    }
+    if (task.stage() == pipeline::Stage::explore) pressed.emplace_back(s.time, world.truth().normal_force);
+  });
+  const auto& rep = task.report();
+  INFO(pipeline::to_string(rep.outcome) << ": " << rep.message << "; tares " << rep.tares << " (refused " << rep.tares_refused
+                                        << "), last f_z " << rep.tare(5));
+  REQUIRE(rep.tares >= 3);  // the first picture and at least two re-measurements
+  CHECK(rep.tares_refused == 0);
+  // Each tare measured the bias of its moment: the last one's f_z is drift · its time.
+  double last_tare_time = -1;
+  for (const auto& e : rep.events)
+    if (std::string(e.what) == "tare") last_tare_time = e.time;
+  REQUIRE(last_tare_time > 20);
+  CHECK(rep.tare(5) == Approx(drift * last_tare_time).margin(0.05));
+  // Every contact was a real one: without the tare the reading passes 1 N in the air after
+  // 12.5 s and the descent after a picture declares contact above the surface.
+  REQUIRE(force_at_contact.size() >= 3);
+  for (double f : force_at_contact) CHECK(f > 0.3);
+  // After the last tare the loop presses W_d less only the drift since then.
+  double sum = 0;
+  int n = 0;
+  for (const auto& [t, f] : pressed)
+    if (t > last_tare_time + 4 && t < last_tare_time + 8) sum += f, ++n;
+  REQUIRE(n > 1000);
+  CHECK(sum / n == Approx(opt.desired_force - drift * (last_tare_time + 6)).margin(0.6));
+  CHECK(sum / n > opt.desired_force - 1.5);  // without the tare: W_d − 3 N by then
+  CHECK(rep.outcome != pipeline::Outcome::failed);
+  check_safe(r);
+}
+
 TEST_CASE("Depth noise and missing points in the camera cloud: acquisition still finds the dirt and the loop makes contact") {
   auto w = small_plate();
   w.camera.depth_sigma = 0.0015;
@@ -409,4 +462,10 @@ TEST_CASE("Cleaning options out of range are refused by name") {
   opt.joint_limit_margin = 0.3;
   opt.joint_limit_gain = -1;
   CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("joint_limit_gain"));
+  opt.joint_limit_gain = 1;
+  opt.tare_min_samples = 0;
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("tare_min_samples"));
+  opt.tare_min_samples = 20;
+  opt.tare_max_change = 0;
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("tare_max_change"));
 }

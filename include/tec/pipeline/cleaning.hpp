@@ -251,6 +251,19 @@ struct CleaningOptions {
   /// predicted target replaces the old one where the arm is, without stopping (no robot time).
   /// A prediction that says clean is always checked with a picture.
   int pictures_every = 1;
+  /// Re-tare the F/T sensor in free air before every picture (off by default: the runs in
+  /// docs/closed-loop.md are without it). While the arm holds still before a picture (the
+  /// settle at the picture pose, or the coast to rest at the top of an in-place lift) the task
+  /// averages the fresh tool-frame wrench samples, and from the picture on subtracts that mean
+  /// from every sample: a bias that drifts (temperature, cable) is then only the drift since
+  /// the last picture. Without it a reading that drifts up by more than `contact_threshold`
+  /// reads as contact in the air, and the force loop presses by the drift too little.
+  /// A tare needs `tare_min_samples` fresh samples; one whose force part differs from the
+  /// previous tare by more than `tare_max_change` is refused (the tool may be touching
+  /// something: the old tare stays, event "tare_refused"). World-frame samples are not tared.
+  bool tare_in_air = false;
+  int tare_min_samples = 20;
+  Scalar tare_max_change{2};               ///< N
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
   Preprocessing preprocessing = Preprocessing::synchronous;
   AcquisitionOptions<Scalar> acquisition{};
@@ -335,6 +348,8 @@ struct CleaningReport {
   /// explore stage it interrupted to the next contact (s).
   std::vector<double> remeasure_seconds;
   int predicted_updates = 0;  ///< re-measurements taken from the contact path alone (no picture)
+  int tares = 0, tares_refused = 0;  ///< `tare_in_air`: tares taken and refused
+  Eigen::Matrix<Scalar, 6, 1> tare = Eigen::Matrix<Scalar, 6, 1>::Zero();  ///< the wrench subtracted now ([τ; f], tool frame)
 };
 
 /// The joint pose of a picture: a wrist camera (`tool_T_camera`, optical axis +z) at
@@ -431,6 +446,9 @@ class CleaningTask {
       throw InvalidArgument("CleaningTask: view_lift = " + std::to_string(double(opt_.view_lift)) + " m and lift_speed = " +
                             std::to_string(double(opt_.lift_speed)) + " m/s must be finite and > 0, approach_margin = " +
                             std::to_string(double(opt_.approach_margin)) + " m in [0, view_lift)");
+    if (opt_.tare_min_samples < 1 || !(opt_.tare_max_change > Scalar(0)))
+      throw InvalidArgument("CleaningTask: tare_min_samples = " + std::to_string(opt_.tare_min_samples) + " must be >= 1 and tare_max_change = " +
+                            std::to_string(double(opt_.tare_max_change)) + " N > 0");
     tau_last_ = Vector::Zero(n);
     zero_ = Vector::Zero(n);
   }
@@ -562,9 +580,40 @@ class CleaningTask {
   // staleness check (max_wrench_age) switches the force loop off only if the gap is long.
   void read_wrench(double time) noexcept {
     hw::WrenchSample<Scalar> w;
-    if (sensor_->read(w)) last_sample_ = w;
+    fresh_sample_ = sensor_->read(w);
+    if (fresh_sample_) last_sample_ = w;
     else ++report_.dropped_samples;
     wrench_ = control::measured_wrench(last_sample_, time);
+    if (opt_.tare_in_air && last_sample_.frame == WrenchFrame::tool) wrench_.wrench -= report_.tare;
+  }
+  // tare_in_air: one tick of holding still in free air before a picture.
+  void tare_accumulate() noexcept {
+    if (!opt_.tare_in_air || !fresh_sample_ || !last_sample_.valid || last_sample_.frame != WrenchFrame::tool ||
+        !last_sample_.wrench.allFinite())
+      return;
+    tare_sum_ += last_sample_.wrench;
+    ++tare_count_;
+  }
+  void tare_reset() noexcept {
+    tare_sum_.setZero();
+    tare_count_ = 0;
+  }
+  // At the picture: the mean of the still samples becomes the tare (or is refused).
+  void tare_apply() noexcept {
+    if (!opt_.tare_in_air) return;
+    if (tare_count_ >= opt_.tare_min_samples) {
+      const Vector6 mean = tare_sum_ / Scalar(tare_count_);
+      // The first tare is taken whatever it is (a static bias, an uncompensated tool weight).
+      if (report_.tares == 0 || (mean.template tail<3>() - report_.tare.template tail<3>()).norm() <= opt_.tare_max_change) {
+        report_.tare = mean;
+        ++report_.tares;
+        event("tare", double(mean(5)));
+      } else {
+        ++report_.tares_refused;
+        event("tare_refused", double(mean(5)));
+      }
+    }
+    tare_reset();
   }
   // ---- joint-space stages ----
   // With a non-finite q no hold starts (JointImpedanceController::hold throws on it): the
@@ -583,9 +632,11 @@ class CleaningTask {
     if (st.safe_stop) return fail(std::string("joint move: safe stop (") + control::to_string(st.fault) + ")");
     if (!joint_.arrived()) {
       settled_since_ = -1;
+      tare_reset();
       return;
     }
     if (settled_since_ < 0) settled_since_ = now_;
+    if (stage_ == Stage::move_to_picture && !via_pending_) tare_accumulate();  // held still at the picture pose
     if (now_ - settled_since_ < double(opt_.settle_time)) return;
     settled_since_ = -1;
     if (stage_ == Stage::move_to_picture && via_pending_) {
@@ -639,6 +690,7 @@ class CleaningTask {
     if (!capture_started_) {
       capture_started_ = true;
       processed_ = false;
+      tare_apply();
       if (!camera_->capture(frame_, frame_pose_)) return fail("capture: the camera returned no frame");
       ++report_.measurements;
       event("frame", double(frame_.size()));
@@ -1051,10 +1103,16 @@ class CleaningTask {
     const auto st = line_step(s, c);
     if (st.safe_stop) return fail(std::string("lift: safe stop (") + control::to_string(st.fault) + ")");
     const Scalar speed = line_.last_tool_twist().template tail<3>().norm();
+    // The tare's samples: coasting to rest at the top (a lift that got stuck is not tared).
+    if (retract_rising_ && speed < Scalar(0.01)) tare_accumulate();
+    else tare_reset();
     const bool still = retract_rising_ && speed < Scalar(0.005) && now_ - rise_start_ >= double(opt_.settle_time) * 0.5;
     const bool stuck = now_ - stage_start_ > 2.0 * double(opt_.view_lift / opt_.lift_speed) + 2.0;
     if (still || stuck) {
-      if (!still) event("lift_incomplete", double(travelled()));
+      if (!still) {
+        event("lift_incomplete", double(travelled()));
+        tare_reset();
+      }
       lifted_ = travelled();
       joint_.reset(c.tau);
       holding_ = false;
@@ -1126,6 +1184,9 @@ class CleaningTask {
   bool capture_started_ = false;
   control::MeasuredWrench<Scalar> wrench_{};
   hw::WrenchSample<Scalar> last_sample_{};
+  bool fresh_sample_ = false;                   ///< this tick's read delivered a sample
+  Vector6 tare_sum_ = Vector6::Zero();          ///< tare_in_air: the still samples so far
+  int tare_count_ = 0;
   Scalar force_{0};
   Stage stage_ = Stage::move_to_picture;
   bool first_tick_ = true, holding_ = false;

@@ -45,7 +45,8 @@
 ///    neighbouring pixels' hits on the same geom (cross product of the image-space
 ///    differences); a pixel without such neighbours counts as facing the camera.
 /// 4. Random drop-out: dropped with probability `dropout` (one uniform draw per pixel that
-///    got this far).
+///    got this far); and, with `holes` > 0, every pixel inside one of the frame's random
+///    hole squares (drawn first, two uniform draws per square).
 /// 5. Depth noise along the ray: the hit moves along its (unit) ray by ε ~ N(0, σ²),
 ///    σ = depth_sigma + depth_sigma_z2 · z² (z the true depth, metres), so the camera-frame
 ///    depth becomes z + ε/|(x_n, y_n, 1)|. A point pushed to z ≤ 0 is dropped.
@@ -177,6 +178,11 @@ struct CameraOptions {
   Scalar depth_sigma = Scalar(0);     ///< σ0 (m) of the noise along the ray
   Scalar depth_sigma_z2 = Scalar(0);  ///< σ2 (1/m): σ = σ0 + σ2 · z²
   Scalar dropout = Scalar(0);         ///< probability a pixel is lost, in [0, 1]
+  /// Holes: per frame, round(holes · pixels / hole_size²) squares of hole_size × hole_size
+  /// pixels at uniformly random places lose every pixel (a stereo camera's patches without
+  /// texture or with glare). Squares may overlap, so the area lost is at most `holes`.
+  Scalar holes = Scalar(0);           ///< fraction of the image, in [0, 1]
+  int hole_size = 8;                  ///< pixels, >= 1
   Scalar grazing_min_cos = Scalar(0); ///< drop when |cos(incidence)| is below this, in [0, 1)
   std::uint64_t seed = 1;             ///< of the noise and drop-out draws
   bool with_colors = true;            ///< fill cloud.colors
@@ -211,6 +217,7 @@ struct CaptureStats {
   Index out_of_range = 0;    ///< hits outside [min_range, max_range]
   Index grazing = 0;         ///< dropped for the incidence angle
   Index dropped = 0;         ///< dropped at random
+  Index in_holes = 0;        ///< lost in a hole square (CameraOptions::holes)
   Index noise_rejected = 0;  ///< pushed to z ≤ 0 by noise
   Index points = 0;          ///< points returned
 };
@@ -248,6 +255,7 @@ class RayCastCamera {
     out_colors_.resize(3, n);
     out_pixels_.assign(static_cast<std::size_t>(n), 0);
     out_geoms_.assign(static_cast<std::size_t>(n), -1);
+    if (opt_.holes > Scalar(0)) hole_mask_.assign(static_cast<std::size_t>(n), 0);
     geom_colors_.assign(static_cast<std::size_t>(m_->ngeom), Rgb{});
     candidates_.assign(static_cast<std::size_t>(m_->ngeom), -1);
     tile_geoms_.assign(static_cast<std::size_t>(m_->ngeom), -1);
@@ -339,6 +347,20 @@ class RayCastCamera {
       cast_mj_ray(R, t);
     for (Index p = 0; p < n; ++p) stats_.hits += hit_geom_[static_cast<std::size_t>(p)] >= 0;
 
+    // Holes: squares of lost pixels, drawn before pass 2 (no draw at all when off, so the
+    // sequence of noise and drop-outs is as without them).
+    const bool any_holes = opt_.holes > Scalar(0);
+    if (any_holes) {
+      std::fill(hole_mask_.begin(), hole_mask_.end(), std::uint8_t(0));
+      const Index side = opt_.hole_size;
+      const Index count_holes = static_cast<Index>(std::lround(static_cast<double>(opt_.holes) * double(n) / double(side * side)));
+      for (Index k = 0; k < count_holes; ++k) {
+        const Index u0 = std::min<Index>(w - 1, static_cast<Index>(rng_.uniform<double>() * double(w))) - side / 2;
+        const Index v0 = std::min<Index>(h - 1, static_cast<Index>(rng_.uniform<double>() * double(h))) - side / 2;
+        for (Index v = std::max<Index>(0, v0); v < std::min<Index>(h, v0 + side); ++v)
+          for (Index u = std::max<Index>(0, u0); u < std::min<Index>(w, u0 + side); ++u) hole_mask_[static_cast<std::size_t>(v * w + u)] = 1;
+      }
+    }
     // Pass 2: range, drop-outs, noise, colour.
     const double zmin = static_cast<double>(opt_.min_range), zmax = static_cast<double>(opt_.max_range);
     const double s0 = static_cast<double>(opt_.depth_sigma), s2 = static_cast<double>(opt_.depth_sigma_z2);
@@ -370,6 +392,10 @@ class RayCastCamera {
         }
         if (pdrop > 0 && rng_.uniform<double>() < pdrop) {
           ++stats_.dropped;
+          continue;
+        }
+        if (any_holes && hole_mask_[static_cast<std::size_t>(p)]) {
+          ++stats_.in_holes;
           continue;
         }
         double zn = z;
@@ -593,6 +619,9 @@ class RayCastCamera {
     if (!(opt_.dropout >= Scalar(0) && opt_.dropout <= Scalar(1)))
       throw InvalidArgument("RayCastCamera: dropout = " + std::to_string(static_cast<double>(opt_.dropout)) +
                             " must lie in [0, 1]");
+    if (!(opt_.holes >= Scalar(0) && opt_.holes <= Scalar(1)) || opt_.hole_size < 1)
+      throw InvalidArgument("RayCastCamera: holes = " + std::to_string(static_cast<double>(opt_.holes)) + " must lie in [0, 1] and hole_size = " +
+                            std::to_string(opt_.hole_size) + " be >= 1 pixel");
     if (!(opt_.grazing_min_cos >= Scalar(0) && opt_.grazing_min_cos < Scalar(1)))
       throw InvalidArgument("RayCastCamera: grazing_min_cos = " + std::to_string(static_cast<double>(opt_.grazing_min_cos)) +
                             " must lie in [0, 1)");
@@ -715,6 +744,7 @@ class RayCastCamera {
   const mjData* d_;
   CameraOptions<Scalar> opt_;
   Random rng_;
+  std::vector<std::uint8_t> hole_mask_;  ///< per pixel: inside a hole square of this frame
   Mount mount_ = Mount::fixed;
   int mount_id_ = -1;
   Eigen::Matrix3d fixed_R_ = Eigen::Matrix3d::Identity(), offset_R_ = Eigen::Matrix3d::Identity();

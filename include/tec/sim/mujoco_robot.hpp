@@ -337,6 +337,9 @@ struct WrenchSensorNoise {
   double force_sigma = 0;   ///< N, white Gaussian noise per axis
   double torque_sigma = 0;  ///< Nm
   Eigen::Matrix<double, 6, 1> bias = Eigen::Matrix<double, 6, 1>::Zero();  ///< added [τ; f], tool frame
+  /// Per second of simulated time: the bias at time t is bias + bias_drift · t (a reading that
+  /// drifts with temperature; [Nm/s; N/s], tool frame). Only a tare in free air removes it.
+  Eigen::Matrix<double, 6, 1> bias_drift = Eigen::Matrix<double, 6, 1>::Zero();
   double drop_probability = 0;  ///< per sample: read() returns false, nothing delivered
   std::uint64_t seed = 1;
 };
@@ -366,8 +369,9 @@ class MujocoWrenchSensor {
     torque_adr_ = m_->sensor_adr[ts];
     body_ = m_->site_bodyid[site_];
     if (!(options.noise.force_sigma >= 0 && options.noise.torque_sigma >= 0 && options.noise.drop_probability >= 0 &&
-          options.noise.drop_probability <= 1))
-      throw InvalidArgument("tec::sim::MujocoWrenchSensor: noise sigmas must be >= 0 and drop_probability in [0, 1]");
+          options.noise.drop_probability <= 1) || !options.noise.bias.allFinite() || !options.noise.bias_drift.allFinite())
+      throw InvalidArgument("tec::sim::MujocoWrenchSensor: noise sigmas must be >= 0, drop_probability in [0, 1], bias and "
+                            "bias_drift finite");
   }
 
   /// The latest sample (see the file docs): false when it is dropped (w untouched).
@@ -385,7 +389,7 @@ class MujocoWrenchSensor {
         for (int i = 3; i < 6; ++i) noise_(i) = options_.noise.force_sigma * rng_.normal<double>();
     }
     if (dropped_) return false;
-    w.wrench = true_wrench() - tare_ + options_.noise.bias + noise_;
+    w.wrench = true_wrench() - tare_ + options_.noise.bias + d_->time * options_.noise.bias_drift + noise_;
     w.frame = WrenchFrame::tool;
     w.stamp = seq == 0 ? d_->time : d_->time - m_->opt.timestep;
     w.sequence = seq;
