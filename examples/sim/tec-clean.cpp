@@ -74,6 +74,7 @@ const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
 struct Perturbations {
   double sensor_noise = 0, sensor_dropout = 0, sensor_drift = 0;  // N, per sample, N/s (f_z)
   bool retare = false;                                            // CleaningOptions::tare_in_air
+  bool register_view = false;                                     // CleaningOptions::register_view
   double camera_noise = tec::sim::CleaningWorldOptions{}.camera.depth_sigma;  // m (σ0)
   double camera_dropout = tec::sim::CleaningWorldOptions{}.camera.dropout;
   double camera_holes = 0;
@@ -91,6 +92,8 @@ void perturbation_options(tec::tools::Cli& cli, Perturbations& p) {
   cli.real("--sensor-drift", p.sensor_drift, "the F/T force along the tool axis drifts by this per second (from 0 at t = 0)",
            "N/s", -1, 1);
   cli.flag("--retare", p.retare, "tare the F/T sensor in free air before every picture (CleaningOptions::tare_in_air)");
+  cli.flag("--register", p.register_view, "register every re-measurement's view to the model (ICP) before matching its dirt, "
+                                          "so an object moved without a tracker is found again (CleaningOptions::register_view)");
   cli.real("--camera-noise", p.camera_noise, "depth noise sigma0 of the camera (sigma = sigma0 + 0.002 z^2)", "m", 0, 0.05);
   cli.real("--camera-dropout", p.camera_dropout, "probability that a camera pixel is lost", "", 0, 1);
   cli.custom("--camera-holes", [&p](const std::string& t) {
@@ -165,7 +168,7 @@ struct PerturbationRunner {
   }
   [[nodiscard]] tec::tools::Json json() const {
     return {{"sensor_noise_n", p.sensor_noise}, {"sensor_dropout", p.sensor_dropout}, {"sensor_drift_n_s", p.sensor_drift},
-            {"retare", p.retare}, {"camera_noise_m", p.camera_noise}, {"camera_dropout", p.camera_dropout},
+            {"retare", p.retare}, {"register", p.register_view}, {"camera_noise_m", p.camera_noise}, {"camera_dropout", p.camera_dropout},
             {"camera_holes", p.camera_holes}, {"camera_hole_size_px", p.camera_hole_size},
             {"move", {{"at_s", p.move_at}, {"dx_m", p.move_dx}, {"dy_m", p.move_dy}, {"yaw_deg", p.move_yaw_deg},
                       {"at_picture", p.move_at_picture}, {"tracked", !p.move_untracked},
@@ -435,6 +438,7 @@ int main(int argc, char** argv) try {
   opt.predict_wipe_radius = args.predict_wipe;
   opt.pictures_every = args.pictures_every;
   opt.tare_in_air = args.perturb.retare;
+  opt.register_view = args.perturb.register_view;
   opt.agent_speed = args.agent_speed;
   opt.agent_radius = args.agent_radius;
   opt.model.n_eigen = args.n_eigen;
@@ -761,6 +765,9 @@ int main(int argc, char** argv) try {
   std::printf("  wrench samples dropped / not usable    %lu / %lu ticks\n", (unsigned long)rep.dropped_samples, (unsigned long)rep.wrench_issue_ticks);
   if (args.perturb.retare)
     std::printf("  F/T tares in free air                  %d (%d refused), last f_z %.3f N\n", rep.tares, rep.tares_refused, double(rep.tare(5)));
+  if (args.perturb.register_view)
+    std::printf("  views registered to the model          %d (%d applied, the model moved %.1f mm in all)\n", rep.registrations,
+                rep.registrations_applied, 1e3 * rep.registered_shift);
   (void)tec::examples::write_clean_view(
       out, world, object_pose, view_log, "tec-clean: " + args.object + ", " + tec::pipeline::to_string(rep.outcome),
       {{"object", args.object}, {"desired force", std::to_string(args.force) + " N"}, {"nK", std::to_string(args.n_eigen)},
@@ -834,7 +841,10 @@ int main(int argc, char** argv) try {
                    {"reach", reach_summary.summary()},
                    {"log_truncated", rep.ticks_log.size() == rep.ticks_log.capacity()},
                    {"tares", rep.tares},
-                   {"tares_refused", rep.tares_refused}};
+                   {"tares_refused", rep.tares_refused},
+                   {"registrations", rep.registrations},
+                   {"registrations_applied", rep.registrations_applied},
+                   {"registered_shift_m", rep.registered_shift}};
   record["perturbations"] = perturbation.json();
   const double f = args.force;
   record.goal("force RMS error after 0.5 s (sensor)", rms, "N", "<= " + tec::tools::show(0.1 * f) + " N (10 %)", rms <= 0.1 * f);

@@ -344,6 +344,44 @@ TEST_CASE("The object moved rigidly mid-run: the basis is reused, the frame foll
   check_safe(r);
 }
 
+TEST_CASE("The object moved by 1 cm while the arm takes a picture, no tracker: the view's registration finds it again") {
+  sim::CleaningWorld world(small_plate());
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  opt.remeasure_at = pipeline::RemeasureAt::in_place;
+  opt.register_view = true;
+  opt.time_limit = 40;
+  Task task(chain, world.sensor(), world.camera(), opt);
+  const Eigen::Isometry3d start = world.scene().object_pose();
+  const Eigen::Vector3d shift(0.01, 0.005, 0);
+  bool moved = false;
+  Eigen::Isometry3d pose_before_picture = Eigen::Isometry3d::Identity();
+  const Run r = run(world, task, chain, 45, [&](const hw::RobotState<double, 7>&) {
+    // At the second picture (the first re-measurement), before it is taken; nobody tells the task.
+    if (!moved && task.stage() == pipeline::Stage::capture && task.report().measurements == 1) {
+      moved = true;
+      pose_before_picture = task.object_pose();
+      world.scene().set_object_pose(Eigen::Translation3d(shift) * start);
+    }
+  });
+  const auto& rep = task.report();
+  const Eigen::Isometry3d found = task.object_pose();
+  INFO(pipeline::to_string(rep.outcome) << ": " << rep.message << "; registrations " << rep.registrations << " (applied "
+                                        << rep.registrations_applied << "), centre moved to " << (found * start.translation() - start.translation()).transpose());
+  REQUIRE(moved);
+  CHECK(pose_before_picture.translation().norm() < 1e-12);  // nothing told the task before
+  CHECK(rep.registrations >= 1);
+  CHECK(rep.registrations_applied >= 1);
+  // Where the found pose puts the plate's centre (a pose turned about the world origin would
+  // make its translation alone misleading): without the registration 11 mm off.
+  const Eigen::Vector3d centre = start.translation();
+  CHECK((found * centre - (centre + shift)).norm() < 0.0025);
+  CHECK(Eigen::AngleAxisd(found.linear()).angle() < 0.035);
+  CHECK(rep.contacts >= 2);  // it went back down and pressed again
+  CHECK(rep.outcome != pipeline::Outcome::failed);
+  check_safe(r);
+}
+
 TEST_CASE("Contact lost and regained: the plate drops 4 cm away under the tool, the task approaches again and goes on") {
   sim::CleaningWorld world(small_plate());
   const auto chain = robot::panda<double>(world.robot().flange_M_tool());

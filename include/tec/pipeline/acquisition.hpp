@@ -24,6 +24,15 @@
 /// model cloud is in the object frame; `world_T_object` places it. Complexity
 /// O((n_camera + n) log n_camera).
 ///
+/// **register_view**: a later frame (steps 1-2) aligned to the model by point-to-plane ICP
+/// from the current `world_T_object`: each camera point (every k-th, at most `max_points`)
+/// pairs with its nearest model point within `max_distance` (shrunk to `final_distance` over
+/// the iterations), residual n_i · (q − m_i); a damped Gauss-Newton step on a rotation about
+/// the pairs' centroid and a translation, `iterations` times or until a step is below 0.1 mm
+/// and 0.01°. Returns the corrected world_T_object, the pairs and the RMS residual. On a flat
+/// or symmetric patch the unobservable directions are held by the damping (they stay where
+/// they were), so a view of the plate's flat middle alone does not slide it.
+///
 /// \code
 /// auto surface = tec::pipeline::acquire_surface(frame, world_T_camera, options, tec::rules::pure_red());
 /// ... later ...
@@ -37,8 +46,11 @@
 #include <tec/core/error.hpp>
 #include <tec/core/types.hpp>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
@@ -167,6 +179,103 @@ template <RealScalar Scalar, ColorRule Rule>
   }
   u.target_points = (u.target.array() > Scalar(0)).count();
   return u;
+}
+
+/// Settings of register_view (see the file docs).
+template <RealScalar Scalar>
+struct RegistrationOptions {
+  Scalar max_distance{0.02};    ///< m: pairs farther apart are not used (first iteration)
+  Scalar final_distance{0.005}; ///< m: ... shrinking to this by the last iteration
+  int iterations = 30;
+  Index max_points = 4000;      ///< camera points used (every k-th)
+  Index min_pairs = 200;        ///< fewer pairs: not registered (ok = false)
+  Scalar damping{1e-3};         ///< Levenberg damping, relative to the pairs' count
+};
+
+template <RealScalar Scalar>
+struct Registration {
+  Eigen::Transform<Scalar, 3, Eigen::Isometry> world_T_object = Eigen::Transform<Scalar, 3, Eigen::Isometry>::Identity();
+  Index pairs = 0;
+  Scalar rms{0};     ///< m: point-to-plane residual of the pairs at the end
+  bool ok = false;   ///< enough pairs, finite result
+};
+
+/// A later frame aligned to the model (see the file docs). `model_normals` are the model
+/// cloud's (object frame), one per tree point.
+template <RealScalar Scalar>
+[[nodiscard]] Registration<Scalar> register_view(const KdTree<Scalar>& model_tree, const typename PointCloud<Scalar>::Positions& model_normals,
+                                                 const Eigen::Transform<Scalar, 3, Eigen::Isometry>& world_T_object,
+                                                 const PointCloud<Scalar>& camera_cloud,
+                                                 const Eigen::Transform<Scalar, 3, Eigen::Isometry>& world_T_camera,
+                                                 const AcquisitionOptions<Scalar>& o, const RegistrationOptions<Scalar>& r = {}) {
+  using Iso = Eigen::Transform<Scalar, 3, Eigen::Isometry>;
+  if (model_normals.cols() != model_tree.size())
+    throw InvalidArgument("register_view: " + std::to_string(model_normals.cols()) + " normals for " + std::to_string(model_tree.size()) +
+                          " model points");
+  if (!world_T_object.matrix().allFinite()) throw InvalidArgument("register_view: world_T_object is not finite");
+  if (!(r.max_distance > Scalar(0)) || !(r.final_distance > Scalar(0)) || r.iterations < 1 || r.max_points < 1 || !(r.damping >= Scalar(0)))
+    throw InvalidArgument("register_view: distances must be > 0, iterations and max_points >= 1, damping >= 0");
+  const PointCloud<Scalar> w = detail::to_world_and_crop(camera_cloud, world_T_camera, o);
+  Registration<Scalar> out;
+  out.world_T_object = world_T_object;
+  const Index stride = std::max<Index>(1, (w.size() + r.max_points - 1) / r.max_points);
+  std::vector<Vector3<Scalar>> pts;
+  for (Index j = 0; j < w.size(); j += stride) pts.push_back(w.positions.col(j));
+  if (Index(pts.size()) < r.min_pairs) return out;
+  Iso T = world_T_object;
+  Neighbors<Scalar> nb;
+  std::vector<Vector3<Scalar>> q, n, m;
+  for (int it = 0; it < r.iterations; ++it) {
+    const Scalar frac = r.iterations > 1 ? Scalar(it) / Scalar(r.iterations - 1) : Scalar(1);
+    const Scalar dmax = r.max_distance + (r.final_distance - r.max_distance) * frac;
+    const Iso object_T_world = T.inverse();
+    q.clear(), n.clear(), m.clear();
+    Vector3<Scalar> c = Vector3<Scalar>::Zero();
+    for (const auto& p : pts) {
+      const Vector3<Scalar> ql = object_T_world * p;
+      model_tree.knn(ql, 1, nb);
+      if (nb.indices.empty() || nb.sq_distances[0] > dmax * dmax) continue;
+      const Vector3<Scalar> nn = model_normals.col(nb.indices[0]);
+      if (!nn.allFinite() || nn.squaredNorm() < Scalar(0.25)) continue;
+      q.push_back(ql), n.push_back(nn.normalized()), m.push_back(model_tree.positions().col(nb.indices[0]));
+      c += ql;
+    }
+    out.pairs = Index(q.size());
+    if (out.pairs < r.min_pairs) return out;
+    c /= Scalar(q.size());
+    // r_i(ω, t) ≈ n·(q − m) + ((q − c) × n)·ω + n·t : the camera points moved by the correction.
+    Eigen::Matrix<Scalar, 6, 6> A = Eigen::Matrix<Scalar, 6, 6>::Zero();
+    Eigen::Matrix<Scalar, 6, 1> b = Eigen::Matrix<Scalar, 6, 1>::Zero();
+    Scalar sq = 0;
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      Eigen::Matrix<Scalar, 6, 1> J;
+      J.template head<3>() = (q[i] - c).cross(n[i]);
+      J.template tail<3>() = n[i];
+      const Scalar res = n[i].dot(q[i] - m[i]);
+      A += J * J.transpose();
+      b -= J * res;
+      sq += res * res;
+    }
+    out.rms = std::sqrt(sq / Scalar(q.size()));
+    // Damping: translations against 1 m², rotations against the patch's size squared, so that
+    // directions the patch does not constrain (a plane's own) stay put.
+    Scalar spread = 0;
+    for (const auto& qi : q) spread += (qi - c).squaredNorm();
+    spread = std::max(spread / Scalar(q.size()), Scalar(1e-6));
+    for (int k = 0; k < 3; ++k) A(k, k) += r.damping * Scalar(q.size()) * spread, A(k + 3, k + 3) += r.damping * Scalar(q.size());
+    const Eigen::Matrix<Scalar, 6, 1> x = A.ldlt().solve(b);
+    if (!x.allFinite()) return out;
+    const Vector3<Scalar> omega = x.template head<3>(), t = x.template tail<3>();
+    Iso C = Iso::Identity();
+    if (omega.norm() > Scalar(0)) C.linear() = Eigen::AngleAxis<Scalar>(omega.norm(), omega.normalized()).toRotationMatrix();
+    C.translation() = c + t - C.linear() * c;
+    // The camera points in the object frame become C q: world_T_object becomes T C⁻¹.
+    T = T * C.inverse();
+    if (t.norm() < Scalar(1e-4) && omega.norm() < Scalar(1.75e-4)) break;
+  }
+  out.world_T_object = T;
+  out.ok = T.matrix().allFinite();
+  return out;
 }
 
 }  // namespace tec::pipeline

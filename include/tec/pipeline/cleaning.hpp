@@ -264,6 +264,18 @@ struct CleaningOptions {
   bool tare_in_air = false;
   int tare_min_samples = 20;
   Scalar tare_max_change{2};               ///< N
+  /// Register every re-measurement's view to the model (`register_view`, point-to-plane ICP
+  /// from the current object pose) before its dirt is matched, so an object moved without a
+  /// tracker is found again (off by default: the runs in docs/closed-loop.md are without it).
+  /// A registration is applied when its RMS residual is at most `register_max_rms` and it
+  /// moves the model's centroid by at least `register_min_shift` or turns it by at least
+  /// `register_min_turn` (smaller corrections are the camera's noise: the pose stays). The
+  /// in-place descent's line moves with it.
+  bool register_view = false;
+  RegistrationOptions<Scalar> registration{};
+  Scalar register_max_rms{0.003};          ///< m
+  Scalar register_min_shift{0.002};        ///< m
+  Scalar register_min_turn{0.0175};        ///< rad (1°)
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
   Preprocessing preprocessing = Preprocessing::synchronous;
   AcquisitionOptions<Scalar> acquisition{};
@@ -349,6 +361,8 @@ struct CleaningReport {
   std::vector<double> remeasure_seconds;
   int predicted_updates = 0;  ///< re-measurements taken from the contact path alone (no picture)
   int tares = 0, tares_refused = 0;  ///< `tare_in_air`: tares taken and refused
+  int registrations = 0, registrations_applied = 0;  ///< `register_view`: views registered, corrections applied
+  double registered_shift = 0;        ///< m: the model centroid's total move by the applied corrections
   Eigen::Matrix<Scalar, 6, 1> tare = Eigen::Matrix<Scalar, 6, 1>::Zero();  ///< the wrench subtracted now ([τ; f], tool frame)
 };
 
@@ -732,6 +746,7 @@ class CleaningTask {
         make_explorer();
       } else {
         apply_prediction();
+        if (opt_.register_view) register_frame();
         const TargetUpdate<Scalar> u = remeasure_target(model_->tree(), target_, object_pose_, frame_, frame_pose_, opt_.acquisition, rule_);
         std::fill(wiped_.begin(), wiped_.end(), std::uint8_t(0));  // the picture is the new truth
         target_ = u.target;
@@ -742,6 +757,26 @@ class CleaningTask {
     } catch (const std::exception& e) {
       process_error_ = std::string("capture/pre-processing: ") + e.what();
     }
+  }
+  // register_view: the object found again in the new view (see the option's docs).
+  void register_frame() {
+    const auto reg = register_view(model_->tree(), model_->cloud().normals, object_pose_, frame_, frame_pose_, opt_.acquisition, opt_.registration);
+    ++report_.registrations;
+    if (!reg.ok || !(reg.rms <= opt_.register_max_rms)) {
+      event("registration_refused", double(reg.rms));
+      return;
+    }
+    const Isometry correction = reg.world_T_object * object_pose_.inverse();  // world frame
+    const Vector3<Scalar> c = object_pose_ * Vector3<Scalar>(model_->cloud().positions.rowwise().mean());
+    const Scalar shift = (correction * c - c).norm();
+    const Scalar turn = Eigen::AngleAxis<Scalar>(correction.linear()).angle();
+    if (shift < opt_.register_min_shift && turn < opt_.register_min_turn) return;
+    object_pose_ = reg.world_T_object;
+    explorer_->set_object_pose(object_pose_);
+    resume_line_ = Motor::from_isometry(correction).apply(resume_line_);
+    ++report_.registrations_applied;
+    report_.registered_shift += double(shift);
+    event("registered", double(shift));
   }
   void make_explorer() {
     ExplorerOptions<Scalar> eo = opt_.explorer;
@@ -1010,8 +1045,14 @@ class CleaningTask {
       }
       if (opt_.line_normal_radius > Scalar(0)) {
         const Vector3<Scalar> a = explorer_->agent_position(0);
+        // Oriented by the last target line (continuity), not by the step's fit: on a noisy
+        // cloud the 20-point fit can point more than 90° off, which flipped the smoothed normal
+        // (a 180° "turn" that max_normal_turn then refused step after step, the line frozen
+        // while the agent went round the lying cup: 104 of 140 steps, 7° off, then a safe stop).
+        const Vector3<Scalar> last = line_from_.direction();
+        const Vector3<Scalar> hint = last.allFinite() && last.norm() > Scalar(0.5) ? Vector3<Scalar>(last.normalized()) : out.normal_world;
         const auto sn = smoothed_normal(model_->tree(), model_->cloud().normals, a, opt_.line_normal_radius, opt_.line_normal_max_points,
-                                        next_nb_, Vector3<Scalar>(object_pose_.linear().transpose() * out.normal_world));
+                                        next_nb_, Vector3<Scalar>(object_pose_.linear().transpose() * hint));
         if (sn.ok) n_next = object_pose_.linear() * sn.normal;
       }
       if (opt_.max_line_tilt > Scalar(0)) n_next = limit_tilt(n_next, opt_.max_line_tilt);
