@@ -287,14 +287,19 @@ TEST_CASE("A drifting F/T bias: the tare in free air before every picture remove
   // 12.5 s and the descent after a picture declares contact above the surface.
   REQUIRE(force_at_contact.size() >= 3);
   for (double f : force_at_contact) CHECK(f > 0.3);
-  // After the last tare the loop presses W_d less only the drift since then.
+  // After the last tare followed by exploring (the final picture's is not) the loop presses
+  // W_d less only the drift since that tare.
+  double explored_tare = -1;
+  for (const auto& e : rep.events)
+    if (std::string(e.what) == "tare" && e.time + 8 < pressed.back().first) explored_tare = e.time;
+  REQUIRE(explored_tare > 20);
   double sum = 0;
   int n = 0;
   for (const auto& [t, f] : pressed)
-    if (t > last_tare_time + 4 && t < last_tare_time + 8) sum += f, ++n;
+    if (t > explored_tare + 4 && t < explored_tare + 8) sum += f, ++n;
   REQUIRE(n > 1000);
-  CHECK(sum / n == Approx(opt.desired_force - drift * (last_tare_time + 6)).margin(0.6));
-  CHECK(sum / n > opt.desired_force - 1.5);  // without the tare: W_d − 3 N by then
+  CHECK(sum / n == Approx(opt.desired_force - drift * 6).margin(0.6));
+  CHECK(sum / n > opt.desired_force - 1.2);  // without the tare: W_d − 2.2 N or less by then
   CHECK(rep.outcome != pipeline::Outcome::failed);
   check_safe(r);
 }

@@ -29,9 +29,9 @@
 /// pairs with its nearest model point within `max_distance` (shrunk to `final_distance` over
 /// the iterations), residual n_i · (q − m_i); a damped Gauss-Newton step on a rotation about
 /// the pairs' centroid and a translation, `iterations` times or until a step is below 0.1 mm
-/// and 0.01°. Returns the corrected world_T_object, the pairs and the RMS residual. On a flat
-/// or symmetric patch the unobservable directions are held by the damping (they stay where
-/// they were), so a view of the plate's flat middle alone does not slide it.
+/// and 0.01°. Returns the corrected world_T_object, the pairs and the RMS residual. Directions
+/// the view does not constrain (a flat patch's slide, a plate's turn about its axis) are left
+/// out of each step (`min_constraint`): they stay where they were.
 ///
 /// \code
 /// auto surface = tec::pipeline::acquire_surface(frame, world_T_camera, options, tec::rules::pure_red());
@@ -46,7 +46,7 @@
 #include <tec/core/error.hpp>
 #include <tec/core/types.hpp>
 
-#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -154,14 +154,19 @@ template <RealScalar Scalar, ColorRule Rule>
   if (old_target.size() != model_tree.size())
     throw InvalidArgument("remeasure_target: " + std::to_string(old_target.size()) + " target values for " +
                           std::to_string(model_tree.size()) + " model points");
+  TargetUpdate<Scalar> u;
+  u.target = old_target;
+  u.target_points = (u.target.array() > Scalar(0)).count();
+  // An empty frame, or none of it in the crop (a camera closer to the surface than its
+  // minimum range sees nothing), is a view of nothing: every point keeps its value. (It used
+  // to fail the run: an empty cloud has no colour columns.)
+  if (camera_cloud.size() == 0) return u;
   if (!camera_cloud.has_colors()) throw InvalidArgument("remeasure_target: the camera cloud has no colours");
   const PointCloud<Scalar> w = detail::to_world_and_crop(camera_cloud, world_T_camera, o);
+  u.camera_points = w.size();
+  if (w.size() == 0) return u;
   const auto is_target = target_from_colors(w, rule);
   const Eigen::Transform<Scalar, 3, Eigen::Isometry> object_T_world = world_T_object.inverse();
-  TargetUpdate<Scalar> u;
-  u.camera_points = w.size();
-  u.target = old_target;
-  if (w.size() == 0) return u;
   // The camera points in the object frame, and per model point the majority label of its
   // nearest camera points within match_radius (a vote, not "any": a single red point must not
   // dilate the dirt by the radius, and depth noise must not flip a point).
@@ -189,7 +194,10 @@ struct RegistrationOptions {
   int iterations = 30;
   Index max_points = 4000;      ///< camera points used (every k-th)
   Index min_pairs = 200;        ///< fewer pairs: not registered (ok = false)
-  Scalar damping{1e-3};         ///< Levenberg damping, relative to the pairs' count
+  /// Directions of the step whose constraint (eigenvalue of the Gauss-Newton matrix, rotations
+  /// scaled by the patch's radius) is below this fraction of the strongest are not moved: a
+  /// plate's turn about its axis, a bowl's turns about its sphere's centre.
+  Scalar min_constraint{1e-3};
 };
 
 template <RealScalar Scalar>
@@ -213,8 +221,9 @@ template <RealScalar Scalar>
     throw InvalidArgument("register_view: " + std::to_string(model_normals.cols()) + " normals for " + std::to_string(model_tree.size()) +
                           " model points");
   if (!world_T_object.matrix().allFinite()) throw InvalidArgument("register_view: world_T_object is not finite");
-  if (!(r.max_distance > Scalar(0)) || !(r.final_distance > Scalar(0)) || r.iterations < 1 || r.max_points < 1 || !(r.damping >= Scalar(0)))
-    throw InvalidArgument("register_view: distances must be > 0, iterations and max_points >= 1, damping >= 0");
+  if (!(r.max_distance > Scalar(0)) || !(r.final_distance > Scalar(0)) || r.iterations < 1 || r.max_points < 1 ||
+      !(r.min_constraint > Scalar(0) && r.min_constraint < Scalar(1)))
+    throw InvalidArgument("register_view: distances must be > 0, iterations and max_points >= 1, min_constraint in (0, 1)");
   const PointCloud<Scalar> w = detail::to_world_and_crop(camera_cloud, world_T_camera, o);
   Registration<Scalar> out;
   out.world_T_object = world_T_object;
@@ -257,13 +266,21 @@ template <RealScalar Scalar>
       sq += res * res;
     }
     out.rms = std::sqrt(sq / Scalar(q.size()));
-    // Damping: translations against 1 m², rotations against the patch's size squared, so that
-    // directions the patch does not constrain (a plane's own) stay put.
+    // Rotations scaled by the patch's radius (metres, like the translations); the step only
+    // along the directions the pairs constrain.
     Scalar spread = 0;
     for (const auto& qi : q) spread += (qi - c).squaredNorm();
-    spread = std::max(spread / Scalar(q.size()), Scalar(1e-6));
-    for (int k = 0; k < 3; ++k) A(k, k) += r.damping * Scalar(q.size()) * spread, A(k + 3, k + 3) += r.damping * Scalar(q.size());
-    const Eigen::Matrix<Scalar, 6, 1> x = A.ldlt().solve(b);
+    const Scalar radius = std::sqrt(std::max(spread / Scalar(q.size()), Scalar(1e-8)));
+    Eigen::Matrix<Scalar, 6, 1> scale;
+    scale << Scalar(1) / radius, Scalar(1) / radius, Scalar(1) / radius, Scalar(1), Scalar(1), Scalar(1);
+    const Eigen::Matrix<Scalar, 6, 6> As = scale.asDiagonal() * A * scale.asDiagonal();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<Scalar, 6, 6>> eig(As);
+    const auto& lam = eig.eigenvalues();
+    const Eigen::Matrix<Scalar, 6, 1> bs = scale.asDiagonal() * b;
+    Eigen::Matrix<Scalar, 6, 1> y = Eigen::Matrix<Scalar, 6, 1>::Zero();
+    for (int k = 0; k < 6; ++k)
+      if (lam(k) > r.min_constraint * lam(5)) y += eig.eigenvectors().col(k) * (eig.eigenvectors().col(k).dot(bs) / lam(k));
+    const Eigen::Matrix<Scalar, 6, 1> x = scale.asDiagonal() * y;
     if (!x.allFinite()) return out;
     const Vector3<Scalar> omega = x.template head<3>(), t = x.template tail<3>();
     Iso C = Iso::Identity();

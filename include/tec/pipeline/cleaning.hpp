@@ -747,7 +747,8 @@ class CleaningTask {
       } else {
         apply_prediction();
         if (opt_.register_view) register_frame();
-        const TargetUpdate<Scalar> u = remeasure_target(model_->tree(), target_, object_pose_, frame_, frame_pose_, opt_.acquisition, rule_);
+        const TargetUpdate<Scalar> u = remeasure_target(model_->tree(), target_, object_pose_, frame_, frame_pose_, following_crop(), rule_);
+        if (u.camera_points == 0) event("empty_view", 0);  // nothing seen: every point keeps its value
         std::fill(wiped_.begin(), wiped_.end(), std::uint8_t(0));  // the picture is the new truth
         target_ = u.target;
         report_.target_points = u.target_points;
@@ -758,9 +759,22 @@ class CleaningTask {
       process_error_ = std::string("capture/pre-processing: ") + e.what();
     }
   }
+  // The crop of a re-measurement follows the object: the workspace box and the table plane
+  // move with the model's centroid since the first picture (an object a tracker or the
+  // registration saw sink by 10 mm took the plate's 4 mm top below the configured table
+  // plane, and every later picture saw nothing of it).
+  AcquisitionOptions<Scalar> following_crop() const {
+    AcquisitionOptions<Scalar> a = opt_.acquisition;
+    const Vector3<Scalar> c = model_->cloud().positions.rowwise().mean();
+    const Vector3<Scalar> d = object_pose_ * c - c;
+    if (!d.allFinite()) return a;
+    a.workspace.translate(d);
+    a.table_height += d.z();
+    return a;
+  }
   // register_view: the object found again in the new view (see the option's docs).
   void register_frame() {
-    const auto reg = register_view(model_->tree(), model_->cloud().normals, object_pose_, frame_, frame_pose_, opt_.acquisition, opt_.registration);
+    const auto reg = register_view(model_->tree(), model_->cloud().normals, object_pose_, frame_, frame_pose_, following_crop(), opt_.registration);
     ++report_.registrations;
     if (!reg.ok || !(reg.rms <= opt_.register_max_rms)) {
       event("registration_refused", double(reg.rms));
