@@ -142,3 +142,59 @@ TEST_CASE("remeasure_target: cleaned points drop out, unseen points keep their v
   Eigen::VectorXd bad(3);
   CHECK_THROWS_AS(pipeline::remeasure_target(tree, bad, moved, view, cam, o, rules::pure_red()), InvalidArgument);
 }
+
+TEST_CASE("remeasure_target: an empty view, or one with nothing in the crop, keeps every value") {
+  PlateParams<double> p;
+  const Eigen::Vector3d eye(0.25, 0.0, 0.45);
+  const Iso cam = look_from(eye, Eigen::Vector3d::Zero());
+  pipeline::AcquisitionOptions<double> o;
+  o.workspace = Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, -0.05), Eigen::Vector3d(0.2, 0.2, 0.1));
+  const auto s = pipeline::acquire_surface(frame_of(plate_scene_view(p, eye), cam), cam, o, rules::pure_red());
+  const KdTreed tree(s.cloud);
+  const auto empty = pipeline::remeasure_target(tree, s.target, Iso::Identity(), PointCloudd{}, cam, o, rules::pure_red());
+  CHECK(empty.camera_points == 0);
+  CHECK(empty.observed == 0);
+  CHECK(empty.target_points == s.target_points);
+  CHECK(empty.target == s.target);
+  // Every point outside the crop box: nothing seen either (this failed with "no colours").
+  pipeline::AcquisitionOptions<double> far = o;
+  far.workspace = Eigen::AlignedBox3d(Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(2, 2, 2));
+  const auto outside = pipeline::remeasure_target(tree, s.target, Iso::Identity(), frame_of(plate_scene_view(p, eye), cam), cam, far,
+                                                  rules::pure_red());
+  CHECK(outside.camera_points == 0);
+  CHECK(outside.target == s.target);
+}
+
+TEST_CASE("register_view: a view of the plate moved by 1 cm finds the move; the unobservable turn stays put") {
+  PlateParams<double> p;
+  const Eigen::Vector3d eye(0.25, 0.0, 0.45);
+  const Iso cam = look_from(eye, Eigen::Vector3d::Zero());
+  pipeline::AcquisitionOptions<double> o;
+  o.workspace = Eigen::AlignedBox3d(Eigen::Vector3d(-0.25, -0.25, -0.05), Eigen::Vector3d(0.25, 0.25, 0.1));
+  const auto s = pipeline::acquire_surface(frame_of(plate_scene_view(p, eye), cam), cam, o, rules::pure_red());
+  const KdTreed tree(s.cloud);
+  const Iso moved(Eigen::Translation3d(0.01, 0.005, 0));
+  PointCloudd plate = plate_cloud(p, 0.002);
+  for (Index i = 0; i < plate.size(); ++i) {
+    plate.positions.col(i) = moved * Eigen::Vector3d(plate.positions.col(i));
+    plate.normals.col(i) = moved.linear() * Eigen::Vector3d(plate.normals.col(i));
+  }
+  PartialViewOptions<double> v;
+  v.noise_sigma = 0.0005;
+  const PointCloudd view = partial_view(plate, eye, v);
+  const auto r = pipeline::register_view(tree, s.cloud.normals, Iso::Identity(), frame_of(view, cam), cam, o);
+  INFO("pairs " << r.pairs << ", rms " << r.rms << ", centre moved by " << (r.world_T_object * Eigen::Vector3d::Zero()).transpose());
+  REQUIRE(r.ok);
+  CHECK(r.rms < 0.0015);
+  CHECK((r.world_T_object * Eigen::Vector3d::Zero() - Eigen::Vector3d(0.01, 0.005, 0)).norm() < 0.0015);
+  CHECK(Eigen::AngleAxisd(r.world_T_object.linear()).angle() < 0.0175);
+  // Nothing moved: the pose stays within the noise.
+  const auto still = pipeline::register_view(tree, s.cloud.normals, Iso::Identity(), frame_of(plate_scene_view(p, eye), cam), cam, o);
+  REQUIRE(still.ok);
+  CHECK(still.world_T_object.translation().norm() < 0.001);
+  // Bad input by name.
+  CHECK_THROWS_WITH(pipeline::register_view(tree, Eigen::Matrix3Xd(3, 2), Iso::Identity(), view, cam, o), Catch::Contains("normals"));
+  pipeline::RegistrationOptions<double> bad;
+  bad.min_constraint = 0;
+  CHECK_THROWS_WITH(pipeline::register_view(tree, s.cloud.normals, Iso::Identity(), view, cam, o, bad), Catch::Contains("min_constraint"));
+}
