@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 #include <functional>
 #include <limits>
@@ -247,6 +248,63 @@ TEST_CASE("Force-sensor noise, bias and dropped samples: the force loop keeps th
   check_safe(r);
 }
 
+TEST_CASE("A drifting F/T bias: the tare in free air before every picture removes it (no contact read in the air)") {
+  // The force along the tool axis drifts up by 0.08 N/s: 1 N (the contact threshold) after
+  // 12.5 s, 3.6 N at 45 s. Re-measured in place every 100 steps (10 s of exploring).
+  const double drift = 0.08;
+  auto w = small_plate();
+  w.scene.plate.dirt = Dirt<double>::blob(Eigen::Vector3d(0.02, 0.01, 0.004), 0.06);  // not clean within the run
+  w.sensor.noise.bias_drift(5) = drift;
+  w.sensor.noise.force_sigma = 0.05;
+  sim::CleaningWorld world(w);
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  opt.remeasure_at = pipeline::RemeasureAt::in_place;
+  opt.time_limit = 45;
+  opt.tare_in_air = true;
+  Task task(chain, world.sensor(), world.camera(), opt);
+  int contacts = 0;
+  std::vector<double> force_at_contact;           // the true pad force when the task declared contact
+  std::vector<std::pair<double, double>> pressed;  // (time, true force) while exploring
+  const Run r = run(world, task, chain, 50, [&](const hw::RobotState<double, 7>& s) {
+    if (task.report().contacts != contacts) {
+      contacts = task.report().contacts;
+      force_at_contact.push_back(world.truth().normal_force);
+    }
+    if (task.stage() == pipeline::Stage::explore) pressed.emplace_back(s.time, world.truth().normal_force);
+  });
+  const auto& rep = task.report();
+  INFO(pipeline::to_string(rep.outcome) << ": " << rep.message << "; tares " << rep.tares << " (refused " << rep.tares_refused
+                                        << "), last f_z " << rep.tare(5));
+  REQUIRE(rep.tares >= 3);  // the first picture and at least two re-measurements
+  CHECK(rep.tares_refused == 0);
+  // Each tare measured the bias of its moment: the last one's f_z is drift · its time.
+  double last_tare_time = -1;
+  for (const auto& e : rep.events)
+    if (std::string(e.what) == "tare") last_tare_time = e.time;
+  REQUIRE(last_tare_time > 20);
+  CHECK(rep.tare(5) == Approx(drift * last_tare_time).margin(0.05));
+  // Every contact was a real one: without the tare the reading passes 1 N in the air after
+  // 12.5 s and the descent after a picture declares contact above the surface.
+  REQUIRE(force_at_contact.size() >= 3);
+  for (double f : force_at_contact) CHECK(f > 0.3);
+  // After the last tare followed by exploring (the final picture's is not) the loop presses
+  // W_d less only the drift since that tare.
+  double explored_tare = -1;
+  for (const auto& e : rep.events)
+    if (std::string(e.what) == "tare" && e.time + 8 < pressed.back().first) explored_tare = e.time;
+  REQUIRE(explored_tare > 20);
+  double sum = 0;
+  int n = 0;
+  for (const auto& [t, f] : pressed)
+    if (t > explored_tare + 4 && t < explored_tare + 8) sum += f, ++n;
+  REQUIRE(n > 1000);
+  CHECK(sum / n == Approx(opt.desired_force - drift * 6).margin(0.6));
+  CHECK(sum / n > opt.desired_force - 1.2);  // without the tare: W_d − 2.2 N or less by then
+  CHECK(rep.outcome != pipeline::Outcome::failed);
+  check_safe(r);
+}
+
 TEST_CASE("Depth noise and missing points in the camera cloud: acquisition still finds the dirt and the loop makes contact") {
   auto w = small_plate();
   w.camera.depth_sigma = 0.0015;
@@ -289,6 +347,44 @@ TEST_CASE("The object moved rigidly mid-run: the basis is reused, the frame foll
   CHECK(task.model() == basis_before);  // the same model object: nothing recomputed
   CHECK(rep.outcome == pipeline::Outcome::clean);
   CHECK(world.dirt().remaining_fraction() < 0.15);
+  check_safe(r);
+}
+
+TEST_CASE("The object moved by 1 cm while the arm takes a picture, no tracker: the view's registration finds it again") {
+  sim::CleaningWorld world(small_plate());
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  opt.remeasure_at = pipeline::RemeasureAt::in_place;
+  opt.register_view = true;
+  opt.time_limit = 40;
+  Task task(chain, world.sensor(), world.camera(), opt);
+  const Eigen::Isometry3d start = world.scene().object_pose();
+  const Eigen::Vector3d shift(0.01, 0.005, 0);
+  bool moved = false;
+  Eigen::Isometry3d pose_before_picture = Eigen::Isometry3d::Identity();
+  const Run r = run(world, task, chain, 45, [&](const hw::RobotState<double, 7>&) {
+    // At the second picture (the first re-measurement), before it is taken; nobody tells the task.
+    if (!moved && task.stage() == pipeline::Stage::capture && task.report().measurements == 1) {
+      moved = true;
+      pose_before_picture = task.object_pose();
+      world.scene().set_object_pose(Eigen::Translation3d(shift) * start);
+    }
+  });
+  const auto& rep = task.report();
+  const Eigen::Isometry3d found = task.object_pose();
+  INFO(pipeline::to_string(rep.outcome) << ": " << rep.message << "; registrations " << rep.registrations << " (applied "
+                                        << rep.registrations_applied << "), centre moved to " << (found * start.translation() - start.translation()).transpose());
+  REQUIRE(moved);
+  CHECK(pose_before_picture.translation().norm() < 1e-12);  // nothing told the task before
+  CHECK(rep.registrations >= 1);
+  CHECK(rep.registrations_applied >= 1);
+  // Where the found pose puts the plate's centre (a pose turned about the world origin would
+  // make its translation alone misleading): without the registration 11 mm off.
+  const Eigen::Vector3d centre = start.translation();
+  CHECK((found * centre - (centre + shift)).norm() < 0.0025);
+  CHECK(Eigen::AngleAxisd(found.linear()).angle() < 0.035);
+  CHECK(rep.contacts >= 2);  // it went back down and pressed again
+  CHECK(rep.outcome != pipeline::Outcome::failed);
   check_safe(r);
 }
 
@@ -411,6 +507,11 @@ TEST_CASE("Cleaning options out of range are refused by name") {
   opt.joint_limit_gain = -1;
   CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("joint_limit_gain"));
   opt.joint_limit_gain = 1;
+  opt.tare_min_samples = 0;
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("tare_min_samples"));
+  opt.tare_min_samples = 20;
+  opt.tare_max_change = 0;
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("tare_max_change"));
   opt.descent_contact_time = -0.01;
   CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("descent_contact_time"));
   opt.descent_contact_time = std::numeric_limits<double>::infinity();

@@ -24,6 +24,15 @@
 /// model cloud is in the object frame; `world_T_object` places it. Complexity
 /// O((n_camera + n) log n_camera).
 ///
+/// **register_view**: a later frame (steps 1-2) aligned to the model by point-to-plane ICP
+/// from the current `world_T_object`: each camera point (every k-th, at most `max_points`)
+/// pairs with its nearest model point within `max_distance` (shrunk to `final_distance` over
+/// the iterations), residual n_i · (q − m_i); a damped Gauss-Newton step on a rotation about
+/// the pairs' centroid and a translation, `iterations` times or until a step is below 0.1 mm
+/// and 0.01°. Returns the corrected world_T_object, the pairs and the RMS residual. Directions
+/// the view does not constrain (a flat patch's slide, a plate's turn about its axis) are left
+/// out of each step (`min_constraint`): they stay where they were.
+///
 /// \code
 /// auto surface = tec::pipeline::acquire_surface(frame, world_T_camera, options, tec::rules::pure_red());
 /// ... later ...
@@ -37,8 +46,11 @@
 #include <tec/core/error.hpp>
 #include <tec/core/types.hpp>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
@@ -142,18 +154,19 @@ template <RealScalar Scalar, ColorRule Rule>
   if (old_target.size() != model_tree.size())
     throw InvalidArgument("remeasure_target: " + std::to_string(old_target.size()) + " target values for " +
                           std::to_string(model_tree.size()) + " model points");
+  TargetUpdate<Scalar> u;
+  u.target = old_target;
+  u.target_points = (u.target.array() > Scalar(0)).count();
+  // An empty frame, or none of it in the crop (a camera closer to the surface than its
+  // minimum range sees nothing), is a view of nothing: every point keeps its value. (It used
+  // to fail the run: an empty cloud has no colour columns.)
+  if (camera_cloud.size() == 0) return u;
   if (!camera_cloud.has_colors()) throw InvalidArgument("remeasure_target: the camera cloud has no colours");
   const PointCloud<Scalar> w = detail::to_world_and_crop(camera_cloud, world_T_camera, o);
-  TargetUpdate<Scalar> u;
   u.camera_points = w.size();
-  u.target = old_target;
   // A view with nothing in the box (e.g. a lifted wrist camera looking past a tilted wall)
-  // observes no model point: every point keeps its value. (An empty crop has no colour
-  // channel either, so this must come before the colours are read.)
-  if (w.size() == 0) {
-    u.target_points = (u.target.array() > Scalar(0)).count();
-    return u;
-  }
+  // observes no model point: every point keeps its value (checked before the colours are read).
+  if (w.size() == 0) return u;
   const auto is_target = target_from_colors(w, rule);
   const Eigen::Transform<Scalar, 3, Eigen::Isometry> object_T_world = world_T_object.inverse();
   // The camera points in the object frame, and per model point the majority label of its
@@ -173,6 +186,115 @@ template <RealScalar Scalar, ColorRule Rule>
   }
   u.target_points = (u.target.array() > Scalar(0)).count();
   return u;
+}
+
+/// Settings of register_view (see the file docs).
+template <RealScalar Scalar>
+struct RegistrationOptions {
+  Scalar max_distance{0.02};    ///< m: pairs farther apart are not used (first iteration)
+  Scalar final_distance{0.005}; ///< m: ... shrinking to this by the last iteration
+  int iterations = 30;
+  Index max_points = 4000;      ///< camera points used (every k-th)
+  Index min_pairs = 200;        ///< fewer pairs: not registered (ok = false)
+  /// Directions of the step whose constraint (eigenvalue of the Gauss-Newton matrix, rotations
+  /// scaled by the patch's radius) is below this fraction of the strongest are not moved: a
+  /// plate's turn about its axis, a bowl's turns about its sphere's centre.
+  Scalar min_constraint{1e-3};
+};
+
+template <RealScalar Scalar>
+struct Registration {
+  Eigen::Transform<Scalar, 3, Eigen::Isometry> world_T_object = Eigen::Transform<Scalar, 3, Eigen::Isometry>::Identity();
+  Index pairs = 0;
+  Scalar rms{0};     ///< m: point-to-plane residual of the pairs at the end
+  bool ok = false;   ///< enough pairs, finite result
+};
+
+/// A later frame aligned to the model (see the file docs). `model_normals` are the model
+/// cloud's (object frame), one per tree point.
+template <RealScalar Scalar>
+[[nodiscard]] Registration<Scalar> register_view(const KdTree<Scalar>& model_tree, const typename PointCloud<Scalar>::Positions& model_normals,
+                                                 const Eigen::Transform<Scalar, 3, Eigen::Isometry>& world_T_object,
+                                                 const PointCloud<Scalar>& camera_cloud,
+                                                 const Eigen::Transform<Scalar, 3, Eigen::Isometry>& world_T_camera,
+                                                 const AcquisitionOptions<Scalar>& o, const RegistrationOptions<Scalar>& r = {}) {
+  using Iso = Eigen::Transform<Scalar, 3, Eigen::Isometry>;
+  if (model_normals.cols() != model_tree.size())
+    throw InvalidArgument("register_view: " + std::to_string(model_normals.cols()) + " normals for " + std::to_string(model_tree.size()) +
+                          " model points");
+  if (!world_T_object.matrix().allFinite()) throw InvalidArgument("register_view: world_T_object is not finite");
+  if (!(r.max_distance > Scalar(0)) || !(r.final_distance > Scalar(0)) || r.iterations < 1 || r.max_points < 1 ||
+      !(r.min_constraint > Scalar(0) && r.min_constraint < Scalar(1)))
+    throw InvalidArgument("register_view: distances must be > 0, iterations and max_points >= 1, min_constraint in (0, 1)");
+  const PointCloud<Scalar> w = detail::to_world_and_crop(camera_cloud, world_T_camera, o);
+  Registration<Scalar> out;
+  out.world_T_object = world_T_object;
+  const Index stride = std::max<Index>(1, (w.size() + r.max_points - 1) / r.max_points);
+  std::vector<Vector3<Scalar>> pts;
+  for (Index j = 0; j < w.size(); j += stride) pts.push_back(w.positions.col(j));
+  if (Index(pts.size()) < r.min_pairs) return out;
+  Iso T = world_T_object;
+  Neighbors<Scalar> nb;
+  std::vector<Vector3<Scalar>> q, n, m;
+  for (int it = 0; it < r.iterations; ++it) {
+    const Scalar frac = r.iterations > 1 ? Scalar(it) / Scalar(r.iterations - 1) : Scalar(1);
+    const Scalar dmax = r.max_distance + (r.final_distance - r.max_distance) * frac;
+    const Iso object_T_world = T.inverse();
+    q.clear(), n.clear(), m.clear();
+    Vector3<Scalar> c = Vector3<Scalar>::Zero();
+    for (const auto& p : pts) {
+      const Vector3<Scalar> ql = object_T_world * p;
+      model_tree.knn(ql, 1, nb);
+      if (nb.indices.empty() || nb.sq_distances[0] > dmax * dmax) continue;
+      const Vector3<Scalar> nn = model_normals.col(nb.indices[0]);
+      if (!nn.allFinite() || nn.squaredNorm() < Scalar(0.25)) continue;
+      q.push_back(ql), n.push_back(nn.normalized()), m.push_back(model_tree.positions().col(nb.indices[0]));
+      c += ql;
+    }
+    out.pairs = Index(q.size());
+    if (out.pairs < r.min_pairs) return out;
+    c /= Scalar(q.size());
+    // r_i(ω, t) ≈ n·(q − m) + ((q − c) × n)·ω + n·t : the camera points moved by the correction.
+    Eigen::Matrix<Scalar, 6, 6> A = Eigen::Matrix<Scalar, 6, 6>::Zero();
+    Eigen::Matrix<Scalar, 6, 1> b = Eigen::Matrix<Scalar, 6, 1>::Zero();
+    Scalar sq = 0;
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      Eigen::Matrix<Scalar, 6, 1> J;
+      J.template head<3>() = (q[i] - c).cross(n[i]);
+      J.template tail<3>() = n[i];
+      const Scalar res = n[i].dot(q[i] - m[i]);
+      A += J * J.transpose();
+      b -= J * res;
+      sq += res * res;
+    }
+    out.rms = std::sqrt(sq / Scalar(q.size()));
+    // Rotations scaled by the patch's radius (metres, like the translations); the step only
+    // along the directions the pairs constrain.
+    Scalar spread = 0;
+    for (const auto& qi : q) spread += (qi - c).squaredNorm();
+    const Scalar radius = std::sqrt(std::max(spread / Scalar(q.size()), Scalar(1e-8)));
+    Eigen::Matrix<Scalar, 6, 1> scale;
+    scale << Scalar(1) / radius, Scalar(1) / radius, Scalar(1) / radius, Scalar(1), Scalar(1), Scalar(1);
+    const Eigen::Matrix<Scalar, 6, 6> As = scale.asDiagonal() * A * scale.asDiagonal();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<Scalar, 6, 6>> eig(As);
+    const auto& lam = eig.eigenvalues();
+    const Eigen::Matrix<Scalar, 6, 1> bs = scale.asDiagonal() * b;
+    Eigen::Matrix<Scalar, 6, 1> y = Eigen::Matrix<Scalar, 6, 1>::Zero();
+    for (int k = 0; k < 6; ++k)
+      if (lam(k) > r.min_constraint * lam(5)) y += eig.eigenvectors().col(k) * (eig.eigenvectors().col(k).dot(bs) / lam(k));
+    const Eigen::Matrix<Scalar, 6, 1> x = scale.asDiagonal() * y;
+    if (!x.allFinite()) return out;
+    const Vector3<Scalar> omega = x.template head<3>(), t = x.template tail<3>();
+    Iso C = Iso::Identity();
+    if (omega.norm() > Scalar(0)) C.linear() = Eigen::AngleAxis<Scalar>(omega.norm(), omega.normalized()).toRotationMatrix();
+    C.translation() = c + t - C.linear() * c;
+    // The camera points in the object frame become C q: world_T_object becomes T C⁻¹.
+    T = T * C.inverse();
+    if (t.norm() < Scalar(1e-4) && omega.norm() < Scalar(1.75e-4)) break;
+  }
+  out.world_T_object = T;
+  out.ok = T.matrix().allFinite();
+  return out;
 }
 
 }  // namespace tec::pipeline

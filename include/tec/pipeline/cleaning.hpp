@@ -259,6 +259,31 @@ struct CleaningOptions {
   /// predicted target replaces the old one where the arm is, without stopping (no robot time).
   /// A prediction that says clean is always checked with a picture.
   int pictures_every = 1;
+  /// Re-tare the F/T sensor in free air before every picture (off by default: the runs in
+  /// docs/closed-loop.md are without it). While the arm holds still before a picture (the
+  /// settle at the picture pose, or the coast to rest at the top of an in-place lift) the task
+  /// averages the fresh tool-frame wrench samples, and from the picture on subtracts that mean
+  /// from every sample: a bias that drifts (temperature, cable) is then only the drift since
+  /// the last picture. Without it a reading that drifts up by more than `contact_threshold`
+  /// reads as contact in the air, and the force loop presses by the drift too little.
+  /// A tare needs `tare_min_samples` fresh samples; one whose force part differs from the
+  /// previous tare by more than `tare_max_change` is refused (the tool may be touching
+  /// something: the old tare stays, event "tare_refused"). World-frame samples are not tared.
+  bool tare_in_air = false;
+  int tare_min_samples = 20;
+  Scalar tare_max_change{2};               ///< N
+  /// Register every re-measurement's view to the model (`register_view`, point-to-plane ICP
+  /// from the current object pose) before its dirt is matched, so an object moved without a
+  /// tracker is found again (off by default: the runs in docs/closed-loop.md are without it).
+  /// A registration is applied when its RMS residual is at most `register_max_rms` and it
+  /// moves the model's centroid by at least `register_min_shift` or turns it by at least
+  /// `register_min_turn` (smaller corrections are the camera's noise: the pose stays). The
+  /// in-place descent's line moves with it.
+  bool register_view = false;
+  RegistrationOptions<Scalar> registration{};
+  Scalar register_max_rms{0.003};          ///< m
+  Scalar register_min_shift{0.002};        ///< m
+  Scalar register_min_turn{0.0175};        ///< rad (1°)
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
   Preprocessing preprocessing = Preprocessing::synchronous;
   AcquisitionOptions<Scalar> acquisition{};
@@ -343,6 +368,10 @@ struct CleaningReport {
   /// explore stage it interrupted to the next contact (s).
   std::vector<double> remeasure_seconds;
   int predicted_updates = 0;  ///< re-measurements taken from the contact path alone (no picture)
+  int tares = 0, tares_refused = 0;  ///< `tare_in_air`: tares taken and refused
+  int registrations = 0, registrations_applied = 0;  ///< `register_view`: views registered, corrections applied
+  double registered_shift = 0;        ///< m: the model centroid's total move by the applied corrections
+  Eigen::Matrix<Scalar, 6, 1> tare = Eigen::Matrix<Scalar, 6, 1>::Zero();  ///< the wrench subtracted now ([τ; f], tool frame)
 };
 
 /// The joint pose of a picture: a wrist camera (`tool_T_camera`, optical axis +z) at
@@ -449,6 +478,9 @@ class CleaningTask {
                             std::to_string(double(opt_.approach_margin)) + " m in [0, view_lift)");
     if (!(opt_.descent_contact_time >= 0) || !std::isfinite(opt_.descent_contact_time))
       throw InvalidArgument("CleaningTask: descent_contact_time = " + std::to_string(opt_.descent_contact_time) + " s must be finite and >= 0");
+    if (opt_.tare_min_samples < 1 || !(opt_.tare_max_change > Scalar(0)))
+      throw InvalidArgument("CleaningTask: tare_min_samples = " + std::to_string(opt_.tare_min_samples) + " must be >= 1 and tare_max_change = " +
+                            std::to_string(double(opt_.tare_max_change)) + " N > 0");
     tau_last_ = Vector::Zero(n);
     zero_ = Vector::Zero(n);
   }
@@ -580,9 +612,40 @@ class CleaningTask {
   // staleness check (max_wrench_age) switches the force loop off only if the gap is long.
   void read_wrench(double time) noexcept {
     hw::WrenchSample<Scalar> w;
-    if (sensor_->read(w)) last_sample_ = w;
+    fresh_sample_ = sensor_->read(w);
+    if (fresh_sample_) last_sample_ = w;
     else ++report_.dropped_samples;
     wrench_ = control::measured_wrench(last_sample_, time);
+    if (opt_.tare_in_air && last_sample_.frame == WrenchFrame::tool) wrench_.wrench -= report_.tare;
+  }
+  // tare_in_air: one tick of holding still in free air before a picture.
+  void tare_accumulate() noexcept {
+    if (!opt_.tare_in_air || !fresh_sample_ || !last_sample_.valid || last_sample_.frame != WrenchFrame::tool ||
+        !last_sample_.wrench.allFinite())
+      return;
+    tare_sum_ += last_sample_.wrench;
+    ++tare_count_;
+  }
+  void tare_reset() noexcept {
+    tare_sum_.setZero();
+    tare_count_ = 0;
+  }
+  // At the picture: the mean of the still samples becomes the tare (or is refused).
+  void tare_apply() noexcept {
+    if (!opt_.tare_in_air) return;
+    if (tare_count_ >= opt_.tare_min_samples) {
+      const Vector6 mean = tare_sum_ / Scalar(tare_count_);
+      // The first tare is taken whatever it is (a static bias, an uncompensated tool weight).
+      if (report_.tares == 0 || (mean.template tail<3>() - report_.tare.template tail<3>()).norm() <= opt_.tare_max_change) {
+        report_.tare = mean;
+        ++report_.tares;
+        event("tare", double(mean(5)));
+      } else {
+        ++report_.tares_refused;
+        event("tare_refused", double(mean(5)));
+      }
+    }
+    tare_reset();
   }
   // ---- joint-space stages ----
   // With a non-finite q no hold starts (JointImpedanceController::hold throws on it): the
@@ -601,9 +664,11 @@ class CleaningTask {
     if (st.safe_stop) return fail(std::string("joint move: safe stop (") + control::to_string(st.fault) + ")");
     if (!joint_.arrived()) {
       settled_since_ = -1;
+      tare_reset();
       return;
     }
     if (settled_since_ < 0) settled_since_ = now_;
+    if (stage_ == Stage::move_to_picture && !via_pending_) tare_accumulate();  // held still at the picture pose
     if (now_ - settled_since_ < double(opt_.settle_time)) return;
     settled_since_ = -1;
     if (stage_ == Stage::move_to_picture && via_pending_) {
@@ -657,6 +722,7 @@ class CleaningTask {
     if (!capture_started_) {
       capture_started_ = true;
       processed_ = false;
+      tare_apply();
       if (!camera_->capture(frame_, frame_pose_)) return fail("capture: the camera returned no frame");
       ++report_.measurements;
       event("frame", double(frame_.size()));
@@ -698,7 +764,9 @@ class CleaningTask {
         make_explorer();
       } else {
         apply_prediction();
-        const TargetUpdate<Scalar> u = remeasure_target(model_->tree(), target_, object_pose_, frame_, frame_pose_, opt_.acquisition, rule_);
+        if (opt_.register_view) register_frame();
+        const TargetUpdate<Scalar> u = remeasure_target(model_->tree(), target_, object_pose_, frame_, frame_pose_, following_crop(), rule_);
+        if (u.camera_points == 0) event("empty_view", 0);  // nothing seen: every point keeps its value
         std::fill(wiped_.begin(), wiped_.end(), std::uint8_t(0));  // the picture is the new truth
         target_ = u.target;
         report_.target_points = u.target_points;
@@ -708,6 +776,39 @@ class CleaningTask {
     } catch (const std::exception& e) {
       process_error_ = std::string("capture/pre-processing: ") + e.what();
     }
+  }
+  // The crop of a re-measurement follows the object: the workspace box and the table plane
+  // move with the model's centroid since the first picture (an object a tracker or the
+  // registration saw sink by 10 mm took the plate's 4 mm top below the configured table
+  // plane, and every later picture saw nothing of it).
+  AcquisitionOptions<Scalar> following_crop() const {
+    AcquisitionOptions<Scalar> a = opt_.acquisition;
+    const Vector3<Scalar> c = model_->cloud().positions.rowwise().mean();
+    const Vector3<Scalar> d = object_pose_ * c - c;
+    if (!d.allFinite()) return a;
+    a.workspace.translate(d);
+    a.table_height += d.z();
+    return a;
+  }
+  // register_view: the object found again in the new view (see the option's docs).
+  void register_frame() {
+    const auto reg = register_view(model_->tree(), model_->cloud().normals, object_pose_, frame_, frame_pose_, following_crop(), opt_.registration);
+    ++report_.registrations;
+    if (!reg.ok || !(reg.rms <= opt_.register_max_rms)) {
+      event("registration_refused", double(reg.rms));
+      return;
+    }
+    const Isometry correction = reg.world_T_object * object_pose_.inverse();  // world frame
+    const Vector3<Scalar> c = object_pose_ * Vector3<Scalar>(model_->cloud().positions.rowwise().mean());
+    const Scalar shift = (correction * c - c).norm();
+    const Scalar turn = Eigen::AngleAxis<Scalar>(correction.linear()).angle();
+    if (shift < opt_.register_min_shift && turn < opt_.register_min_turn) return;
+    object_pose_ = reg.world_T_object;
+    explorer_->set_object_pose(object_pose_);
+    resume_line_ = Motor::from_isometry(correction).apply(resume_line_);
+    ++report_.registrations_applied;
+    report_.registered_shift += double(shift);
+    event("registered", double(shift));
   }
   void make_explorer() {
     ExplorerOptions<Scalar> eo = opt_.explorer;
@@ -996,8 +1097,14 @@ class CleaningTask {
       }
       if (opt_.line_normal_radius > Scalar(0)) {
         const Vector3<Scalar> a = explorer_->agent_position(0);
+        // Oriented by the last target line (continuity), not by the step's fit: on a noisy
+        // cloud the 20-point fit can point more than 90° off, which flipped the smoothed normal
+        // (a 180° "turn" that max_normal_turn then refused step after step, the line frozen
+        // while the agent went round the lying cup: 104 of 140 steps, 7° off, then a safe stop).
+        const Vector3<Scalar> last = line_from_.direction();
+        const Vector3<Scalar> hint = last.allFinite() && last.norm() > Scalar(0.5) ? Vector3<Scalar>(last.normalized()) : out.normal_world;
         const auto sn = smoothed_normal(model_->tree(), model_->cloud().normals, a, opt_.line_normal_radius, opt_.line_normal_max_points,
-                                        next_nb_, Vector3<Scalar>(object_pose_.linear().transpose() * out.normal_world));
+                                        next_nb_, Vector3<Scalar>(object_pose_.linear().transpose() * hint));
         if (sn.ok) n_next = object_pose_.linear() * sn.normal;
       }
       if (opt_.max_line_tilt > Scalar(0)) n_next = limit_tilt(n_next, opt_.max_line_tilt);
@@ -1089,10 +1196,16 @@ class CleaningTask {
     const auto st = line_step(s, c);
     if (st.safe_stop) return fail(std::string("lift: safe stop (") + control::to_string(st.fault) + ")");
     const Scalar speed = line_.last_tool_twist().template tail<3>().norm();
+    // The tare's samples: coasting to rest at the top (a lift that got stuck is not tared).
+    if (retract_rising_ && speed < Scalar(0.01)) tare_accumulate();
+    else tare_reset();
     const bool still = retract_rising_ && speed < Scalar(0.005) && now_ - rise_start_ >= double(opt_.settle_time) * 0.5;
     const bool stuck = now_ - stage_start_ > 2.0 * double(opt_.view_lift / opt_.lift_speed) + 2.0;
     if (still || stuck) {
-      if (!still) event("lift_incomplete", double(travelled()));
+      if (!still) {
+        event("lift_incomplete", double(travelled()));
+        tare_reset();
+      }
       lifted_ = travelled();
       joint_.reset(c.tau);
       holding_ = false;
@@ -1165,6 +1278,9 @@ class CleaningTask {
   bool capture_started_ = false;
   control::MeasuredWrench<Scalar> wrench_{};
   hw::WrenchSample<Scalar> last_sample_{};
+  bool fresh_sample_ = false;                   ///< this tick's read delivered a sample
+  Vector6 tare_sum_ = Vector6::Zero();          ///< tare_in_air: the still samples so far
+  int tare_count_ = 0;
   Scalar force_{0};
   Stage stage_ = Stage::move_to_picture;
   bool first_tick_ = true, holding_ = false;
