@@ -169,7 +169,7 @@ TEST_CASE("remeasure_target: an empty view, or one with nothing in the crop, kee
   CHECK_THROWS_WITH(pipeline::remeasure_target(tree, s.target, Iso::Identity(), grey, cam, o, rules::pure_red()), Catch::Contains("no colours"));
 }
 
-TEST_CASE("register_view: a view of the plate moved by 1 cm finds the move; the unobservable turn stays put") {
+TEST_CASE("register_view: a view of the plate moved by 1 cm finds the move, and the unobservable turn stays put") {
   PlateParams<double> p;
   const Eigen::Vector3d eye(0.25, 0.0, 0.45);
   const Iso cam = look_from(eye, Eigen::Vector3d::Zero());
