@@ -40,7 +40,7 @@ class PyExplorer {
              py::handle normals, double alpha, double time_step, const std::string& footprint, double radius,
              double sharpness, Index n_fit, Index max_coverage, const std::string& model, double v_max, double a_max,
              const std::string& drive, const std::string& potential, double screening_ticks, double surface_leash,
-             bool transport_velocity, const std::string& mode)
+             bool transport_velocity, const std::string& mode, Index lookahead)
       : basis_(std::move(basis)) {
     if (!basis_) invalid("Explorer: basis is None");
     tree_ = std::make_unique<tec::KdTree<double>>(positions(points, "points"));
@@ -76,6 +76,7 @@ class PyExplorer {
     opt.screening_ticks = screening_ticks;
     opt.surface_leash = surface_leash;
     opt.transport_velocity = transport_velocity;
+    opt.lookahead = lookahead;  // ExplorerOptions checks the range by name
     opt.mode = choose<tec::DiffusionMode>(mode, "mode", {{"incremental", tec::DiffusionMode::incremental},
                                                           {"source_support", tec::DiffusionMode::source_support},
                                                           {"dense", tec::DiffusionMode::dense}});
@@ -253,12 +254,12 @@ void init_explorer(py::module_& m) {
   py::class_<PyExplorer>(m, "Explorer")
       .def(py::init<py::handle, py::handle, std::shared_ptr<Basis>, py::handle, py::handle, double, double,
                     const std::string&, double, double, Index, Index, const std::string&, double, double,
-                    const std::string&, const std::string&, double, double, bool, const std::string&>(),
+                    const std::string&, const std::string&, double, double, bool, const std::string&, Index>(),
            py::arg("points"), py::arg("target"), py::arg("basis"), py::arg("starts"), py::arg("normals"),
            py::arg("alpha"), py::arg("time_step"), py::arg("footprint"), py::arg("radius"), py::arg("sharpness"),
            py::arg("n_fit"), py::arg("max_coverage"), py::arg("model"), py::arg("v_max"), py::arg("a_max"),
            py::arg("drive"), py::arg("potential"), py::arg("screening_ticks"), py::arg("surface_leash"),
-           py::arg("transport_velocity"), py::arg("mode"))
+           py::arg("transport_velocity"), py::arg("mode"), py::arg("lookahead"))
       .def("step", &PyExplorer::step, py::arg("n") = 1, py::arg("record") = false)
       .def_property_readonly("positions", [](PyExplorer& e) { return e.per_agent([](auto& ex, Index a) { return ex.output(a).position; }); })
       .def_property_readonly("positions_world", [](PyExplorer& e) { return e.per_agent([](auto& ex, Index a) { return ex.output(a).position_world; }); })

@@ -23,7 +23,9 @@ class Explorer(_tec.Explorer):
     "gaussian" (Eq. 30, sharpness); radius r_a; n_fit (nN), max_coverage (nJ); model
     "second_order" (Eq. 6) or "first_order"; v_max, a_max; drive "unit" or "raw"; potential
     "screened" (Eq. 4) or "accumulating" (Eq. 19 per tick); screening_ticks; surface_leash
-    (0 = off); transport_velocity; mode "incremental", "source_support" or "dense".
+    (0 = off); transport_velocity; mode "incremental", "source_support" or "dense"; lookahead,
+    the directions of the look-ahead drive (0 = off, the library's default; tec-explore's is 16:
+    docs/exploration.md, "The look-ahead drive").
 
     step(n=1, record=False) runs n ticks with the GIL released; with record=True it returns
     {"positions": (n, A, 3), "normals": (n, A, 3), "metric": (n,), "untouched": (n,)} (world
@@ -37,7 +39,7 @@ class Explorer(_tec.Explorer):
     def __init__(self, points, target, basis, starts, *, normals=None, alpha=10.0, time_step=None, footprint="disk",
                  radius=0.0075, sharpness=1.0, n_fit=20, max_coverage=500, model="second_order", v_max=0.003,
                  a_max=0.003, drive="unit", potential="screened", screening_ticks=10.0, surface_leash=0.004,
-                 transport_velocity=True, mode="incremental"):
+                 transport_velocity=True, mode="incremental", lookahead=16):
         if isinstance(points, PointCloud):
             if normals is None:
                 normals = points.normals
@@ -55,7 +57,7 @@ class Explorer(_tec.Explorer):
             s = p[s]
         super().__init__(points, target, basis, s, normals, alpha, -1.0 if time_step is None else time_step,
                          footprint, radius, sharpness, n_fit, max_coverage, model, v_max, a_max, drive, potential,
-                         screening_ticks, surface_leash, transport_velocity, mode)
+                         screening_ticks, surface_leash, transport_velocity, mode, lookahead)
 
     def heat(self):
         """The diffused target u at every point (the same as potential(); tec-explore's heat.ply)."""

@@ -100,7 +100,7 @@ def test_gaussian_footprint_and_tuple_basis(cup, cup_basis):
 
 def test_the_gil_is_released_during_step(cup, cup_basis):
     ex = make(cup, cup_basis)
-    worker = threading.Thread(target=ex.step, args=(10000,))  # 0.3 s quiet, seconds under load
+    worker = threading.Thread(target=ex.step, args=(40000,))  # about 0.4 s quiet, seconds under load
     beats = []
     worker.start()
     t_start = time.perf_counter()
@@ -111,7 +111,7 @@ def test_the_gil_is_released_during_step(cup, cup_basis):
     span = time.perf_counter() - t_start
     gaps = np.diff([t_start] + beats)
     # with the GIL held for the whole call the main thread would stall for the entire span
-    assert ex.ticks == 10000 and span > 0.1
+    assert ex.ticks == 40000 and span > 0.1
     assert len(beats) > 20 and gaps.max() < 0.5 * span
 
 
@@ -138,6 +138,7 @@ def test_busy_explorer_refuses_a_second_thread(cup, cup_basis):
     (dict(mode="sparse"), "mode must be one of"),
     (dict(time_step=0.0), "time_step"),
     (dict(alpha=-1.0), "alpha"),
+    (dict(lookahead=65), "lookahead = 65 must be in"),
 ])
 def test_bad_options(cup, cup_basis, kw, message):
     with pytest.raises(ValueError, match=message):
