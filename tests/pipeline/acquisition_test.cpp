@@ -150,6 +150,7 @@ TEST_CASE("remeasure_target: an empty view, or one with nothing in the crop, kee
   pipeline::AcquisitionOptions<double> o;
   o.workspace = Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, -0.05), Eigen::Vector3d(0.2, 0.2, 0.1));
   const auto s = pipeline::acquire_surface(frame_of(plate_scene_view(p, eye), cam), cam, o, rules::pure_red());
+  REQUIRE(s.target_points > 0);  // else "keeps every value" would hold for an all-zero target too
   const KdTreed tree(s.cloud);
   const auto empty = pipeline::remeasure_target(tree, s.target, Iso::Identity(), PointCloudd{}, cam, o, rules::pure_red());
   CHECK(empty.camera_points == 0);

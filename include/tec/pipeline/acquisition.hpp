@@ -27,8 +27,8 @@
 /// **register_view**: a later frame (steps 1-2) aligned to the model by point-to-plane ICP
 /// from the current `world_T_object`: each camera point (every k-th, at most `max_points`)
 /// pairs with its nearest model point within `max_distance` (shrunk to `final_distance` over
-/// the iterations), residual n_i · (q − m_i); a damped Gauss-Newton step on a rotation about
-/// the pairs' centroid and a translation, `iterations` times or until a step is below 0.1 mm
+/// the iterations), residual n_i · (q − m_i); a Gauss-Newton step on a rotation about the
+/// pairs' centroid and a translation, solved in the eigenbasis of its normal matrix, `iterations` times or until a step is below 0.1 mm
 /// and 0.01°. Returns the corrected world_T_object, the pairs and the RMS residual. Directions
 /// the view does not constrain (a flat patch's slide, a plate's turn about its axis) are left
 /// out of each step (`min_constraint`): they stay where they were.

@@ -78,7 +78,6 @@
 #include <tec/pipeline/surface_model.hpp>
 #include <tec/robot/inverse_kinematics.hpp>
 #include <tec/robot/serial_chain.hpp>
-#include <numbers>
 
 #include <Eigen/Geometry>
 
@@ -88,6 +87,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <thread>

@@ -452,6 +452,96 @@ Eigenbasis<Scalar> verify_eigenpairs(const Eigen::SparseMatrix<Scalar>& L,
   return Eigenbasis<Scalar>(std::move(phi), std::move(lambda), M, std::move(info));
 }
 
+namespace detail {
+
+/// compute_eigenbasis after its checks: the shift-invert solves (sliced or single shift) and
+/// the verification. compute_eigenbasis runs it in double for a float problem.
+template <RealScalar Scalar>
+Eigenbasis<Scalar> solve_eigenbasis(const Eigen::SparseMatrix<Scalar>& L, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& M,
+                                    Index nK, const EigenbasisOptions& options) {
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+  using Dense = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+  const Scalar tol = static_cast<Scalar>(detail::default_or<Scalar>(
+      options.tolerance, 1e-10, 1000 * static_cast<double>(Eigen::NumTraits<Scalar>::epsilon())));
+  const Scalar area = M.sum();
+  const Scalar weyl = Scalar(4 * std::numbers::pi) / area;  // λ_k ≈ weyl · k
+  const Scalar sigma0 = -static_cast<Scalar>(detail::default_or<Scalar>(options.shift_factor, 1e-6, 0.05)) * weyl;
+  const Index slice = options.slice_size > 0 ? options.slice_size : 50;
+
+  EigenMethod method = options.method;
+  if (method == EigenMethod::automatic) method = nK >= 2 * slice ? EigenMethod::sliced : EigenMethod::single_shift;
+  const Index S = (nK + slice - 1) / slice;
+  if (method == EigenMethod::sliced && S < 2) method = EigenMethod::single_shift;
+
+  EigenbasisInfo info;
+  if (method == EigenMethod::sliced) {
+    const Index per = (nK + S - 1) / S;
+    const Index margin = std::max<Index>(4, per / 5);
+    std::vector<detail::EigenSlice<Scalar>> slices(static_cast<std::size_t>(S));
+    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(S));
+    std::atomic<Index> next{0};
+    auto worker = [&] {
+      for (Index j = next++; j < S; j = next++) {
+        try {
+          if (j == 0) {
+            slices[0] = detail::solve_near<Scalar>(L, M, sigma0, per + margin, options.ncv, options.max_iterations,
+                                                   tol, -1, 0);
+          } else {
+            const Index center = j * per + per / 2;
+            slices[static_cast<std::size_t>(j)] = detail::solve_near<Scalar>(
+                L, M, weyl * Scalar(center), per + 2 * margin, options.ncv, options.max_iterations, tol, center,
+                margin / 2);
+          }
+        } catch (...) {
+          errors[static_cast<std::size_t>(j)] = std::current_exception();
+        }
+      }
+    };
+    int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
+    threads = static_cast<int>(std::clamp<Index>(threads, 1, S));
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+    worker();
+    for (auto& t : pool) t.join();
+    std::string reason;
+    for (Index j = 0; j < S && reason.empty(); ++j)
+      if (errors[static_cast<std::size_t>(j)]) {
+        try {
+          std::rethrow_exception(errors[static_cast<std::size_t>(j)]);
+        } catch (const std::exception& e) {
+          reason = "slice " + std::to_string(j) + ": " + e.what();
+        }
+      }
+    Vector values;
+    Dense vectors;
+    if (reason.empty()) {
+      for (const auto& s : slices) {
+        info.iterations += s.iterations;
+        info.operations += s.operations;
+        info.shifts.push_back(static_cast<double>(s.shift));
+      }
+      info.slices = S;
+      info.method = EigenMethod::sliced;
+      if (detail::merge_slices<Scalar>(L, M, slices, nK, values, vectors, info, reason)) {
+        slices.clear();
+        return verify_eigenpairs<Scalar>(L, M, std::move(values), std::move(vectors), options, std::move(info));
+      }
+    }
+    info = EigenbasisInfo{};
+    info.fallback_reason = reason;
+  }
+  auto single = detail::solve_near<Scalar>(L, M, sigma0, nK, options.ncv, options.max_iterations, tol, -1, 0);
+  info.method = EigenMethod::single_shift;
+  info.slices = 1;
+  info.shifts = {static_cast<double>(sigma0)};
+  info.iterations += single.iterations;
+  info.operations += single.operations;
+  return verify_eigenpairs<Scalar>(L, M, std::move(single.values), std::move(single.vectors), options,
+                                   std::move(info));
+}
+
+}  // namespace detail
+
 /// The nK smallest eigenpairs of L φ = λ M φ (Eq. 20), verified. See the file comment.
 /// \param L  weak Laplacian, nP × nP, symmetric PSD (both triangles stored)
 /// \param M  diagonal of the lumped mass, nP, positive
@@ -460,7 +550,6 @@ template <RealScalar Scalar>
 Eigenbasis<Scalar> compute_eigenbasis(const Eigen::SparseMatrix<Scalar>& L,
                                       const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& M, Index nK,
                                       const EigenbasisOptions& options = {}) {
-  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
   const Index n = L.rows();
   if (L.cols() != n || M.size() != n)
     throw InvalidArgument("compute_eigenbasis: L is " + std::to_string(L.rows()) + "x" + std::to_string(L.cols()) +
@@ -485,95 +574,18 @@ Eigenbasis<Scalar> compute_eigenbasis(const Eigen::SparseMatrix<Scalar>& L,
     throw InvalidArgument("compute_eigenbasis: method = subspace is compute_subspace_eigenbasis's "
                           "(<tec/spectral/subspace_eigenbasis.hpp>); compute_eigenbasis is exact");
   if constexpr (std::is_same_v<Scalar, float>) {
-    // float: solved and verified in double (L symmetrised, exactly as validated above), the
-    // pairs rounded to float; Spectra's solver and the slicing are then instantiated once
-    // per program (docs/build-time.md). The options' 0 defaults are double's; `info` is the
-    // double solve's.
+    // float: solved and verified in double (L symmetrised; the checks above are not run
+    // again), the pairs rounded to float; Spectra's solver and the slicing are then
+    // instantiated once per program (docs/build-time.md). The options' 0 defaults are
+    // double's; `info` is the double solve's.
     const Eigen::SparseMatrix<Scalar> Lt = L.transpose();
     const Eigen::SparseMatrix<double> Ld = (L.template cast<double>() + Lt.template cast<double>()) * 0.5;
     const Eigen::VectorXd Md = M.template cast<double>();
-    Eigenbasis<double> d = compute_eigenbasis<double>(Ld, Md, nK, options);
+    Eigenbasis<double> d = detail::solve_eigenbasis<double>(Ld, Md, nK, options);
     return Eigenbasis<Scalar>(typename Eigenbasis<Scalar>::Matrix(d.phi().template cast<Scalar>()),
-                              Vector(d.eigenvalues().template cast<Scalar>()), M, d.info());
+                              Eigen::Matrix<Scalar, Eigen::Dynamic, 1>(d.eigenvalues().template cast<Scalar>()), M, d.info());
   } else {
-    using Dense = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
-    const Scalar tol = static_cast<Scalar>(detail::default_or<Scalar>(
-        options.tolerance, 1e-10, 1000 * static_cast<double>(Eigen::NumTraits<Scalar>::epsilon())));
-    const Scalar area = M.sum();
-    const Scalar weyl = Scalar(4 * std::numbers::pi) / area;  // λ_k ≈ weyl · k
-    const Scalar sigma0 = -static_cast<Scalar>(detail::default_or<Scalar>(options.shift_factor, 1e-6, 0.05)) * weyl;
-    const Index slice = options.slice_size > 0 ? options.slice_size : 50;
-
-    EigenMethod method = options.method;
-    if (method == EigenMethod::automatic) method = nK >= 2 * slice ? EigenMethod::sliced : EigenMethod::single_shift;
-    const Index S = (nK + slice - 1) / slice;
-    if (method == EigenMethod::sliced && S < 2) method = EigenMethod::single_shift;
-
-    EigenbasisInfo info;
-    if (method == EigenMethod::sliced) {
-      const Index per = (nK + S - 1) / S;
-      const Index margin = std::max<Index>(4, per / 5);
-      std::vector<detail::EigenSlice<Scalar>> slices(static_cast<std::size_t>(S));
-      std::vector<std::exception_ptr> errors(static_cast<std::size_t>(S));
-      std::atomic<Index> next{0};
-      auto worker = [&] {
-        for (Index j = next++; j < S; j = next++) {
-          try {
-            if (j == 0) {
-              slices[0] = detail::solve_near<Scalar>(L, M, sigma0, per + margin, options.ncv, options.max_iterations,
-                                                     tol, -1, 0);
-            } else {
-              const Index center = j * per + per / 2;
-              slices[static_cast<std::size_t>(j)] = detail::solve_near<Scalar>(
-                  L, M, weyl * Scalar(center), per + 2 * margin, options.ncv, options.max_iterations, tol, center,
-                  margin / 2);
-            }
-          } catch (...) {
-            errors[static_cast<std::size_t>(j)] = std::current_exception();
-          }
-        }
-      };
-      int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
-      threads = static_cast<int>(std::clamp<Index>(threads, 1, S));
-      std::vector<std::thread> pool;
-      for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-      worker();
-      for (auto& t : pool) t.join();
-      std::string reason;
-      for (Index j = 0; j < S && reason.empty(); ++j)
-        if (errors[static_cast<std::size_t>(j)]) {
-          try {
-            std::rethrow_exception(errors[static_cast<std::size_t>(j)]);
-          } catch (const std::exception& e) {
-            reason = "slice " + std::to_string(j) + ": " + e.what();
-          }
-        }
-      Vector values;
-      Dense vectors;
-      if (reason.empty()) {
-        for (const auto& s : slices) {
-          info.iterations += s.iterations;
-          info.operations += s.operations;
-          info.shifts.push_back(static_cast<double>(s.shift));
-        }
-        info.slices = S;
-        info.method = EigenMethod::sliced;
-        if (detail::merge_slices<Scalar>(L, M, slices, nK, values, vectors, info, reason)) {
-          slices.clear();
-          return verify_eigenpairs<Scalar>(L, M, std::move(values), std::move(vectors), options, std::move(info));
-        }
-      }
-      info = EigenbasisInfo{};
-      info.fallback_reason = reason;
-    }
-    auto single = detail::solve_near<Scalar>(L, M, sigma0, nK, options.ncv, options.max_iterations, tol, -1, 0);
-    info.method = EigenMethod::single_shift;
-    info.slices = 1;
-    info.shifts = {static_cast<double>(sigma0)};
-    info.iterations += single.iterations;
-    info.operations += single.operations;
-    return verify_eigenpairs<Scalar>(L, M, std::move(single.values), std::move(single.vectors), options,
-                                     std::move(info));
+    return detail::solve_eigenbasis<Scalar>(L, M, nK, options);
   }
 }
 
