@@ -71,30 +71,36 @@ TEST_CASE("bunny + X (nK = 200, alpha = 10): the agent leaves the ear, coverage 
   // the sweep's 10 starts (seed 1; the first one is explore_bunny's). The exploration is
   // chaotic (any change of L moves every trajectory), so the criteria are over all starts.
   const auto starts = tec::random_start_points(bunny.size(), 10, 1);
-  double mean_untouched = 0, mean_eps = 0;
-  int stalled = 0;
-  for (const Index s : starts) {
-    std::vector<Eigen::Vector3d> x0{bunny.positions.col(s)};
-    tec::Explorerd ex(tree, heat, p, tec::GaussianFootprintd(7.5e-3), tec::ExplorerOptions<double>{}, x0, normals);
-    for (int t = 1; t <= 1000; ++t) ex.step();
-    const double u = ex.untouched();
-    mean_untouched += u / double(starts.size());
-    mean_eps += ex.metric() / double(starts.size());
-    stalled += u > 0.36;
+  // The library's drive (lookahead 0) and the look-ahead drive of the tools (16 directions).
+  for (const Index lookahead : {Index(0), Index(16)}) {
+    double mean_untouched = 0, mean_eps = 0;
+    int stalled = 0;
+    for (const Index s : starts) {
+      std::vector<Eigen::Vector3d> x0{bunny.positions.col(s)};
+      tec::ExplorerOptions<double> opt;
+      opt.lookahead = lookahead;
+      tec::Explorerd ex(tree, heat, p, tec::GaussianFootprintd(7.5e-3), opt, x0, normals);
+      for (int t = 1; t <= 1000; ++t) ex.step();
+      const double u = ex.untouched();
+      mean_untouched += u / double(starts.size());
+      mean_eps += ex.metric() / double(starts.size());
+      stalled += u > 0.36;
+    }
+    // The untouched fraction is the share of the target no footprint reached. Until issue 13
+    // it was the authors' 2-norm residual, its square root for this target: the thresholds
+    // were 0.45 (mean) and 0.6 (stalled) on that, measured (2026-12-14): mean 0.24, mean epsilon
+    // 0.54, 1 start above 0.6; before the fix (raw 3-D velocity, sharpness 2): 0.75, 0.88 and
+    // 9 of 10 stalled. On the fraction: 0.2 and 0.36 = 0.6²; measured (2026-12-21): mean 0.034,
+    // mean epsilon 0.47, none above 0.36. With Eq. 4's screened potential, the unit drive and the
+    // surface leash (the defaults since 2026-12-21): mean 0.0023, mean epsilon 0.36, none. The old behaviour's 9 starts at 0.59-0.87 (square
+    // root) are fractions of 0.35-0.76, a mean of at least 0.75² = 0.56: it still fails here.
+    // With lookahead = 16 (measured 2026-12-25): see docs/exploration.md, "Real scans".
+    INFO("lookahead " << lookahead << ", after 1000 ticks over 10 starts: mean untouched fraction " << mean_untouched
+                      << ", mean epsilon " << mean_eps << ", starts with untouched > 0.36: " << stalled);
+    CHECK(mean_untouched < 0.2);
+    CHECK(mean_eps < 0.7);
+    CHECK(stalled <= 3);
   }
-  // The untouched fraction is the share of the target no footprint reached. Until issue 13
-  // it was the authors' 2-norm residual, its square root for this target: the thresholds
-  // were 0.45 (mean) and 0.6 (stalled) on that, measured (2026-12-14): mean 0.24, mean epsilon
-  // 0.54, 1 start above 0.6; before the fix (raw 3-D velocity, sharpness 2): 0.75, 0.88 and
-  // 9 of 10 stalled. On the fraction: 0.2 and 0.36 = 0.6²; measured (2026-12-21): mean 0.034,
-  // mean epsilon 0.47, none above 0.36. With Eq. 4's screened potential, the unit drive and the
-  // surface leash (the defaults since 2026-12-21): mean 0.0023, mean epsilon 0.36, none. The old behaviour's 9 starts at 0.59-0.87 (square
-  // root) are fractions of 0.35-0.76, a mean of at least 0.75² = 0.56: it still fails here.
-  INFO("after 1000 ticks over 10 starts: mean untouched fraction " << mean_untouched << ", mean epsilon " << mean_eps
-                                                                   << ", starts with untouched > 0.36: " << stalled);
-  CHECK(mean_untouched < 0.2);
-  CHECK(mean_eps < 0.7);
-  CHECK(stalled <= 3);
 }
 
 namespace {
@@ -131,12 +137,13 @@ TEST_CASE("half-cylinder scan, documented defaults: Eq. 4's potential covers the
   const auto basis = tec::compute_eigenbasis(tec::point_cloud_laplacian(cloud.positions), 200);
   tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(10.0, tec::point_spacing(tree)));
   const auto starts = tec::random_start_points(cloud.size(), 10, 1);
-  auto run = [&](tec::PotentialModel potential, double& worst, double& mean) {
+  auto run = [&](tec::PotentialModel potential, double& worst, double& mean, Index lookahead = 0) {
     worst = 0, mean = 0;
     for (const Index s : starts) {
       std::vector<Eigen::Vector3d> x0{cloud.positions.col(s)};
       tec::ExplorerOptions<double> opt;  // Table II, v_max = a_max = 3 mm/tick
       opt.potential = potential;
+      opt.lookahead = lookahead;
       tec::Explorerd ex(tree, heat, p, tec::GaussianFootprintd(7.5e-3), opt, x0);
       DiskEvaluator ev(tree, p, 7.5e-3);
       for (int t = 1; t <= 500; ++t) {
@@ -147,12 +154,15 @@ TEST_CASE("half-cylinder scan, documented defaults: Eq. 4's potential covers the
       mean += ev.epsilon() / double(starts.size());
     }
   };
-  double worst = 0, mean = 0, worst_acc = 0, mean_acc = 0;
+  double worst = 0, mean = 0, worst_acc = 0, mean_acc = 0, worst_la = 0, mean_la = 0;
   run(tec::PotentialModel::screened, worst, mean);
   run(tec::PotentialModel::accumulating, worst_acc, mean_acc);
+  run(tec::PotentialModel::screened, worst_la, mean_la, 16);  // the tools' look-ahead drive
   INFO("eps(500) over 10 starts: screened mean " << mean << ", worst " << worst << "; accumulating mean " << mean_acc
-                                                 << ", worst " << worst_acc);
+                                                 << ", worst " << worst_acc << "; screened with lookahead 16 mean "
+                                                 << mean_la << ", worst " << worst_la);
   CHECK(worst <= 0.4);       // issue 13's goal, from every start
+  CHECK(worst_la <= 0.4);    // the same with the look-ahead drive
   CHECK(mean_acc > 0.6);     // the failure this guards against is still the accumulating one's
 }
 
