@@ -26,15 +26,17 @@ with f the share of coverage that falls on target points, so 1 - f is printed to
 untouched: the target's pieces (single linkage at 4.5 mm = 1.5 voxels); per piece its size, centroid,
 the untouched points it keeps at t = 500 (mean over starts) for tec and the reference, and its share of
 eps^2 for the oracle, tec and the reference; then, for tec's runs, eps(500) when the last K ticks are
-moved (teleported, no travel) onto the disks that hold the most untouched target points (greedy set cover, no travel).
+moved (teleported, no travel) onto the disks that hold the most untouched target points
+(a greedy set cover).
 
 greedy: from the sweep's 10 starts (random_start_points(n, 10, 1)), 500 ticks of a disk centred at cloud
 points: each tick it moves to the cloud point within STEP of its centre that minimises the evaluator's
 eps after the tick (the exact eps, one tick ahead). plan: each tick the disk moves up to 6 mm towards a
 goal (a cloud point); a new goal is chosen when it is reached, among the cloud points within REACH, by
 the first-order decrease of eps^2 per tick, sum over the disk of (max(p^ - c^, 0) - K), K = sum_A
-(p^ - c^) c^, divided by 1 + distance / 6 mm (kept if negative). Both know the exact coverage: they
-show what a path limited to 6 mm per tick can do with this disk, not what an explorer should be.
+(p^ - c^) c^, divided by 1 + distance / 6 mm (multiplied by it when negative). Both know the exact
+coverage: they show what a path limited to 6 mm per tick can do with this disk, not what an explorer
+should be.
 
 decompose: per method, mean over starts of eps(500), 1 - f, the tick of the first target contact,
 the ticks whose disk holds no target point, and the on-target coverage's coefficient of variation.
