@@ -59,7 +59,7 @@ struct ReachOptions {
 struct Unreachable {
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< world
   double ik_residual = 0;                           ///< m, best spin's (IK failures only)
-  const char* collider = "";                        ///< the tool part that hits the object (collisions only)
+  std::string collider;  ///< the tool part that hits the object (collisions only); a copy: the model's names die with it
   bool on_table = false;                            ///< ... and it hits the table, not the object
 };
 
@@ -83,8 +83,8 @@ struct ReachReport {
       box.extend(u.point);
       mean += u.point;
       worst = std::max(worst, u.ik_residual);
-      if (*u.collider) {
-        const std::string part = std::string(u.collider) + (u.on_table ? " on the table" : " on the object");
+      if (!u.collider.empty()) {
+        const std::string part = u.collider + (u.on_table ? " on the table" : " on the object");
         if (parts.find(part) == std::string::npos) parts += (parts.empty() ? "" : ", ") + part;
       }
     }
