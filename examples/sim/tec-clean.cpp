@@ -208,6 +208,12 @@ struct Args {
   double predict_wipe = 0;
   int pictures_every = 1;
   double view_lift = tec::pipeline::CleaningOptions<double, 7>{}.view_lift, lift_speed = tec::pipeline::CleaningOptions<double, 7>{}.lift_speed;
+  // The explorer's settings (CleaningOptions::explorer, ::footprint; docs/closed-loop.md).
+  std::string potential = tec::pipeline::CleaningOptions<double, 7>{}.explorer.potential == tec::PotentialModel::screened ? "screened" : "accumulating";
+  std::string drive = tec::pipeline::CleaningOptions<double, 7>{}.explorer.limits.drive == tec::GradientDrive::unit ? "unit" : "raw";
+  std::string footprint = tec::pipeline::CleaningOptions<double, 7>{}.footprint == tec::pipeline::FootprintShape::disk ? "disk" : "gaussian";
+  double leash = tec::pipeline::CleaningOptions<double, 7>{}.explorer.surface_leash;
+  int lookahead = static_cast<int>(tec::pipeline::CleaningOptions<double, 7>{}.explorer.lookahead);
   Perturbations perturb;
 };
 
@@ -273,6 +279,14 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.real("--lift-speed", a.lift_speed, "in-place re-measurement: speed out and back", "m/s", 0, 0.5, true);
   cli.real("--agent-speed", a.agent_speed, "agent speed on the surface (bowl 0.02)", "m/s", 0, 1, true)->default_str("0.03");
   cli.real("--agent-radius", a.agent_radius, "footprint radius r_a", "m", 0, 0.2, true);
+  cli.text("--potential", a.potential, "the explorer's potential: Eq. 4's screened one (kappa = 10 dt) or the authors' "
+                                       "accumulating heat (Eq. 19)", {"screened", "accumulating"}, "NAME");
+  cli.text("--drive", a.drive, "the agent's drive: unit (a_max along grad u) or raw (Eq. 6: clip(grad u, a_max))", {"unit", "raw"}, "NAME");
+  cli.text("--footprint", a.footprint, "the explorer's footprint: a flat disk of radius r_a or the paper's Gaussian (Eq. 30)",
+           {"disk", "gaussian"}, "NAME");
+  cli.real("--leash", a.leash, "surface leash: the agent is pulled back to this distance from its nearest model point (0 = off)",
+           "m", 0, 0.1);
+  cli.count<int>("--lookahead", a.lookahead, "look-ahead drive: tangent directions tried per step (0 = off)", 0, 64);
   cli.count<int>("--fit-neighbours", a.n_fit, "neighbours of the explorer's tangent fit nN (the paper: 20)", 3, 64);
   cli.real("--follow-distance", a.follow, "re-seed the agent at the tool when it is this far off the line (0 = never: on a "
                                           "slope the re-seeded line follows a sliding pad, a runaway to the force ceiling)", "m", 0, 1);
@@ -440,6 +454,11 @@ int main(int argc, char** argv) try {
   opt.follow_robot = args.follow > 0;
   if (args.follow > 0) opt.follow_distance = args.follow;
   opt.explorer.n_fit = args.n_fit;
+  opt.explorer.potential = args.potential == "screened" ? tec::PotentialModel::screened : tec::PotentialModel::accumulating;
+  opt.explorer.limits.drive = args.drive == "unit" ? tec::GradientDrive::unit : tec::GradientDrive::raw;
+  opt.explorer.surface_leash = args.leash;
+  opt.explorer.lookahead = static_cast<tec::Index>(args.lookahead);
+  opt.footprint = args.footprint == "disk" ? tec::pipeline::FootprintShape::disk : tec::pipeline::FootprintShape::gaussian;
   opt.line_gains.stiffness.head<3>().setConstant(args.k_rot);
   opt.line_gains.damping.head<3>().setConstant(args.d_rot);
   opt.time_limit = args.time_limit;

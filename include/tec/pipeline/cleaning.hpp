@@ -73,6 +73,7 @@
 #include <tec/control/impedance.hpp>
 #include <tec/control/joint_impedance.hpp>
 #include <tec/ergodic/explorer.hpp>
+#include <tec/ergodic/footprint.hpp>
 #include <tec/hw/concepts.hpp>
 #include <tec/pipeline/acquisition.hpp>
 #include <tec/pipeline/surface_model.hpp>
@@ -142,6 +143,32 @@ enum class RemeasureAt : std::uint8_t { picture_pose, in_place };
   return r == RemeasureAt::in_place ? "in_place" : "picture_pose";
 }
 
+/// The explorer's footprint in the closed loop (Eq. 3's φ): the paper's Gaussian (Eq. 30,
+/// ε = 1/r_a) or a flat disk of radius r_a (docs/exploration.md, "Real scans": the disk counts
+/// what a flat pad cleans at its rim).
+enum class FootprintShape : std::uint8_t { gaussian, disk };
+
+namespace detail {
+// φ(r²) of either shape, chosen at run time (one explorer type for both). The Gaussian is
+// GaussianFootprint's formula to the bit, the disk DiskFootprint's.
+template <RealScalar Scalar>
+struct ShapedWeight {
+  FootprintShape shape = FootprintShape::gaussian;
+  Scalar radius2{0}, eps2{0};
+  [[nodiscard]] Scalar operator()(Scalar r2) const noexcept {
+    if (shape == FootprintShape::disk) return r2 <= radius2 ? Scalar(1) : Scalar(0);
+    return std::exp(-eps2 * r2);
+  }
+};
+template <RealScalar Scalar>
+using ShapedFootprint = FunctionFootprint<Scalar, ShapedWeight<Scalar>>;
+template <RealScalar Scalar>
+[[nodiscard]] ShapedFootprint<Scalar> shaped_footprint(FootprintShape shape, Scalar radius) {
+  const Scalar e = Scalar(1) / radius;
+  return ShapedFootprint<Scalar>(radius, ShapedWeight<Scalar>{shape, radius * radius, e * e});
+}
+}  // namespace detail
+
 template <RealScalar Scalar, int Dof>
 struct CleaningOptions {
   [[nodiscard]] static ExplorerOptions<Scalar> closed_loop_explorer_options() {
@@ -189,6 +216,7 @@ struct CleaningOptions {
   Scalar agent_speed{0.03};                ///< m/s
   Scalar agent_acceleration{0.3};          ///< m/s²
   Scalar agent_radius{0.015};              ///< footprint radius r_a (m)
+  FootprintShape footprint = FootprintShape::gaussian;  ///< the explorer's φ (Eq. 30 or a flat disk)
   bool follow_robot = false;               ///< re-seed the agent at the tool when it lags ... (off: on a
                                            ///< slope the re-seeded line follows a sliding pad)
   Scalar follow_distance{0.005};           ///< ... farther than this from the target line (m)
@@ -439,7 +467,7 @@ class CleaningTask {
   using Line = cga::Line<Scalar>;
   using Motor = cga::Motor<Scalar>;
   using Vector6 = cga::Vector6<Scalar>;
-  using ExplorerType = Explorer<Scalar, GaussianFootprint<Scalar>>;
+  using ExplorerType = Explorer<Scalar, detail::ShapedFootprint<Scalar>>;
 
   /// `chain` with the tool offset (flange → tool point); `sensor` and `camera` are referenced
   /// and must outlive the task. Throws InvalidArgument for a missing/invalid picture pose or
@@ -833,7 +861,7 @@ class CleaningTask {
         best = i;
       }
     const std::vector<Vector3<Scalar>> starts{Vector3<Scalar>(P.col(best))};
-    explorer_ = std::make_unique<ExplorerType>(model_->tree(), model_->heat(), target_, GaussianFootprint<Scalar>(opt_.agent_radius), eo,
+    explorer_ = std::make_unique<ExplorerType>(model_->tree(), model_->heat(), target_, detail::shaped_footprint(opt_.footprint, opt_.agent_radius), eo,
                                                std::span<const Vector3<Scalar>>(starts), &model_->cloud().normals);
     explorer_->set_object_pose(object_pose_);
     next_nb_.reserve(std::max(opt_.explorer.n_fit, opt_.line_normal_max_points));
