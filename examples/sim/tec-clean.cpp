@@ -214,6 +214,7 @@ struct Args {
   std::string footprint = tec::pipeline::CleaningOptions<double, 7>{}.footprint == tec::pipeline::FootprintShape::disk ? "disk" : "gaussian";
   double leash = tec::pipeline::CleaningOptions<double, 7>{}.explorer.surface_leash;
   int lookahead = static_cast<int>(tec::pipeline::CleaningOptions<double, 7>{}.explorer.lookahead);
+  double domain_margin_deg = tec::pipeline::CleaningOptions<double, 7>{}.domain_tilt_margin * 180 / M_PI;
   Perturbations perturb;
 };
 
@@ -287,6 +288,8 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.real("--leash", a.leash, "surface leash: the agent is pulled back to this distance from its nearest model point (0 = off)",
            "m", 0, 0.1);
   cli.count<int>("--lookahead", a.lookahead, "look-ahead drive: tangent directions tried per step (0 = off)", 0, 64);
+  cli.real("--domain-margin", a.domain_margin_deg, "with --max-tilt: the agent stays on the model points whose line normal tilts "
+           "at most the cap plus this (negative = anywhere)", "deg", -1, 90);
   cli.count<int>("--fit-neighbours", a.n_fit, "neighbours of the explorer's tangent fit nN (the paper: 20)", 3, 64);
   cli.real("--follow-distance", a.follow, "re-seed the agent at the tool when it is this far off the line (0 = never: on a "
                                           "slope the re-seeded line follows a sliding pad, a runaway to the force ceiling)", "m", 0, 1);
@@ -454,6 +457,7 @@ int main(int argc, char** argv) try {
   opt.follow_robot = args.follow > 0;
   if (args.follow > 0) opt.follow_distance = args.follow;
   opt.explorer.n_fit = args.n_fit;
+  opt.domain_tilt_margin = args.domain_margin_deg * M_PI / 180;
   opt.explorer.potential = args.potential == "screened" ? tec::PotentialModel::screened : tec::PotentialModel::accumulating;
   opt.explorer.limits.drive = args.drive == "unit" ? tec::GradientDrive::unit : tec::GradientDrive::raw;
   opt.explorer.surface_leash = args.leash;
@@ -799,6 +803,9 @@ int main(int argc, char** argv) try {
   if (args.perturb.register_view)
     std::printf("  views registered to the model          %d (%d applied, the model moved %.1f mm in all)\n", rep.registrations,
                 rep.registrations_applied, 1e3 * rep.registered_shift);
+  if (task.explorer() && task.explorer()->domain_size() > 0)
+    std::printf("  agent held on servable points          %ld of %ld model points, pulled back %ld times\n", long(task.explorer()->domain_size()),
+                long(task.explorer()->size()), long(task.explorer()->domain_pulls()));
   (void)tec::examples::write_clean_view(
       out, world, object_pose, view_log, "tec-clean: " + args.object + ", " + tec::pipeline::to_string(rep.outcome),
       {{"object", args.object}, {"desired force", std::to_string(args.force) + " N"}, {"nK", std::to_string(args.n_eigen)},

@@ -484,6 +484,87 @@ TEST_CASE("The bowl: the tool follows the curved wall, retracts over the rim, re
   CHECK(world.dirt().remaining_fraction() < 0.8);
   CHECK(median < 2.0);  // tool axis vs target line (the demo: 0.9°; before this set-up 2-4°; the paper's gains alone: 9°)
   check_safe(r);
+  // The 55° cap keeps the agent on the points the capped line serves (tilt ≤ 60°): not all of
+  // the model (the rim is steeper), and every step's agent within the leash of them.
+  REQUIRE(task.explorer());
+  const auto* ex = task.explorer();
+  CHECK(ex->domain_size() > ex->size() / 2);
+  CHECK(ex->domain_size() < ex->size());
+  const auto& cloud = task.model()->cloud();
+  double worst = 0;
+  Neighbors<double> nb;
+  for (const auto& st : rep.steps_log) {
+    task.model()->tree().radius(Eigen::Vector3d(st.agent), 0.006, 64, nb);
+    double best = 180;  // the least-tilted model normal within 6 mm of the agent
+    for (const Index i : nb.indices) best = std::min(best, std::acos(std::clamp(cloud.normals(2, i), -1.0, 1.0)) * 180 / M_PI);
+    worst = std::max(worst, best);
+  }
+  INFO("steepest surface under the agent: " << worst << " deg");
+  CHECK(worst < 66.0);
+}
+
+TEST_CASE("The explorer's domain (the points the line can serve) keeps the agent on it; the target and coverage keep every point") {
+  // A 120 × 60 mm sheet at 3 mm: dirt on x < 24 mm and on x ≥ 66 mm; the agent may only use
+  // x ≤ 60 mm.
+  PointCloud<double> cloud;
+  const int nx = 41, ny = 21;
+  cloud.positions.resize(3, nx * ny);
+  cloud.normals.resize(3, nx * ny);
+  Eigen::VectorXd p = Eigen::VectorXd::Zero(nx * ny);
+  std::vector<std::uint8_t> allowed(static_cast<std::size_t>(nx * ny), 0);
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j) {
+      const int k = i * ny + j;
+      cloud.positions.col(k) = Eigen::Vector3d(0.003 * i, 0.003 * j, 0);
+      cloud.normals.col(k) = Eigen::Vector3d::UnitZ();
+      if (i < 8 || i >= 22) p[k] = 1;
+      if (i <= nx / 2) allowed[static_cast<std::size_t>(k)] = 1;
+    }
+  pipeline::SurfaceModelOptions<double> mo;
+  mo.n_eigen = 30;
+  pipeline::SurfaceModel<double> model(cloud, mo);
+  // The closed loop's explorer (its options and footprint), on a 0.1 s step of 3 mm.
+  ExplorerOptions<double> eo = pipeline::CleaningOptions<double, 7>::closed_loop_explorer_options();
+  eo.limits.dt = 1, eo.limits.v_max = 0.003, eo.limits.a_max = 0.003;
+  const std::vector<Eigen::Vector3d> start{Eigen::Vector3d(0.03, 0.03, 0)};
+  const double half = 0.003 * (nx / 2), leash = 0.003;
+  auto farthest_x = [&](bool restrict, Index* pulls, double* untouched) {
+    Explorer<double, DiskFootprint<double>> ex(model.tree(), model.heat(), p, DiskFootprint<double>(0.015), eo, start, &model.cloud().normals);
+    if (restrict) ex.set_domain(allowed, leash);
+    CHECK(ex.domain_size() == (restrict ? Index(ny * (nx / 2 + 1)) : Index(0)));
+    double far = 0;
+    for (int t = 0; t < 600; ++t) {
+      ex.step();
+      far = std::max(far, ex.output(0).position.x());
+    }
+    *pulls = ex.domain_pulls();
+    *untouched = ex.untouched();
+    return far;
+  };
+  Index pulls = 0;
+  double untouched_free = 0, untouched_held = 0;
+  const double free_far = farthest_x(false, &pulls, &untouched_free);
+  CHECK(pulls == 0);
+  CHECK(free_far > half + 0.02);  // unrestricted, it goes for the dirt on the right
+  const double held_far = farthest_x(true, &pulls, &untouched_held);
+  INFO("farthest x: free " << free_far << " m, held " << held_far << " m (domain up to " << half << " m); pulls " << pulls);
+  CHECK(held_far <= half + leash + 1e-9);  // held: never past the domain by more than the leash
+  CHECK(pulls > 0);
+  // The right-hand dirt stays in the target: within the footprint's reach (15 mm) from the
+  // domain's edge it is covered, beyond it not. Untouched: 19 of 27 dirt columns lie right of
+  // the domain (0.70 if nothing there were covered, as with a cropped target), 14 beyond the
+  // footprint's reach from the edge (0.52).
+  INFO("untouched: free " << untouched_free << ", held " << untouched_held);
+  CHECK(untouched_held > 0.5);
+  CHECK(untouched_held < 0.69);
+  CHECK(untouched_free < untouched_held);
+  // Bad input is refused by name; an empty mask lifts the restriction.
+  Explorer<double, DiskFootprint<double>> ex(model.tree(), model.heat(), p, DiskFootprint<double>(0.015), eo, start, &model.cloud().normals);
+  CHECK_THROWS_WITH(ex.set_domain(std::vector<std::uint8_t>(3, 1), leash), Catch::Contains("set_domain") && Catch::Contains("3 flags"));
+  CHECK_THROWS_WITH(ex.set_domain(allowed, 0.0), Catch::Contains("leash"));
+  ex.set_domain(allowed, leash);
+  ex.set_domain({}, leash);
+  CHECK(ex.domain_size() == 0);
 }
 
 TEST_CASE("Cleaning options out of range are refused by name") {
@@ -516,6 +597,12 @@ TEST_CASE("Cleaning options out of range are refused by name") {
   CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("descent_contact_time"));
   opt.descent_contact_time = std::numeric_limits<double>::infinity();
   CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("descent_contact_time"));
+  opt.descent_contact_time = 0.05;
+  opt.domain_leash = 0;
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("domain_leash"));
+  opt.domain_leash = 0.003;
+  opt.domain_tilt_margin = std::nan("");
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("domain_tilt_margin"));
 }
 
 TEST_CASE("check_reach names a tool part that would sit on the table: the upright cup with the 45° holder, not with the 90° one") {

@@ -97,6 +97,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <utility>
@@ -332,6 +333,37 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
     agents_[static_cast<std::size_t>(a)].position = x;
     return true;
   }
+  /// Restricts where the agents go to the points with `allowed[i] != 0` (object frame; e.g.
+  /// the points a robot can serve): after the tangent fit, an x'_a farther than `leash` from
+  /// the nearest allowed point is pulled back to that distance, and the velocity's outward
+  /// part is reflected, as the surface leash does at an open edge. The potential, the
+  /// coverage and the target keep every point (the footprint still covers beyond the
+  /// domain). An empty `allowed` (or one with no allowed point) lifts the restriction.
+  /// Allocates here, not in `step()`. Throws InvalidArgument for a wrong size or a leash
+  /// that is not finite and positive.
+  void set_domain(const std::vector<std::uint8_t>& allowed, Scalar leash) {
+    if (!allowed.empty() && static_cast<Index>(allowed.size()) != size())
+      throw InvalidArgument("Explorer::set_domain: " + std::to_string(allowed.size()) + " flags for " + std::to_string(size()) + " points");
+    if (!(leash > Scalar(0)) || !std::isfinite(static_cast<double>(leash)))
+      throw InvalidArgument("Explorer::set_domain: leash = " + std::to_string(double(leash)) + " must be positive and finite");
+    Index n = 0;
+    for (const auto f : allowed) n += f != 0;
+    domain_.reset();
+    domain_size_ = 0;
+    if (n == 0) return;
+    Positions P(3, n);
+    Index j = 0;
+    for (Index i = 0; i < size(); ++i)
+      if (allowed[static_cast<std::size_t>(i)] != 0) P.col(j++) = tree_->positions().col(i);
+    domain_ = std::make_unique<KdTree<Scalar>>(std::move(P));
+    domain_size_ = n;
+    domain_leash_ = leash;
+    domain_nb_.reserve(1);
+  }
+  /// Allowed points of `set_domain` (0: no restriction).
+  [[nodiscard]] Index domain_size() const noexcept { return domain_size_; }
+  /// Ticks at which `set_domain`'s leash pulled an agent back, since construction.
+  [[nodiscard]] Index domain_pulls() const noexcept { return domain_pulls_; }
   /// Agent a's (unprojected) state position and velocity, object frame.
   [[nodiscard]] const Vector3<Scalar>& agent_position(Index a) const noexcept {
     return agents_[static_cast<std::size_t>(a)].position;
@@ -428,6 +460,24 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
     return n > Scalar(1e-6) ? Vector3<Scalar>(along / n) : Vector3<Scalar>::Zero();
   }
 
+  // `set_domain`: pulls x'_a back to the leash distance from the nearest allowed point and
+  // returns the unit tangent direction it was pulled against (0 if it was not).
+  Vector3<Scalar> domain_pull(TangentFrame<Scalar>& f) noexcept {
+    if (!domain_) return Vector3<Scalar>::Zero();
+    domain_->knn(f.origin, 1, domain_nb_);
+    if (domain_nb_.indices.empty()) return Vector3<Scalar>::Zero();
+    const Vector3<Scalar> x = domain_->positions().col(domain_nb_.indices[0]);
+    const Scalar dist = (f.origin - x).norm();
+    if (!(dist > domain_leash_)) return Vector3<Scalar>::Zero();
+    const Vector3<Scalar> d = (f.origin - x) / dist;
+    f.origin = x + domain_leash_ * d;
+    f.normal_line = cga::Line<Scalar>(f.origin, f.normal);
+    ++domain_pulls_;
+    Vector3<Scalar> along = d - f.normal * f.normal.dot(d);
+    const Scalar n = along.norm();
+    return n > Scalar(1e-6) ? Vector3<Scalar>(along / n) : Vector3<Scalar>::Zero();
+  }
+
   // `lookahead`: the acceleration to apply (see ExplorerOptions::lookahead); `drive` is the
   // gradient after the leash, `pulled` the leash's direction.
   Vector3<Scalar> lookahead_acceleration(const TangentFrame<Scalar>& f, const Vector3<Scalar>& velocity,
@@ -459,6 +509,10 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
   Neighbors<Scalar> cover_nb_, ahead_nb_;
   std::vector<Vector3<Scalar>> ahead_x_;  // lookahead: the points in reach with demand
   std::vector<Scalar> ahead_s_;
+  std::unique_ptr<KdTree<Scalar>> domain_;  // set_domain's allowed points (null: everywhere)
+  Neighbors<Scalar> domain_nb_;
+  Scalar domain_leash_{0};
+  Index domain_size_ = 0, domain_pulls_ = 0;
   Isometry pose_;
   Index ticks_ = 0, rows_ = 0, non_finite_restarts_ = 0;
   bool fresh_ = true;  // incremental mode: u = p̂ exactly (no tick since the potential reset)
@@ -649,7 +703,11 @@ void Explorer<Scalar_, F>::step(ExplorerPhaseTimes* times) noexcept {
     rows_ += static_cast<Index>(idx.size());
     const auto g = cubic_gradient(frames_[k], X, idx, heights_, footprint_);
     lap(times ? times->gradient : dummy_);
-    const Vector3<Scalar> pulled = leash(frames_[k], idx);
+    Vector3<Scalar> pulled = leash(frames_[k], idx);
+    if (domain_) {
+      const Vector3<Scalar> back = domain_pull(frames_[k]);
+      if (back.squaredNorm() > Scalar(0)) pulled = back;
+    }
     auto& out = outputs_[k];
     out.ok = frames_[k].ok;
     out.position = frames_[k].origin;

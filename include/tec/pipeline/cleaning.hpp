@@ -176,6 +176,12 @@ struct CleaningOptions {
     o.potential = PotentialModel::accumulating;
     o.limits.drive = GradientDrive::raw;
     o.surface_leash = Scalar(0);
+    // The look-ahead drive (16 directions, as tec-explore): with depth noise of σ0 = 1 mm the
+    // model's potential of the plate's dirt peaks inside the hole the pad has cleaned, ∇u
+    // points inwards at 93-97 % of the hole's points, and the ∇u drive stayed within 1 cm of
+    // its start (17 % removed in 240 s); the look-ahead scores the demand under the footprint
+    // itself and cleans it (99.9 %). It also cleaned the plate, the bowl and the cup faster.
+    o.lookahead = 16;
     return o;
   }
   using Vector = Eigen::Matrix<Scalar, Dof, 1>;
@@ -216,7 +222,11 @@ struct CleaningOptions {
   Scalar agent_speed{0.03};                ///< m/s
   Scalar agent_acceleration{0.3};          ///< m/s²
   Scalar agent_radius{0.015};              ///< footprint radius r_a (m)
-  FootprintShape footprint = FootprintShape::gaussian;  ///< the explorer's φ (Eq. 30 or a flat disk)
+  /// The explorer's φ. The disk (as tec-explore): with the look-ahead drive and the Gaussian
+  /// the agent stopped dead for up to 1397 steps (staying still kept the most demand under the
+  /// smooth footprint; the default bowl: 248 s instead of 98.6 s); with the disk every object
+  /// and bowl placement measured met every goal (docs/closed-loop.md, "The explorer's settings").
+  FootprintShape footprint = FootprintShape::disk;
   bool follow_robot = false;               ///< re-seed the agent at the tool when it lags ... (off: on a
                                            ///< slope the re-seeded line follows a sliding pad)
   Scalar follow_distance{0.005};           ///< ... farther than this from the target line (m)
@@ -249,6 +259,16 @@ struct CleaningOptions {
   /// not normal to a steep wall, but the wrist stays off its joint limits. The spherical pad
   /// still touches at its side (its contact normal is the surface's whatever the tool's tilt).
   Scalar max_line_tilt{0};
+  /// rad (≥ 0; negative = off); acts only with `max_line_tilt` > 0. The explorer's domain
+  /// (`Explorer::set_domain`) is then the model points whose line normal (the cloud's normals
+  /// smoothed as the line's, `line_normal_radius`) tilts at most max_line_tilt + this from
+  /// world +z: the agent is kept where the capped line stays within this of the normal, off the
+  /// steeper surface where the capped line leaves the pad on an edge (the bowl's rim: the agent
+  /// climbed there, a joint-speed safe stop or the force ceiling). The target, the potential and
+  /// the coverage keep every point, so dirt just beyond is still covered by the footprint.
+  /// Tilts are taken at the first picture's object pose (a turn about the vertical keeps them).
+  Scalar domain_tilt_margin{0.0873};
+  Scalar domain_leash{0.003};              ///< m: how far past the nearest domain point the agent may go
   /// The line law's joint-limit zone (SafetyParams::limit_margin, rad) and its repulsion at
   /// the limit as a fraction of τ_max (limit_gain = this · τ_max). The library's own defaults,
   /// 0.1 rad and 0.3, were too weak for the bowl: the orientation task held q6 at its upper
@@ -316,11 +336,11 @@ struct CleaningOptions {
   Preprocessing preprocessing = Preprocessing::synchronous;
   AcquisitionOptions<Scalar> acquisition{};
   SurfaceModelOptions<Scalar> model{};
-  /// Limits are overwritten from agent_speed/acceleration. The loop keeps the explorer
-  /// settings its goals were measured with (docs/closed-loop.md): the authors' accumulating
-  /// potential, Eq. 6's raw drive and no surface leash. ExplorerOptions' own defaults (Eq. 4's
-  /// screened potential, the unit drive, the leash: docs/exploration.md, "Real scans") are
-  /// better on partial scans but not yet re-measured in the closed loop.
+  /// Limits are overwritten from agent_speed/acceleration. The loop's settings, measured in
+  /// the closed loop (docs/closed-loop.md, "The explorer's settings"): the authors'
+  /// accumulating potential, Eq. 6's raw drive, no surface leash, and the look-ahead drive (16),
+  /// with the disk `footprint`. ExplorerOptions' own potential, drive and leash on top failed
+  /// the bowl (force ceiling, 703 joint-limit hits) and alone did not cure the noisy plate.
   ExplorerOptions<Scalar> explorer = closed_loop_explorer_options();
   /// The paper's line gains; the force loop is restructured (docs/closed-loop.md, "Force
   /// loop"): W_C = W_d + Kp e + Ki ∫e − D_f v_z with e from the F/T force low-passed at 20 Hz,
@@ -488,6 +508,10 @@ class CleaningTask {
                             " must be finite and >= 0, line_normal_max_points = " + std::to_string(opt_.line_normal_max_points) + " >= 1");
     if (!(opt_.max_line_tilt >= Scalar(0)) || !(opt_.max_line_tilt <= Scalar(1.5707963267948966)))
       throw InvalidArgument("CleaningTask: max_line_tilt = " + std::to_string(double(opt_.max_line_tilt)) + " rad must be in [0, pi/2]");
+    if (!std::isfinite(double(opt_.domain_tilt_margin)))
+      throw InvalidArgument("CleaningTask: domain_tilt_margin = " + std::to_string(double(opt_.domain_tilt_margin)) + " rad must be finite (negative = off)");
+    if (!(opt_.domain_leash > Scalar(0)) || !std::isfinite(double(opt_.domain_leash)))
+      throw InvalidArgument("CleaningTask: domain_leash = " + std::to_string(double(opt_.domain_leash)) + " m must be positive and finite");
     const std::size_t cap =
         opt_.log_capacity ? opt_.log_capacity : static_cast<std::size_t>(opt_.time_limit * 1000.0 / opt_.log_every) + 1000;
     report_.ticks_log.reserve(cap);
@@ -865,10 +889,29 @@ class CleaningTask {
                                                std::span<const Vector3<Scalar>>(starts), &model_->cloud().normals);
     explorer_->set_object_pose(object_pose_);
     next_nb_.reserve(std::max(opt_.explorer.n_fit, opt_.line_normal_max_points));
+    if (opt_.max_line_tilt > Scalar(0) && opt_.domain_tilt_margin >= Scalar(0)) set_servable_domain();
     if (opt_.predict_wipe_radius > Scalar(0)) {
       wiped_.assign(static_cast<std::size_t>(model_->cloud().size()), std::uint8_t(0));
       wipe_nb_.reserve(wipe_max_points);
     }
+  }
+  // The explorer's domain: the points whose (smoothed) normal the capped line can follow
+  // within domain_tilt_margin (CleaningOptions::domain_tilt_margin).
+  void set_servable_domain() {
+    const auto& cloud = model_->cloud();
+    std::vector<std::uint8_t> allowed(static_cast<std::size_t>(cloud.size()), std::uint8_t(0));
+    const Scalar cos_max = std::cos(std::min(Scalar(std::numbers::pi), opt_.max_line_tilt + opt_.domain_tilt_margin));
+    for (Index i = 0; i < cloud.size(); ++i) {
+      Vector3<Scalar> n = cloud.normals.col(i);
+      if (opt_.line_normal_radius > Scalar(0)) {
+        const auto sn = smoothed_normal(model_->tree(), cloud.normals, Vector3<Scalar>(cloud.positions.col(i)), opt_.line_normal_radius,
+                                        opt_.line_normal_max_points, next_nb_, n);
+        if (sn.ok) n = sn.normal;
+      }
+      const Vector3<Scalar> nw = (object_pose_.linear() * n).normalized();
+      allowed[static_cast<std::size_t>(i)] = nw.allFinite() && nw.z() >= cos_max ? 1 : 0;
+    }
+    explorer_->set_domain(allowed, opt_.domain_leash);
   }
   // Hover above the agent, tool +z into the surface, keeping the tool's x axis as it is.
   void plan_hover(const hw::RobotState<Scalar, Dof>& s, const hw::TorqueCommand<Scalar, Dof>& c) {
