@@ -545,17 +545,19 @@ TEST_CASE("The explorer's domain (the points the line can serve) keeps the agent
   double untouched_free = 0, untouched_held = 0;
   const double free_far = farthest_x(false, &pulls, &untouched_free);
   CHECK(pulls == 0);
-  CHECK(free_far > half + 0.02);  // unrestricted, it goes for the dirt on the right
+  CHECK(free_far > half + 0.02);  // unrestricted, it goes for the dirt on the right (and, with no surface leash, off the sheet)
   const double held_far = farthest_x(true, &pulls, &untouched_held);
   INFO("farthest x: free " << free_far << " m, held " << held_far << " m (domain up to " << half << " m); pulls " << pulls);
   CHECK(held_far <= half + leash + 1e-9);  // held: never past the domain by more than the leash
   CHECK(pulls > 0);
-  // The right-hand dirt stays in the target: within the footprint's reach (15 mm) from the
-  // domain's edge it is covered, beyond it not. Untouched: 19 of 27 dirt columns lie right of
-  // the domain (0.70 if nothing there were covered, as with a cropped target), 14 beyond the
-  // footprint's reach from the edge (0.52).
+  // The right-hand dirt stays in the target: within the footprint's reach from the domain's
+  // edge it is covered, beyond it not. The footprint goes where the tick's fit put the agent,
+  // before the pull, so it reaches 60 + 3 (leash) + 3 (one step) + 15 mm = 81 mm. Untouched:
+  // 19 of 27 dirt columns lie right of the domain (0.70 if nothing there were covered, as with a
+  // cropped target), 13 beyond that reach (0.48).
   INFO("untouched: free " << untouched_free << ", held " << untouched_held);
-  CHECK(untouched_held > 0.5);
+  CHECK(untouched_free < 0.2);
+  CHECK(untouched_held > 0.45);
   CHECK(untouched_held < 0.69);
   CHECK(untouched_free < untouched_held);
   // Bad input is refused by name; an empty mask lifts the restriction.
