@@ -357,6 +357,9 @@ TEST_CASE("The object moved by 1 cm while the arm takes a picture, no tracker: t
   opt.remeasure_at = pipeline::RemeasureAt::in_place;
   opt.register_view = true;
   opt.time_limit = 40;
+  // Dirt must be left at the first re-measurement for the return to contact to be tested: with
+  // the look-ahead drive the small plate was clean after the first 100 steps.
+  opt.remeasure_steps = 15;
   Task task(chain, world.sensor(), world.camera(), opt);
   const Eigen::Isometry3d start = world.scene().object_pose();
   const Eigen::Vector3d shift(0.01, 0.005, 0);
