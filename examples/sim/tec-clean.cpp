@@ -207,6 +207,7 @@ struct Args {
   std::string remeasure_at = "in-place";
   double predict_wipe = 0;
   int pictures_every = 1;
+  double reach_lift_margin = 0.02;
   double view_lift = tec::pipeline::CleaningOptions<double, 7>{}.view_lift, lift_speed = tec::pipeline::CleaningOptions<double, 7>{}.lift_speed;
   Perturbations perturb;
 };
@@ -255,6 +256,8 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
                                           "side, the X on the upward wall, as in the paper's experiment)");
   cli.flag("--check-reach", a.check_reach_only, "only check that the target can be reached (IK and tool collisions over the "
                                                 "dirt), print the report and exit (0 reachable, 2 not)");
+  cli.real("--reach-lift-margin", a.reach_lift_margin, "the reachability check's in-place lift (with --remeasure-at in-place) "
+                                                       "must keep this inside every joint limit", "rad", 0, 0.9);
   cli.real("--facet", a.facet_deg, "facet angle of the curved objects' collision tiles (bowl 4)", "deg", 0, 45, true)->default_str("6");
   cli.real("--tool-tilt", a.tool_tilt_deg, "sponge holder turned about the flange y axis (bowl 45: it keeps the wrist away "
                                            "from its singularity on the bowl's far wall)", "deg", -90, 90)->default_str("0");
@@ -409,6 +412,13 @@ int main(int argc, char** argv) try {
     }
     tec::sim::ReachOptions reach_opt;
     reach_opt.max_tilt = args.max_tilt_deg * M_PI / 180;
+    reach_opt.force = args.force;  // the sponge compressed as while cleaning; the pad clear of the table
+    // In place, the re-measurement's lift must be reachable too (else its picture sees nothing).
+    if (args.remeasure_at == "in-place") {
+      reach_opt.lift = args.view_lift;
+      reach_opt.lift_rise = tec::pipeline::CleaningOptions<double, 7>{}.lift_min_rise;
+      reach_opt.lift_limit_margin = args.reach_lift_margin;
+    }
     reach_summary = tec::sim::check_reach(world.scene(), chain, pts, nrm, opt.picture_q, reach_opt);
     std::printf("tec-clean: %s\n", reach_summary.summary().c_str());
     if (!reach_summary.ok()) throw BadInput("this placement cannot be cleaned: " + reach_summary.summary());
@@ -456,6 +466,10 @@ int main(int argc, char** argv) try {
   opt.model.n_eigen = args.n_eigen;
   opt.model.alpha = args.alpha;
   opt.preprocessing = args.background ? tec::pipeline::Preprocessing::background : tec::pipeline::Preprocessing::synchronous;
+  // The line keeps the round pad off the table (a wall's foot); the model is not cropped for it
+  // (AcquisitionOptions::pad_radius: the agent then met the nearer edge and left the surface).
+  if (const int pad = mj_name2id(world.scene().model(), mjOBJ_GEOM, tec::sim::names::pad_geom); pad >= 0)
+    opt.pad_radius = world.scene().model()->geom_size[3 * pad];
   opt.acquisition.workspace = Eigen::AlignedBox3d(object_pose.translation() + Eigen::Vector3d(-0.2, -0.2, -0.01),
                                                   object_pose.translation() + Eigen::Vector3d(0.2, 0.2, 0.15));
   tec::pipeline::CleaningTask<7, tec::sim::MujocoWrenchSensor, tec::sim::RayCastCamera<double>> task(chain, world.sensor(), world.camera(), opt);
@@ -722,14 +736,16 @@ int main(int argc, char** argv) try {
                       "plot 'exploration.csv' u 5:6 w l t 'tool path', 'exploration.csv' u 2:3 w p pt 7 ps 0.3 t 'agent'\n");
   }
 
-  // A run in which a rigid part of the tool (holder, sensor, camera, flange) touched the object
-  // is not a clean run, whatever the dirt says.
+  // A run in which a rigid part of the tool (holder, sensor, camera, flange) touched the object,
+  // or the pad or a rigid part touched anything but the object (the table), is not a clean run,
+  // whatever the dirt says.
   const tec::sim::ToolCollisions& hits = world.tool_collisions();
-  const bool clean_run = !interrupted && rep.outcome == tec::pipeline::Outcome::clean && hits.object_steps == 0;
-  std::printf("tec-clean: %s, desired force %.1f N, outcome %s (%s)%s\n", args.object.c_str(), args.force,
+  const bool clean_run = !interrupted && rep.outcome == tec::pipeline::Outcome::clean && hits.object_steps == 0 && hits.off_object_steps == 0;
+  std::printf("tec-clean: %s, desired force %.1f N, outcome %s (%s)%s%s\n", args.object.c_str(), args.force,
               interrupted ? "interrupted" : tec::pipeline::to_string(rep.outcome),
               interrupted ? tec::tools::stop_signal_name() : rep.message.c_str(),
-              hits.object_steps > 0 ? " -- NOT a clean run: the tool hit the object" : "");
+              hits.object_steps > 0 ? " -- NOT a clean run: the tool hit the object" : "",
+              hits.off_object_steps > 0 ? " -- NOT a clean run: the tool touched the table" : "");
   std::printf("  model: %ld points, Laplacian %.1f ms, eigenbasis (nK = %d) %.1f ms, acquisition %.1f ms\n", long(rep.model_points),
               1e3 * rep.laplacian_seconds, args.n_eigen, 1e3 * rep.eigen_seconds, 1e3 * rep.acquisition_seconds);
   std::printf("  simulated %.1f s in %.1f s wall (%.1fx real time), %lu ticks, %d measurements, %d contacts, %d contact losses, %lu exploration steps\n",
@@ -768,6 +784,13 @@ int main(int argc, char** argv) try {
   else
     std::printf("  tool (not pad) contacts with the object   not simulated (only the pad collides on the %s: docs/closed-loop.md)\n",
                 setup.name);
+  if (hits.pad_off_object_steps > 0)
+    std::printf("  tool contacts off the object           %6lu steps   0 (the pad %lu steps, max %.2f N, first at %.2f s on %s; rigid parts on the table %lu)\n",
+                (unsigned long)hits.off_object_steps, (unsigned long)hits.pad_off_object_steps, hits.max_pad_off_object_force,
+                hits.pad_first_time, hits.pad_first_geom, (unsigned long)hits.table_steps);
+  else
+    std::printf("  tool contacts off the object           %6lu steps   0 (the pad none; rigid parts on the table %lu)\n",
+                (unsigned long)hits.off_object_steps, (unsigned long)hits.table_steps);
   std::printf("  max torque rate                        %6.0f Nm/s     <= 1000 Nm/s\n", max_rate);
   std::printf("  explore ticks at the torque-rate limit %6.1f %%        (diagnostic: chatter of the force loop)\n",
               explore_ticks ? 100.0 * double(rate_limited_ticks) / double(explore_ticks) : 0.0);
@@ -794,6 +817,8 @@ int main(int argc, char** argv) try {
        {"re-measurement cost (max)", "<= 3 s", std::to_string(remeasure_max) + " s", !(remeasure_max > 3)},
        {"tool (holder, sensor, camera, flange) contacts with the object", "0 steps",
         setup.tool_collides ? std::to_string(hits.object_steps) + " steps" : std::string("not simulated (pad-only)"), hits.object_steps == 0},
+       {"tool contacts off the object (the pad, or a rigid part, on the table)", "0 steps", std::to_string(hits.off_object_steps) + " steps",
+        hits.off_object_steps == 0},
        {"max torque rate", "<= 1000 Nm/s", std::to_string(max_rate) + " Nm/s", max_rate <= 1000 * (1 + 1e-9)},
        {"non-finite commands / joint-limit hits", "0 / 0", std::to_string(nan_commands) + " / " + std::to_string(limit_hits),
         nan_commands == 0 && limit_hits == 0}});
@@ -880,6 +905,10 @@ int main(int argc, char** argv) try {
   record.goal("re-measurement cost (max)", remeasure_max, "s", "<= 3 s of robot time", !(remeasure_max > 3));
   record.goal("tool contacts with the object (holder, sensor, camera, flange)", double(hits.object_steps), "steps", "0",
               hits.object_steps == 0);
+  record.goal("tool contacts off the object (the pad, or a rigid part, on the table)", double(hits.off_object_steps), "steps", "0",
+              hits.off_object_steps == 0);
+  record.goal("pad contacts off the object", double(hits.pad_off_object_steps), "steps");
+  record.goal("max pad force off the object", hits.max_pad_off_object_force, "N");
   record.goal("tool contacts with the table", double(hits.table_steps), "steps");
   record.goal("max torque rate", max_rate, "Nm/s", "<= 1000 Nm/s", max_rate <= 1000 * (1 + 1e-9));
   record.goal("explore ticks at the torque-rate limit",

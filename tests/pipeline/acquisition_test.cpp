@@ -203,3 +203,66 @@ TEST_CASE("register_view: a view of the plate moved by 1 cm finds the move, and 
   bad.min_constraint = 0;
   CHECK_THROWS_WITH(pipeline::register_view(tree, s.cloud.normals, Iso::Identity(), view, cam, o, bad), Catch::Contains("min_constraint"));
 }
+
+TEST_CASE("acquire_surface with pad_radius: a standing wall loses its foot where the pad would touch the table, a flat top nothing") {
+  // A cup standing on the table (z = 0), seen from the side and above: its outer wall goes
+  // down to the table. A 15 mm pad touching the wall along its (horizontal) normal reaches the
+  // table below z = 15 mm, and with the 6 mm margin below 21 mm.
+  CupParams<double> cup;
+  cup.diameter = 0.072;
+  cup.outer_surface = true;
+  cup.dirt_outside = true;
+  cup.dirt = Dirt<double>::blob(Eigen::Vector3d(-0.036, 0, 0.04), 0.02);
+  const Eigen::Vector3d eye(-0.30, 0.0, 0.17);
+  PartialViewOptions<double> v;
+  v.noise_sigma = 0.0003;
+  v.look_at = Eigen::Vector3d(0, 0, 0.04);
+  const PointCloudd view = partial_view(cup_cloud(cup, 0.002), eye, v);
+  const Iso cam = look_from(eye, Eigen::Vector3d(0, 0, 0.04));
+  const PointCloudd frame = frame_of(view, cam);
+  pipeline::AcquisitionOptions<double> o;
+  o.workspace = Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, -0.05), Eigen::Vector3d(0.2, 0.2, 0.2));
+  const auto without = pipeline::acquire_surface(frame, cam, o, rules::pure_red());
+  o.pad_radius = 0.015;
+  o.pad_margin = 0;
+  const auto with = pipeline::acquire_surface(frame, cam, o, rules::pure_red());
+  auto lowest_wall = [](const PointCloudd& c) {
+    double z = 1;
+    for (Index i = 0; i < c.size(); ++i)
+      if (std::abs(c.normals(2, i)) < 0.3) z = std::min(z, c.positions(2, i));
+    return z;
+  };
+  INFO("points " << without.cloud.size() << " -> " << with.cloud.size() << ", lowest wall point " << lowest_wall(without.cloud) << " -> "
+                 << lowest_wall(with.cloud));
+  CHECK(without.pad_dropped_points == 0);
+  CHECK(lowest_wall(without.cloud) < 0.006);  // the wall down to the table crop
+  CHECK(with.pad_dropped_points > 20);
+  CHECK(with.cloud.size() == without.cloud.size() - with.pad_dropped_points);
+  CHECK(lowest_wall(with.cloud) > 0.013);
+  CHECK(lowest_wall(with.cloud) < 0.019);
+  for (Index i = 0; i < with.cloud.size(); ++i)  // no kept point puts the pad's lowest point below the table
+    CHECK(with.cloud.positions(2, i) + 0.015 * (with.cloud.normals(2, i) - 1) >= -1e-12);
+  CHECK(with.target_points == without.target_points);  // the dirt (z 20-60 mm) is all kept
+  // The margin for a pad that trails its line or an agent past the edge: 6 mm more on a wall.
+  o.pad_margin = 0.006;
+  const auto margin = pipeline::acquire_surface(frame, cam, o, rules::pure_red());
+  INFO("with the 6 mm margin: lowest wall point " << lowest_wall(margin.cloud));
+  CHECK(margin.pad_dropped_points > with.pad_dropped_points);
+  CHECK(lowest_wall(margin.cloud) > 0.019);
+  CHECK(lowest_wall(margin.cloud) < 0.025);
+  // On a flat plate, and at its rim's foot (22°: the pad 2.9 mm above the table, the margin's
+  // part 2.2 mm), nothing goes.
+  PlateParams<double> p;
+  const Eigen::Vector3d top(0.25, 0.0, 0.45);
+  const Iso plate_cam = look_from(top, Eigen::Vector3d::Zero());
+  const PointCloudd plate_frame = frame_of(plate_scene_view(p, top), plate_cam);
+  pipeline::AcquisitionOptions<double> po;
+  po.workspace = Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, -0.05), Eigen::Vector3d(0.2, 0.2, 0.1));
+  const auto plate0 = pipeline::acquire_surface(plate_frame, plate_cam, po, rules::pure_red());
+  po.pad_radius = 0.015;  // with the default 6 mm margin: on a flat top its vertical part is 0
+  const auto plate1 = pipeline::acquire_surface(plate_frame, plate_cam, po, rules::pure_red());
+  CHECK(plate1.pad_dropped_points == 0);
+  CHECK(plate1.cloud.size() == plate0.cloud.size());
+  po.pad_radius = -0.01;
+  CHECK_THROWS_WITH(pipeline::acquire_surface(plate_frame, plate_cam, po, rules::pure_red()), Catch::Contains("pad_radius"));
+}

@@ -564,3 +564,205 @@ TEST_CASE("check_reach names a tool part that would sit on the table: the uprigh
   INFO(at90.summary());
   CHECK(at90.ok());
 }
+
+TEST_CASE("CleaningWorld counts the pad pressed on the table as a tool contact off the object, not as cleaning") {
+  sim::CleaningWorld world(small_plate());  // the plate at (0.45, 0): the pad goes down beside it
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();  // tool +z down
+  pose.translation() = Eigen::Vector3d(0.45, 0.25, 0.004);  // 4 mm above the table: free
+  const auto above = robot::inverse_kinematics(chain, cga::Motor<double>::from_isometry(pose), robot::panda_ready_pose<double>());
+  pose.translation().z() = -0.004;  // 4 mm into it: the sponge presses ~8 N
+  const auto into = robot::inverse_kinematics(chain, cga::Motor<double>::from_isometry(pose), above.q);
+  REQUIRE(above.converged);
+  REQUIRE(into.converged);
+  world.robot().set_state(above.q);
+  control::JointImpedanceController<double, 7> hold(chain, pipeline::CleaningOptions<double, 7>{}.joint_gains);
+  hold.reset(Eigen::Matrix<double, 7, 1>::Zero());
+  hold.start(above.q, into.q);
+  auto law = [&](const hw::RobotState<double, 7>& s, hw::TorqueCommand<double, 7>& c) {
+    hold.step(s.q, s.dq, s.period, c.tau, s.tau_offset);
+    c.finished = s.time >= 4.0;
+  };
+  (void)hw::run(world.robot(), law);
+  const sim::ToolCollisions& hits = world.tool_collisions();
+  INFO("pad on the table " << hits.pad_off_object_steps << " steps, max " << hits.max_pad_off_object_force << " N, first at "
+                           << hits.pad_first_time << " s on " << hits.pad_first_geom);
+  CHECK(hits.pad_off_object_steps > 500);
+  CHECK(hits.off_object_steps >= hits.pad_off_object_steps);
+  CHECK(hits.max_pad_off_object_force > 1.0);
+  CHECK(std::string(hits.pad_first_geom) == sim::names::table_geom);
+  CHECK(hits.object_steps == 0);
+  CHECK(world.truth().normal_force == 0);  // the pad–object ground truth stays the object's
+  CHECK(world.truth().pad_off_object_force > 1.0);
+  world.clear_tool_collisions();
+  CHECK(world.tool_collisions().pad_off_object_steps == 0);
+}
+
+TEST_CASE("check_reach tests the pad against the table: low on the upright cup's wall it names the pad, higher up it passes") {
+  // The 90° holder (tec-clean's upright cup): the rigid parts clear the table everywhere on the
+  // X, but the 15 mm pad on the wall's normal reaches the table below 15 mm (+ the clearance).
+  sim::CleaningWorldOptions wo;
+  wo.scene.object = sim::ObjectKind::cup;
+  wo.scene.cup = sim::upright_cup_params();
+  wo.scene.world_T_object = Eigen::Isometry3d(Eigen::Translation3d(0.55, 0, 0));
+  wo.scene.tool_collides = true;
+  wo.scene.tool_mount_angle = M_PI / 2;
+  sim::CleaningWorld world(wo);
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  const Eigen::Vector3d view(std::sin(M_PI / 6), 0, -std::cos(M_PI / 6));
+  const auto q_picture = pipeline::picture_pose(chain, world.tool_T_camera(), Eigen::Vector3d(0.55, 0, 0.05), view, 0.30,
+                                                robot::panda_ready_pose<double>());
+  // The outer wall facing the robot (normal within 18° of world −x), in two height bands.
+  const PointCloudd cup = world.object_frame_cloud(0.003);
+  const Eigen::Isometry3d pose = world.scene().object_pose();
+  auto band = [&](double z0, double z1) {
+    std::vector<Index> on;
+    for (Index i = 0; i < cup.size(); ++i) {
+      const Eigen::Vector3d x = pose * Eigen::Vector3d(cup.positions.col(i));
+      const Eigen::Vector3d n = pose.linear() * Eigen::Vector3d(cup.normals.col(i));
+      if (n.x() < -0.95 && x.z() >= z0 && x.z() <= z1 && (x - pose.translation()).head<2>().norm() > 0.035) on.push_back(i);
+    }
+    Eigen::Matrix3Xd pts(3, Index(on.size())), nrm(3, Index(on.size()));
+    for (std::size_t k = 0; k < on.size(); ++k) {
+      pts.col(Index(k)) = pose * Eigen::Vector3d(cup.positions.col(on[k]));
+      nrm.col(Index(k)) = pose.linear() * Eigen::Vector3d(cup.normals.col(on[k]));
+    }
+    return std::pair{pts, nrm};
+  };
+  sim::ReachOptions ro;
+  ro.force = 5;  // the sponge at 2.5 mm: the rigid parts where they are while cleaning
+  const auto [low_p, low_n] = band(0.004, 0.011);
+  const auto [high_p, high_n] = band(0.030, 0.040);
+  REQUIRE(low_p.cols() >= 5);
+  REQUIRE(high_p.cols() >= 5);
+  const sim::ReachReport low = sim::check_reach(world.scene(), chain, low_p, low_n, q_picture, ro);
+  INFO(low.summary());
+  CHECK_FALSE(low.ok());
+  CHECK(low.collisions == low.checked);
+  for (const auto& u : low.failures) {
+    CHECK(std::string(u.collider) == sim::names::pad_geom);
+    CHECK(u.on_table);
+  }
+  CHECK_THAT(low.summary(), Catch::Contains("pad on the table (" + std::to_string(low.checked) + ")"));
+  const sim::ReachReport high = sim::check_reach(world.scene(), chain, high_p, high_n, q_picture, ro);
+  INFO(high.summary());
+  CHECK(high.ok());
+  // Without the pad test the low band no longer fails for the pad.
+  ro.pad_clearance = -1;
+  const sim::ReachReport rigid_only = sim::check_reach(world.scene(), chain, low_p, low_n, q_picture, ro);
+  INFO(rigid_only.summary());
+  for (const auto& u : rigid_only.failures) CHECK(std::string(u.collider) != sim::names::pad_geom);
+  CHECK(rigid_only.reachable > 0);
+  ro.force = -1;
+  CHECK_THROWS_WITH(sim::check_reach(world.scene(), chain, low_p, low_n, q_picture, ro), Catch::Contains("force"));
+}
+
+TEST_CASE("The in-place lift from a standing wall rises (lift_min_rise): the upright cup at 0.50 m, the pad stays off the table") {
+  // tec-clean's upright cup (docs/closed-loop.md, "The upright cup") at 0.50 m: the agent works
+  // 2 cm above the table and the tool lies flat. Backing off 0.14 m level with the wall towards
+  // the robot folded the arm into its joint-limit zone, the tool sagged 7 mm and the pad hit
+  // the table (34.5 N, force ceiling, 24 Dec 2026). With the rising lift the pad ends
+  // 0.14 m · sin 15° higher than it left, and comes back down the same path.
+  sim::CleaningWorldOptions wo;
+  wo.scene.object = sim::ObjectKind::cup;
+  wo.scene.cup = sim::upright_cup_params();
+  wo.scene.world_T_object = Eigen::Isometry3d(Eigen::Translation3d(0.50, 0, 0));
+  wo.scene.tool_collides = true;
+  wo.scene.tool_mount_angle = M_PI / 2;
+  wo.scene.facet_angle = 3 * M_PI / 180;
+  sim::CleaningWorld world(wo);
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  pipeline::CleaningOptions<double, 7> opt;
+  const Eigen::Vector3d view(std::sin(M_PI / 6), 0, -std::cos(M_PI / 6));
+  opt.picture_q = pipeline::picture_pose(chain, world.tool_T_camera(), Eigen::Vector3d(0.50, 0, 0.05), view, 0.30,
+                                         robot::panda_ready_pose<double>());
+  const Eigen::Vector3d at = world.scene().object_pose().translation();
+  opt.acquisition.workspace = Eigen::AlignedBox3d(at + Eigen::Vector3d(-0.2, -0.2, -0.01), at + Eigen::Vector3d(0.2, 0.2, 0.15));
+  opt.pad_radius = 0.015;
+  opt.model.n_eigen = 100;
+  opt.agent_speed = 0.02;
+  opt.angular_feedforward = true;
+  opt.angular_feedforward_time = 0.1;
+  opt.line_gains.stiffness.head<3>().setConstant(60);
+  opt.line_gains.nullspace_stiffness = 10;
+  opt.line_gains.nullspace_damping = 3;
+  opt.remeasure_at = pipeline::RemeasureAt::in_place;
+  opt.remeasure_steps = 200;
+  opt.time_limit = 60;
+  REQUIRE(opt.lift_min_rise > 0.2);  // the default: 15°
+  Task task(chain, world.sensor(), world.camera(), opt);
+  // The tool point's height where the lift leaves, its lowest and highest during the lift.
+  double z_left = std::nan(""), z_low = 1, z_high = -1;
+  pipeline::Stage last = pipeline::Stage::move_to_picture;
+  int lifts = 0;
+  const Run r = run(world, task, chain, 75, [&](const hw::RobotState<double, 7>&) {
+    const double z = world.robot().world_T_tool().translation().z();
+    const pipeline::Stage st = task.stage();
+    if (st == pipeline::Stage::retract && last == pipeline::Stage::explore && lifts == 0) {
+      ++lifts;
+      z_left = z_low = z_high = z;
+    }
+    if (st == pipeline::Stage::retract && lifts == 1) z_low = std::min(z_low, z), z_high = std::max(z_high, z);
+    last = st;
+  });
+  const auto& rep = task.report();
+  const sim::ToolCollisions& hits = world.tool_collisions();
+  INFO("outcome " << pipeline::to_string(rep.outcome) << ": " << rep.message << "; measurements " << rep.measurements << "; lift from z "
+                  << z_left << " m, lowest " << z_low << ", highest " << z_high << "; pad off the object " << hits.pad_off_object_steps
+                  << " steps (max " << hits.max_pad_off_object_force << " N), rigid parts on the table " << hits.table_steps);
+  REQUIRE(lifts == 1);
+  CHECK(z_left < 0.04);                   // low on the wall, where the pad is near the table
+  CHECK(z_low > z_left - 0.002);          // the lift never goes down (it sagged 7 mm)
+  CHECK(z_high > z_left + 0.025);         // 0.14 m · sin 15° = 36 mm, less the braking
+  CHECK(hits.off_object_steps == 0);      // neither the pad nor the tool on the table
+  CHECK(hits.object_steps == 0);
+  CHECK(rep.outcome != pipeline::Outcome::failed);
+  CHECK(rep.measurements >= 2);           // the in-place picture was taken and the task went on
+  check_safe(r);
+}
+
+TEST_CASE("check_reach with the in-place lift: the upright cup at 0.45 m is refused for it, at 0.55 m not") {
+  // At 0.45 m the arm cannot back off 0.14 m towards its base from the top of the X: every
+  // in-place lift of that run stopped early and its picture saw nothing (25 Dec 2026).
+  auto reach_at = [](double x, double lift) {
+    sim::CleaningWorldOptions wo;
+    wo.scene.object = sim::ObjectKind::cup;
+    wo.scene.cup = sim::upright_cup_params();
+    wo.scene.world_T_object = Eigen::Isometry3d(Eigen::Translation3d(x, 0, 0));
+    wo.scene.tool_collides = true;
+    wo.scene.tool_mount_angle = M_PI / 2;
+    sim::CleaningWorld world(wo);
+    const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+    const Eigen::Vector3d view(std::sin(M_PI / 6), 0, -std::cos(M_PI / 6));
+    const auto q_picture = pipeline::picture_pose(chain, world.tool_T_camera(), Eigen::Vector3d(x, 0, 0.05), view, 0.30,
+                                                  robot::panda_ready_pose<double>());
+    const PointCloudd dirt = world.object_frame_cloud(0.003);
+    const auto* target = dirt.field("target");
+    std::vector<Index> on;
+    for (Index i = 0; i < dirt.size(); ++i)
+      if (target && target->values(i) > 0.5) on.push_back(i);
+    const Eigen::Isometry3d pose = world.scene().object_pose();
+    Eigen::Matrix3Xd pts(3, Index(on.size())), nrm(3, Index(on.size()));
+    for (std::size_t k = 0; k < on.size(); ++k) {
+      pts.col(Index(k)) = pose * Eigen::Vector3d(dirt.positions.col(on[k]));
+      nrm.col(Index(k)) = pose.linear() * Eigen::Vector3d(dirt.normals.col(on[k]));
+    }
+    sim::ReachOptions ro;
+    ro.force = 5;
+    ro.lift = lift;
+    ro.lift_rise = pipeline::CleaningOptions<double, 7>{}.lift_min_rise;
+    return sim::check_reach(world.scene(), chain, pts, nrm, q_picture, ro);
+  };
+  const sim::ReachReport near = reach_at(0.45, 0.14);
+  INFO(near.summary());
+  CHECK_FALSE(near.ok());
+  CHECK(near.lift_failures > near.lift_allowed);
+  CHECK(near.ik_failures == 0);
+  CHECK(near.collisions == 0);
+  CHECK_THAT(near.summary(), Catch::Contains("in-place picture's lift"));
+  CHECK(reach_at(0.45, 0).ok());  // without the lift every point is reachable
+  const sim::ReachReport def = reach_at(0.55, 0.14);
+  INFO(def.summary());
+  CHECK(def.ok());
+}

@@ -11,7 +11,8 @@
 ///    `table_height + table_clearance` (the table);
 /// 3. voxel grid (`voxel`, 3 mm as the paper): centroids, colours averaged;
 /// 4. statistical outlier removal (`outlier_neighbours`, `outlier_std`);
-/// 5. PCA normals (`normal_neighbours`) oriented towards the camera centre;
+/// 5. PCA normals (`normal_neighbours`) oriented towards the camera centre; with
+///    `pad_radius` > 0, the points where the pad would touch the table are dropped;
 /// 6. target p_i = 1 where the colour rule holds, else 0.
 /// A cloud left with fewer than `min_points` points or fewer than `min_target_points` target
 /// points is an `Error` naming the stage and the counts (a wrong crop or a camera that sees
@@ -64,6 +65,20 @@ struct AcquisitionOptions {
                                          Vector3<Scalar>::Constant(std::numeric_limits<Scalar>::max())};
   Scalar table_height{0};          ///< world z of the table top (m)
   Scalar table_clearance{0.002};   ///< points below table_height + this are the table
+  /// m (0 = off): the radius of the tool's round pad. A point where that sphere, touching the
+  /// point along the point's normal n, would reach below `table_height + pad_margin ·
+  /// sin(tilt)` (tilt: n from vertical) is dropped after the normals (step 5): the pad cannot
+  /// press there without pressing on the table too. A flat top loses nothing (the pad's lowest
+  /// point is the point itself); a wall standing on the table loses its lowest radius + margin
+  /// (the upright cup: the pad had gone onto the table at the wall's foot, 31-50 N on the
+  /// sensor, 6-8 N on the cup).
+  Scalar pad_radius{0};
+  /// m: how far the pad may get below its point along a wall: the agent wanders a few mm past
+  /// the model's edge (the explorer has no leash in the closed loop) and the tool trails its
+  /// line (up to 5 mm). Its vertical part, pad_margin · sin(tilt), is kept off the table too.
+  /// Measured on the upright cup at 0.50 m with 0: the agent went 3 mm below the lowest model
+  /// point and the pad onto the table (31.3 N, force ceiling, 25 Dec 2026).
+  Scalar pad_margin{0.006};
   Scalar voxel{0.003};             ///< voxel-grid leaf (m), 3 mm as the paper
   Index outlier_neighbours = 16;   ///< statistical outlier removal: k (0 = off)
   Scalar outlier_std{2.5};         ///< and the std multiplier
@@ -79,6 +94,7 @@ struct AcquiredSurface {
   PointCloud<Scalar> cloud;                     ///< world frame at capture, normals set
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> target;  ///< p per point (0/1)
   Index camera_points = 0, cropped_points = 0, filtered_points = 0, target_points = 0;
+  Index pad_dropped_points = 0;  ///< dropped because the pad would touch the table there (`pad_radius`)
 };
 
 template <RealScalar Scalar>
@@ -118,6 +134,9 @@ template <RealScalar Scalar, ColorRule Rule>
                                                       const Eigen::Transform<Scalar, 3, Eigen::Isometry>& world_T_camera,
                                                       const AcquisitionOptions<Scalar>& o, const Rule& rule) {
   if (!camera_cloud.has_colors()) throw InvalidArgument("acquire_surface: the camera cloud has no colours (the target is read from them)");
+  if (!(o.pad_radius >= Scalar(0) && o.pad_radius < Scalar(1)) || !(o.pad_margin >= Scalar(0) && o.pad_margin < Scalar(1)))
+    throw InvalidArgument("acquire_surface: pad_radius = " + std::to_string(double(o.pad_radius)) + " m and pad_margin = " +
+                          std::to_string(double(o.pad_margin)) + " m must be in [0, 1)");
   AcquiredSurface<Scalar> s;
   s.camera_points = camera_cloud.size();
   PointCloud<Scalar> w = detail::to_world_and_crop(camera_cloud, world_T_camera, o);
@@ -134,6 +153,22 @@ template <RealScalar Scalar, ColorRule Rule>
                 " m) and outlier removal (need " + std::to_string(o.min_points) + ")");
   const Vector3<Scalar> eye = world_T_camera.translation();
   w = estimate_normals(w, o.normal_neighbours, Vector3<Scalar>(eye));
+  if (o.pad_radius > Scalar(0)) {
+    // The pad's lowest point, touching p along n (outward, towards the camera): p + r (n − e_z).
+    const Scalar floor = o.table_height;
+    std::vector<Index> keep;
+    keep.reserve(static_cast<std::size_t>(w.size()));
+    for (Index i = 0; i < w.size(); ++i) {
+      const Scalar nz = std::clamp(w.normals(2, i), Scalar(-1), Scalar(1));
+      const Scalar margin = o.pad_margin * std::sqrt(Scalar(1) - nz * nz);
+      if (w.positions(2, i) + o.pad_radius * (nz - Scalar(1)) >= floor + margin) keep.push_back(i);
+    }
+    if (Index(keep.size()) < w.size()) w = w.select(keep);
+    s.pad_dropped_points = s.filtered_points - w.size();
+    if (w.size() < o.min_points)
+      throw RuntimeError("acquire_surface: " + std::to_string(w.size()) + " points left where a pad of radius " +
+                         std::to_string(double(o.pad_radius)) + " m clears the table (need " + std::to_string(o.min_points) + ")");
+  }
   s.target = target_from_colors(w, rule);
   s.target_points = (s.target.array() > Scalar(0)).count();
   if (s.target_points < o.min_target_points)

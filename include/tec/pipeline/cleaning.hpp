@@ -241,6 +241,26 @@ struct CleaningOptions {
   /// 0.55 N, 31 N peak); 0.2 met every goal on both (2.4 s median, 2.9 s max).
   Scalar lift_speed{0.2};
   Scalar approach_margin{0.015};           ///< m before the surface left where the descent slows to approach_speed
+  /// rad (0 = off): the in-place lift and its descent rise at least this steeply. Where the
+  /// tool's axis is nearer horizontal (a standing wall), the line is shifted up in proportion
+  /// to the distance out along it (orientation unchanged), and back down on the way in, so the
+  /// pad ends `view_lift` · sin(this) above where it left, not level with it. Without it, the
+  /// upright cup at 0.50 m: the lift towards the robot folded the arm into its joint-limit
+  /// zone (q4, q6 0.25 rad from their limits), the tool sagged 7 mm, and the pad, 5 mm above
+  /// the table low on the wall, hit it (34.5 N, force ceiling; 24 Dec 2026). A line whose
+  /// back-off already rises this steeply (the plate, the bowl within its 55° tilt cap) is
+  /// not touched.
+  Scalar lift_min_rise{0.26};
+  /// m (0 = off): the radius of the tool's round pad. The explore stage's line is raised
+  /// (world +z) where the pad, touching along the line's normal n, would come within
+  /// `pad_margin` · sin(tilt) of the table (`acquisition.table_height`, moving with the object's
+  /// pose): the agent can drive past the model's lower edge (no leash) and the robot must not
+  /// follow it onto the table (the upright cup: 5-6 mm past the edge, the pad on the table at
+  /// 44-48 N). The raised line keeps the last line's direction: off the edge the agent's normal is
+  /// an extrapolation. Acts nowhere on the plate, the bowl or the lying cup (their surfaces are
+  /// far from the table for their normals). tec-clean: the scene's pad, 15 mm.
+  Scalar pad_radius{0};
+  Scalar pad_margin{0.006};  ///< m along a wall: what the pad may trail its line by, below it
   /// s: in the fast part of an in-place descent, contact counts only when f_z stays at or above
   /// `contact_threshold` this long. The descent's push starts as a step (D_z · lift_speed, 10 N),
   /// and accelerating the tool reads on the F/T sensor as a push on the tool: on the bowl at
@@ -472,10 +492,13 @@ class CleaningTask {
       throw InvalidArgument("CleaningTask: predict_wipe_radius = " + std::to_string(double(opt_.predict_wipe_radius)) +
                             " m must be finite and >= 0, pictures_every = " + std::to_string(opt_.pictures_every) + " >= 1");
     if (!(opt_.view_lift > Scalar(0)) || !(opt_.lift_speed > Scalar(0)) || !(opt_.approach_margin >= Scalar(0)) ||
-        !(opt_.approach_margin < opt_.view_lift) || !std::isfinite(double(opt_.view_lift)) || !std::isfinite(double(opt_.lift_speed)))
+        !(opt_.approach_margin < opt_.view_lift) || !std::isfinite(double(opt_.view_lift)) || !std::isfinite(double(opt_.lift_speed)) ||
+        !(opt_.lift_min_rise >= Scalar(0) && opt_.lift_min_rise < Scalar(1.5)) || !(opt_.pad_radius >= Scalar(0) && opt_.pad_radius < Scalar(1)) ||
+        !(opt_.pad_margin >= Scalar(0) && opt_.pad_margin < Scalar(1)))
       throw InvalidArgument("CleaningTask: view_lift = " + std::to_string(double(opt_.view_lift)) + " m and lift_speed = " +
                             std::to_string(double(opt_.lift_speed)) + " m/s must be finite and > 0, approach_margin = " +
-                            std::to_string(double(opt_.approach_margin)) + " m in [0, view_lift)");
+                            std::to_string(double(opt_.approach_margin)) + " m in [0, view_lift), lift_min_rise = " +
+                            std::to_string(double(opt_.lift_min_rise)) + " rad in [0, 1.5), pad_radius and pad_margin in [0, 1) m");
     if (!(opt_.descent_contact_time >= 0) || !std::isfinite(opt_.descent_contact_time))
       throw InvalidArgument("CleaningTask: descent_contact_time = " + std::to_string(opt_.descent_contact_time) + " s must be finite and >= 0");
     if (opt_.tare_min_samples < 1 || !(opt_.tare_max_change > Scalar(0)))
@@ -758,6 +781,7 @@ class CleaningTask {
         target_ = surface.target;
         report_.initial_target_points = report_.target_points = surface.target_points;
         model_ = std::make_unique<SurfaceModel<Scalar>>(std::move(surface.cloud), opt_.model);
+        model_centroid_ = model_->cloud().positions.rowwise().mean();
         report_.laplacian_seconds = model_->laplacian_seconds();
         report_.eigen_seconds = model_->eigen_seconds();
         report_.model_points = model_->cloud().size();
@@ -914,6 +938,7 @@ class CleaningTask {
   }
   Scalar travelled() const noexcept { return (line_.data().world_M_tool.translation() - stage_origin_).norm(); }
   void tick_approach(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    if (in_place_) line_now_ = rising_line(resume_line_);  // the in-place descent: down the lift's path
     const auto st = line_step(s, c);
     if (st.safe_stop) return fail(std::string("approach: safe stop (") + control::to_string(st.fault) + ")");
     if (descending_ && travelled() >= lifted_ - opt_.approach_margin) {
@@ -1041,6 +1066,8 @@ class CleaningTask {
       remeasure_start_ = remeasure && !out_of_time ? now_ : -1;
       resume_line_ = line_now_;
       start_line_stage(s, c, Stage::retract);
+      lift_origin_ = stage_origin_;
+      lift_line_ = line_now_;  // in place: the tool's own axis through where it is
     }
   }
   // This re-measurement point takes no picture: the prediction is on, it is not the n-th, and
@@ -1073,7 +1100,7 @@ class CleaningTask {
     const Scalar lag = line_.last_line_error().template tail<3>().norm();
     // (A non-finite tool position is refused by the explorer: the agent stays.)
     if (opt_.follow_robot && lag > opt_.follow_distance && explorer_->set_agent_position_world(0, tool)) ++report_.reseeds;
-    const Vector3<Scalar> before = object_pose_ * explorer_->agent_position(0);
+    const Vector3<Scalar> agent_before = object_pose_ * explorer_->agent_position(0);
     explorer_->step();
     const float us = std::chrono::duration<float, std::micro>(std::chrono::steady_clock::now() - t0).count();
     const auto& out = explorer_->output(0);
@@ -1084,7 +1111,7 @@ class CleaningTask {
       // The step's outputs (x'_a, L_a⊥) are at the position it started from (where the robot
       // is); the robot must go where the agent went: the normal line through the agent's new
       // position (it moved ≤ v_max in the tangent plane, so the normal there is the same).
-      const Vector3<Scalar> after = object_pose_ * explorer_->agent_position(0);
+      Vector3<Scalar> after = object_pose_ * explorer_->agent_position(0);
       Vector3<Scalar> n_next = out.normal_world;
       if (opt_.normal_at_new_position && opt_.line_normal_radius == Scalar(0)) {
         // On a curved surface the normal where the agent went differs from the one where it
@@ -1115,6 +1142,20 @@ class CleaningTask {
           ++report_.normal_turns_rejected;
         }
       }
+      // The pad kept off the table: the agent can drive past the model's lower edge (no leash),
+      // and the robot must not follow it there (the upright cup: 5-6 mm past the edge, the pad
+      // on the table at 44-48 N).
+      // Off the model's edge the agent's normal is an extrapolation (a 10° turn in 70 ms
+      // whipped the near-singular wrist past its speed limit): the raised line keeps the last
+      // line's direction, as for a normal turn not followed.
+      if (const Vector3<Scalar> raised = off_table(after, n_next); raised != after) {
+        // (Oriented as the normal: the approach's line may point into the surface, and a
+        // flipped line would make every later fit a 180° turn, refused for good.)
+        const Vector3<Scalar> last = line_from_.direction();
+        if (last.allFinite() && last.norm() > Scalar(0.5)) n_next = last.dot(n_next) < Scalar(0) ? Vector3<Scalar>(-last.normalized()) : Vector3<Scalar>(last.normalized());
+      }
+      const Vector3<Scalar> before = off_table(agent_before, n_next);
+      after = off_table(after, n_next);
       const Line next(after, n_next);
       xi_ = cga::log(cga::motor_between_lines(line_from_, next));
       if (!xi_.vector6().allFinite()) xi_ = cga::Twist<Scalar>();
@@ -1188,6 +1229,7 @@ class CleaningTask {
   // In-place picture: out along the tool axis at lift_speed (the line law has no stiffness
   // along the line; the push is fed through its damping), then coast to rest and hold.
   void tick_lift(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
+    line_now_ = rising_line(lift_line_);
     if (!retract_rising_ && travelled() >= opt_.view_lift - lift_brake_distance()) {
       retract_rising_ = true;  // here: the push is off, the damping brakes
       line_.set_feedforward_wrench(Vector6::Zero());
@@ -1213,6 +1255,38 @@ class CleaningTask {
       enter(Stage::capture);
     }
   }
+  // A line point x with normal n, raised (world +z) until the pad touching there keeps
+  // pad_margin · sin(tilt) above the table (the table moving with the object's pose, as the
+  // re-measurement's crop does); AcquisitionOptions::pad_radius's rule.
+  Vector3<Scalar> off_table(Vector3<Scalar> x, const Vector3<Scalar>& n) const noexcept {
+    const Scalar r = opt_.pad_radius;
+    if (!(r > Scalar(0)) || !(n.norm() > Scalar(1e-9))) return x;
+    const Scalar nz = std::clamp(n.normalized().z(), Scalar(-1), Scalar(1));
+    const Scalar table = opt_.acquisition.table_height + (object_pose_ * model_centroid_ - model_centroid_).z();
+    const Scalar low = x.z() + r * (nz - Scalar(1)) - opt_.pad_margin * std::sqrt(Scalar(1) - nz * nz);
+    if (low < table) x.z() += table - low;
+    return x;
+  }
+  // The in-place lift's (or descent's) line at the tool's distance out along it from where the
+  // lift left: `base`, shifted up (perpendicular to it) so the path rises at lift_min_rise;
+  // `base` itself where it already rises that steeply.
+  Line rising_line(const Line& base) const noexcept {
+    if (!(opt_.lift_min_rise > Scalar(0))) return base;
+    const Vector3<Scalar> dir = base.direction();  // its sign kept: the line law reads it
+    if (!(dir.norm() > Scalar(1e-9))) return base;
+    Vector3<Scalar> d = dir.normalized();
+    const Vector3<Scalar> tool = line_.data().world_M_tool.translation();
+    if (d.dot(line_.data().world_M_tool.apply_direction(Vector3<Scalar>::UnitZ())) > Scalar(0)) d = -d;  // out of the surface
+    const Scalar deficit = std::sin(opt_.lift_min_rise) - d.z();
+    if (!(deficit > Scalar(0))) return base;
+    Vector3<Scalar> w = Vector3<Scalar>::UnitZ() - d.z() * d;  // up, across the line
+    const Scalar wn = w.norm();
+    if (!(wn > Scalar(1e-6))) return base;
+    const Scalar out = std::max(Scalar(0), (tool - lift_origin_).dot(d));
+    // A shift of a · w / |w| raises the line by a · |w|: a = out · deficit / |w|.
+    const Vector3<Scalar> shift = (out * deficit / (wn * wn)) * w;
+    return Line(Vector3<Scalar>(base.closest_point_to_origin() + shift), dir);
+  }
   // The coasting distance once the push is off: v · m/D with the tool's mass along its axis of
   // about 2 kg (measured: the Panda's end effector, 1.5-3 kg) and D_z.
   Scalar lift_brake_distance() const noexcept {
@@ -1222,7 +1296,7 @@ class CleaningTask {
   // approach_margin; the approach stage makes the contact.
   void start_descent(const hw::RobotState<Scalar, Dof>& s, const hw::TorqueCommand<Scalar, Dof>& c) {
     start_line_stage(s, c, Stage::approach);
-    line_from_ = line_now_ = resume_line_;
+    line_from_ = line_now_ = rising_line(resume_line_);
     xi_ = cga::Twist<Scalar>();
     Vector6 ff = Vector6::Zero();
     ff(5) = line_.gains().damping(5) * opt_.lift_speed;
@@ -1292,6 +1366,9 @@ class CleaningTask {
   double remeasure_start_ = -1;                 ///< robot time the current re-measurement left the explore stage
   double descent_touch_since_ = -1;             ///< robot time f_z reached the contact threshold in the fast descent
   Line resume_line_;                            ///< the target line the explore stage left
+  Vector3<Scalar> lift_origin_ = Vector3<Scalar>::Zero();  ///< world: the tool point where the in-place lift left
+  Line lift_line_;                                         ///< the in-place lift's own line (the tool axis there)
+  Vector3<Scalar> model_centroid_ = Vector3<Scalar>::Zero();  ///< of the model's points (world at the first picture)
   static constexpr Index wipe_max_points = 512;
   std::vector<std::uint8_t> wiped_;             ///< per model point: under the pad in contact since the last picture
   Neighbors<Scalar> wipe_nb_;

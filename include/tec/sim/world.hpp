@@ -68,6 +68,9 @@ struct ContactTruth {
   /// camera, flange) with the object: a collision, never cleaning.
   double tool_object_force = 0;
   int tool_object_geom = -1;  ///< the tool geom of the strongest such contact (−1: none)
+  /// N, Σ over contacts of the pad with anything but the object (the table): the sponge
+  /// pressing where there is nothing to clean, read by the F/T sensor as if it were the object.
+  double pad_off_object_force = 0;
 };
 
 /// What the tool's rigid parts hit during a run (see `CleaningWorld::tool_collisions`).
@@ -77,6 +80,17 @@ struct ToolCollisions {
   double max_object_force = 0;     ///< N, largest Σ tool–object normal force in one step
   double first_time = -1;          ///< s, first tool–object contact (−1: none)
   const char* first_geom = "";     ///< its tool geom's name (in the model's name buffer)
+  /// Physics steps with a contact of the pad with anything but the object (the table, or any
+  /// other environment geom): the pad is then not cleaning but pushing on the scene, and the
+  /// F/T sensor's force is partly that push (the upright cup low on its wall: 34.5 N on the
+  /// sensor while the pad–cup force was 6-8 N).
+  std::uint64_t pad_off_object_steps = 0;
+  double max_pad_off_object_force = 0;  ///< N, largest Σ such pad normal force in one step
+  double pad_first_time = -1;           ///< s, the first such contact (−1: none)
+  const char* pad_first_geom = "";      ///< the geom the pad touched first (e.g. "table")
+  /// Physics steps with any tool contact off the object: a rigid part on the table, or the pad
+  /// on anything but the object. Like object_steps, any of them makes a run not clean.
+  std::uint64_t off_object_steps = 0;
 };
 
 class CleaningWorld {
@@ -118,9 +132,11 @@ class CleaningWorld {
   [[nodiscard]] DirtModel<double>& dirt() noexcept { return *dirt_; }
   [[nodiscard]] const DirtModel<double>& dirt() const noexcept { return *dirt_; }
   [[nodiscard]] const ContactTruth& truth() const noexcept { return truth_; }
-  /// Contacts of the tool's rigid parts (not the pad) with the object and the table since
-  /// construction (or `clear_tool_collisions`): a run with object_steps > 0 drove the holder
-  /// or the flange into the object and is not a clean run, whatever the dirt says.
+  /// Contacts of the tool's rigid parts with the object and the table, and of the pad with
+  /// anything but the object, since construction (or `clear_tool_collisions`): a run with
+  /// object_steps > 0 drove the holder or the flange into the object, one with
+  /// off_object_steps > 0 put the tool on the table; neither is a clean run, whatever the
+  /// dirt says.
   [[nodiscard]] const ToolCollisions& tool_collisions() const noexcept { return collisions_; }
   void clear_tool_collisions() { collisions_ = ToolCollisions{}; }
   [[nodiscard]] const CleaningWorldOptions& options() const noexcept { return options_; }
@@ -147,6 +163,7 @@ class CleaningWorld {
     mjtNum f[6];
     bool table_hit = false;
     double strongest = 0;
+    int pad_other = -1;
     for (int i = 0; i < d->ncon; ++i) {
       const mjContact& c = d->contact[i];
       if (c.efc_address < 0) continue;
@@ -166,7 +183,13 @@ class CleaningWorld {
       const bool pad1 = c.geom1 == pad_geom_, pad2 = c.geom2 == pad_geom_;
       if (pad1 == pad2) continue;
       const int other = pad1 ? c.geom2 : c.geom1;
-      if (!dirt_ || !dirt_->is_object_geom(other)) continue;
+      if (!dirt_ || !dirt_->is_object_geom(other)) {
+        // The pad on the table (or anything but the object): a collision, not cleaning.
+        mj_contactForce(m, d, i, f);
+        t.pad_off_object_force += std::max(0.0, f[0]);
+        if (pad_other < 0) pad_other = other;
+        continue;
+      }
       mj_contactForce(m, d, i, f);
       if (f[0] <= 0) continue;
       // frame[0..2] points from geom1 to geom2: out of the object when the pad is geom2.
@@ -182,6 +205,16 @@ class CleaningWorld {
       t.normal.normalize();
     }
     if (table_hit) ++collisions_.table_steps;
+    if (table_hit || pad_other >= 0) ++collisions_.off_object_steps;
+    if (pad_other >= 0) {
+      ++collisions_.pad_off_object_steps;
+      collisions_.max_pad_off_object_force = std::max(collisions_.max_pad_off_object_force, t.pad_off_object_force);
+      if (collisions_.pad_first_time < 0) {
+        collisions_.pad_first_time = t.time;
+        const char* name = mj_id2name(m, mjOBJ_GEOM, pad_other);
+        collisions_.pad_first_geom = name ? name : "(unnamed geom)";
+      }
+    }
     if (t.tool_object_geom >= 0) {
       ++collisions_.object_steps;
       collisions_.max_object_force = std::max(collisions_.max_object_force, t.tool_object_force);
