@@ -632,7 +632,11 @@ TEST_CASE("check_reach tests the pad against the table: low on the upright cup's
   };
   sim::ReachOptions ro;
   ro.force = 5;  // the sponge at 2.5 mm: the rigid parts where they are while cleaning
-  const auto [low_p, low_n] = band(0.004, 0.011);
+  // The points 19 mm up (the cloud's rows are 3 mm apart): the pad's bottom 4 mm above the
+  // table, inside a 6 mm clearance; the rigid parts clear it there (from 13 mm down the flange
+  // hits the table too, with the sponge compressed by 5 N).
+  ro.pad_clearance = 0.006;
+  const auto [low_p, low_n] = band(0.0175, 0.0205);
   const auto [high_p, high_n] = band(0.030, 0.040);
   REQUIRE(low_p.cols() >= 5);
   REQUIRE(high_p.cols() >= 5);
@@ -640,20 +644,21 @@ TEST_CASE("check_reach tests the pad against the table: low on the upright cup's
   INFO(low.summary());
   CHECK_FALSE(low.ok());
   CHECK(low.collisions == low.checked);
+  Index pad_hits = 0;
   for (const auto& u : low.failures) {
-    CHECK(std::string(u.collider) == sim::names::pad_geom);
     CHECK(u.on_table);
+    if (std::string(u.collider) == sim::names::pad_geom) ++pad_hits;
   }
+  CHECK(pad_hits == low.checked);
   CHECK_THAT(low.summary(), Catch::Contains("pad on the table (" + std::to_string(low.checked) + ")"));
   const sim::ReachReport high = sim::check_reach(world.scene(), chain, high_p, high_n, q_picture, ro);
   INFO(high.summary());
   CHECK(high.ok());
-  // Without the pad test the low band no longer fails for the pad.
+  // Without the pad test the same points pass: only the pad was in the way.
   ro.pad_clearance = -1;
   const sim::ReachReport rigid_only = sim::check_reach(world.scene(), chain, low_p, low_n, q_picture, ro);
   INFO(rigid_only.summary());
-  for (const auto& u : rigid_only.failures) CHECK(std::string(u.collider) != sim::names::pad_geom);
-  CHECK(rigid_only.reachable > 0);
+  CHECK(rigid_only.ok());
   ro.force = -1;
   CHECK_THROWS_WITH(sim::check_reach(world.scene(), chain, low_p, low_n, q_picture, ro), Catch::Contains("force"));
 }

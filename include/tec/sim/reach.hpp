@@ -196,16 +196,19 @@ template <int Dof>
   // anything but the object.
   bool hit_table = false;
   auto is_object = [&](int g) { return std::find(object_geoms.begin(), object_geoms.end(), g) != object_geoms.end(); };
+  // A rigid part is named before the pad when both are in the way.
   auto hit = [&](const Eigen::Matrix<double, Dof, 1>& q) -> const char* {
     for (std::size_t i = 0; i < qadr.size(); ++i) d->qpos[qadr[i]] = q(Index(i));
     mj_fwdPosition(mc.get(), d.get());
+    bool pad_hit = false, pad_on_table = false;
     for (int c = 0; c < d->ncon; ++c) {
       const mjContact& k = d->contact[c];
       if (pad_geom >= 0 && (k.geom1 == pad_geom) != (k.geom2 == pad_geom)) {
         const int other = k.geom1 == pad_geom ? k.geom2 : k.geom1;
         if (is_object(other) || k.dist >= options.pad_clearance) continue;
-        hit_table = other == table_geom;
-        return names::pad_geom;
+        pad_hit = true;
+        pad_on_table = pad_on_table || other == table_geom;
+        continue;
       }
       const bool t1 = std::find(colliders.begin(), colliders.end(), k.geom1) != colliders.end();
       const bool t2 = std::find(colliders.begin(), colliders.end(), k.geom2) != colliders.end();
@@ -219,7 +222,8 @@ template <int Dof>
       hit_table = other == table_geom;
       return name ? name : "(unnamed tool geom)";
     }
-    return nullptr;
+    hit_table = pad_on_table;
+    return pad_hit ? names::pad_geom : nullptr;
   };
 
   ReachReport rep;
@@ -265,8 +269,12 @@ template <int Dof>
       }
       converged_any = true;
       if (const char* h = hit(ik.q)) {
-        collider = h;
-        collider_on_table = hit_table;
+        // The reason reported is the nearest miss: a spin blocked by the pad alone wins over
+        // one that a rigid part blocks.
+        if (!collider || std::string(collider) != names::pad_geom) {
+          collider = h;
+          collider_on_table = hit_table;
+        }
         continue;
       }
       reached = true;
