@@ -506,7 +506,7 @@ TEST_CASE("The bowl: the tool follows the curved wall, retracts over the rim, re
   CHECK(worst < 66.0);
 }
 
-TEST_CASE("The explorer's domain (the points the line can serve) keeps the agent on it; the target and coverage keep every point") {
+TEST_CASE("The explorer's domain (the points the line can serve) keeps the agent on it, while the target and coverage keep every point") {
   // A 120 × 60 mm sheet at 3 mm: dirt on x < 24 mm and on x ≥ 66 mm; the agent may only use
   // x ≤ 60 mm.
   PointCloud<double> cloud;
