@@ -801,7 +801,10 @@ int main(int argc, char** argv) try {
     std::printf("  time to 95 %% of the dirt removed       %6.1f s        <= %.1f s (30 %% below the 18 Dec %.1f s)\n", t95, t95_target, t95_baseline);
   else
     std::printf("  time to 95 %% of the dirt removed       %6.1f s\n", t95);
-  if (setup.tool_collides)
+  if (setup.tool_collides && hits.object_steps == 0)
+    std::printf("  tool (not pad) contacts with the object %5lu steps   0 (none; table %lu steps)\n", 0ul,
+                (unsigned long)hits.table_steps);
+  else if (setup.tool_collides)
     std::printf("  tool (not pad) contacts with the object %5lu steps   0 (max %.2f N, first at %.2f s: %s; table %lu steps)\n",
                 (unsigned long)hits.object_steps, hits.max_object_force, hits.first_time, hits.first_geom, (unsigned long)hits.table_steps);
   else
