@@ -149,23 +149,22 @@ enum class RemeasureAt : std::uint8_t { picture_pose, in_place };
 enum class FootprintShape : std::uint8_t { gaussian, disk };
 
 namespace detail {
-// φ(r²) of either shape, chosen at run time (one explorer type for both). The Gaussian is
-// GaussianFootprint's formula to the bit, the disk DiskFootprint's.
+// φ(r²) of either shape, chosen at run time (one explorer type for both): the library's
+// GaussianFootprint (sharpness 1) or DiskFootprint of the same radius.
 template <RealScalar Scalar>
 struct ShapedWeight {
-  FootprintShape shape = FootprintShape::gaussian;
-  Scalar radius2{0}, eps2{0};
+  FootprintShape shape;
+  GaussianFootprint<Scalar> gaussian;
+  DiskFootprint<Scalar> disk;
   [[nodiscard]] Scalar operator()(Scalar r2) const noexcept {
-    if (shape == FootprintShape::disk) return r2 <= radius2 ? Scalar(1) : Scalar(0);
-    return std::exp(-eps2 * r2);
+    return shape == FootprintShape::disk ? disk.weight(r2) : gaussian.weight(r2);
   }
 };
 template <RealScalar Scalar>
 using ShapedFootprint = FunctionFootprint<Scalar, ShapedWeight<Scalar>>;
 template <RealScalar Scalar>
 [[nodiscard]] ShapedFootprint<Scalar> shaped_footprint(FootprintShape shape, Scalar radius) {
-  const Scalar e = Scalar(1) / radius;
-  return ShapedFootprint<Scalar>(radius, ShapedWeight<Scalar>{shape, radius * radius, e * e});
+  return ShapedFootprint<Scalar>(radius, ShapedWeight<Scalar>{shape, GaussianFootprint<Scalar>(radius), DiskFootprint<Scalar>(radius)});
 }
 }  // namespace detail
 
