@@ -806,14 +806,14 @@ int main(int argc, char** argv) try {
                 (unsigned long)hits.table_steps);
   else if (setup.tool_collides)
     std::printf("  tool (not pad) contacts with the object %5lu steps   0 (max %.2f N, first at %.2f s: %s; table %lu steps)\n",
-                (unsigned long)hits.object_steps, hits.max_object_force, hits.first_time, hits.first_geom, (unsigned long)hits.table_steps);
+                (unsigned long)hits.object_steps, hits.max_object_force, hits.first_time, hits.first_geom.c_str(), (unsigned long)hits.table_steps);
   else
     std::printf("  tool (not pad) contacts with the object   not simulated (only the pad collides on the %s: docs/closed-loop.md)\n",
                 setup.name);
   if (hits.pad_off_object_steps > 0)
     std::printf("  tool contacts off the object           %6lu steps   0 (the pad %lu steps, max %.2f N, first at %.2f s on %s; rigid parts on the table %lu)\n",
                 (unsigned long)hits.off_object_steps, (unsigned long)hits.pad_off_object_steps, hits.max_pad_off_object_force,
-                hits.pad_first_time, hits.pad_first_geom, (unsigned long)hits.table_steps);
+                hits.pad_first_time, hits.pad_first_geom.c_str(), (unsigned long)hits.table_steps);
   else
     std::printf("  tool contacts off the object           %6lu steps   0 (the pad none; rigid parts on the table %lu)\n",
                 (unsigned long)hits.off_object_steps, (unsigned long)hits.table_steps);

@@ -79,7 +79,7 @@ struct ToolCollisions {
   std::uint64_t table_steps = 0;   ///< physics steps with a tool–table contact (rigid parts)
   double max_object_force = 0;     ///< N, largest Σ tool–object normal force in one step
   double first_time = -1;          ///< s, first tool–object contact (−1: none)
-  const char* first_geom = "";     ///< its tool geom's name (in the model's name buffer)
+  std::string first_geom;          ///< its tool geom's name (a copy: the report may outlive the model)
   /// Physics steps with a contact of the pad with anything but the object (the table, or any
   /// other environment geom): the pad is then not cleaning but pushing on the scene, and the
   /// F/T sensor's force is partly that push (the upright cup low on its wall: 34.5 N on the
@@ -87,7 +87,7 @@ struct ToolCollisions {
   std::uint64_t pad_off_object_steps = 0;
   double max_pad_off_object_force = 0;  ///< N, largest Σ such pad normal force in one step
   double pad_first_time = -1;           ///< s, the first such contact (−1: none)
-  const char* pad_first_geom = "";      ///< the geom the pad touched first (e.g. "table")
+  std::string pad_first_geom;           ///< the geom the pad touched first (e.g. "table"; a copy)
   /// Physics steps with any tool contact off the object: a rigid part on the table, or the pad
   /// on anything but the object. Like object_steps, any of them makes a run not clean.
   std::uint64_t off_object_steps = 0;
