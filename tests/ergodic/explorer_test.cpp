@@ -147,6 +147,37 @@ TEST_CASE("a tick allocates nothing (operator new and EIGEN_RUNTIME_NO_MALLOC)")
   }
 }
 
+// Explorer::set_domain (the closed loop's servable points): the pull back to the domain runs a
+// kd-tree query per agent and tick, which must not allocate either. The allowed cap stops short
+// of the target's cap around +x, so the agents keep pressing against its edge and get pulled.
+TEST_CASE("a domain-restricted tick (set_domain) allocates nothing and keeps the agents within the leash") {
+  Setup s(3);
+  tec::ExplorerOptions<double> opt;
+  opt.potential = tec::PotentialModel::accumulating;
+  opt.lookahead = 16;  // as the closed loop runs it
+  tec::Explorerd ex(s.sc.tree, s.heat, s.sc.target, tec::GaussianFootprintd(0.0075), opt, s.starts, &s.sc.normals);
+  std::vector<std::uint8_t> allowed(static_cast<std::size_t>(s.sc.X.cols()), 0);
+  std::vector<Index> allowed_idx;
+  for (Index i = 0; i < s.sc.X.cols(); ++i)
+    if (s.sc.X(0, i) < 0.3 * s.sc.radius) allowed[static_cast<std::size_t>(i)] = 1, allowed_idx.push_back(i);
+  const double leash = 0.003;
+  ex.set_domain(allowed, leash);
+  for (int t = 0; t < 5; ++t) ex.step();
+  const Index pulls_before = ex.domain_pulls();
+  const long before = tec::test::allocation_count();
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int t = 0; t < 200; ++t) ex.step();
+  Eigen::internal::set_is_malloc_allowed(true);
+  CHECK(tec::test::allocation_count() - before == 0);
+  CHECK(ex.domain_pulls() > pulls_before);  // the pull path ran in the counted ticks
+  for (Index a = 0; a < ex.n_agents(); ++a) {
+    double nearest = std::numeric_limits<double>::infinity();
+    for (const Index i : allowed_idx) nearest = std::min(nearest, (ex.output(a).position - s.sc.X.col(i)).norm());
+    INFO("agent " << a << ": " << nearest << " m from the nearest allowed point");
+    CHECK(nearest <= leash + 1e-9);
+  }
+}
+
 TEST_CASE("NaN and inf positions and poses are refused: the step neither throws nor allocates, the agents stay put") {
   // Before: set_agent_position_world stored a NaN and the next step()'s kd-tree query threw
   // inside a noexcept function (std::terminate).
