@@ -437,8 +437,9 @@ int main(int argc, char** argv) try {
       reach_opt.lift_limit_margin = args.reach_lift_margin;
     }
     reach_summary = tec::sim::check_reach(world.scene(), chain, pts, nrm, opt.picture_q, reach_opt);
-    std::printf("tec-clean: %s\n", reach_summary.summary().c_str());
+    // A refusal prints the summary once, in its error message.
     if (!reach_summary.ok()) throw BadInput("this placement cannot be cleaned: " + reach_summary.summary());
+    std::printf("tec-clean: %s\n", reach_summary.summary().c_str());
     if (args.check_reach_only) {
       out_folder.abandon();
       return tec::tools::exit_success;
