@@ -86,6 +86,10 @@ add_subdirectory(install)
 add_test(NAME "repo: no file names the private notes folder"
          COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/repo/no_private_paths.cmake)
 
+# docs/closed-loop.md's option table lists every CleaningOptions field, with its plain defaults.
+add_test(NAME "docs: CleaningOptions option table"
+         COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/docs/option_table.cmake)
+
 # Every C++ snippet of README.md and docs/ compiles (syntax-only, double and float). On by
 # default; scripts/test checks them in the GCC build only (the clang build is the tests').
 option(TEC_TEST_SNIPPETS "Compile every C++ snippet of README.md and docs/ as a test" ON)
