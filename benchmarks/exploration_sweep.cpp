@@ -230,6 +230,11 @@ int main(int argc, char** argv) {
   cli.real("--screening", st.tec.screening_ticks, "kappa = N dt of the screened potential", "ticks", 0, 1e6, true);
   cli.real("--leash", leash_mm, "surface leash (0 = off)", "mm", 0, 1000);
   cli.count("--lookahead", st.tec.lookahead, "directions of the look-ahead drive (0 = off)", 0, 64);
+  cli.real("--target-deconvolution", st.tec.deconvolve,
+           "explore tec::deconvolve_target's q with a disk of F r_a (the evaluator keeps r_a; 0 = off)", "F", 0, 10);
+  cli.real("--deconvolution-spread", st.tec.deconvolve_spread, "q's spreading disk, F r_a (default: the explorer's disk)",
+           "F", 0, 10);
+  cli.real("--deconvolution-mix", st.tec.deconvolve_mix, "share of p mixed into q", "MU", 0, 1);
   if (const int rc = cli.parse(argc, argv, false); rc >= 0) return rc;
   const auto dir = cli.dir();
   views_dir = dir / "views";
@@ -237,7 +242,8 @@ int main(int argc, char** argv) {
   const bool scan_mode = with_set || !user.empty();
   const std::vector<const char*> scan_only = {"--nk", "--alpha", "--tec-only", "--ref-only", "--laplacian", "--gaussian",
                                    "--raw-gradient", "--first-order", "--accumulating", "--screening", "--leash",
-                                   "--lookahead"};
+                                   "--lookahead", "--target-deconvolution", "--deconvolution-spread",
+                                   "--deconvolution-mix"};
   const std::vector<const char*> study_only = {"--quick", "--headline", "--agents"};
   for (const char* o : scan_mode ? study_only : scan_only)
     if (cli.given(o))

@@ -48,6 +48,9 @@ struct TecSwitches {
   double screening_ticks = 10;      // --screening N: kappa = N dt
   double leash = 4e-3;              // --leash MM (0 = off)
   int lookahead = 16;               // --lookahead N: ExplorerOptions::lookahead (0 = off; the tools' default 16)
+  double deconvolve = 0;            // --target-deconvolution F: explorer footprint F r_a on tec::deconvolve_target's q (0 = off)
+  double deconvolve_spread = -1;    // --deconvolution-spread F: q's spreading disk F r_a (default: the explorer's footprint)
+  double deconvolve_mix = 0.1;      // --deconvolution-mix MU: share of p in q
 };
 
 struct Settings {
@@ -85,16 +88,20 @@ void with_tec_explorer(const TecSwitches& sw, const tec::KdTree<double>& tree, c
 }
 
 inline std::string describe(const TecSwitches& s) {
-  char buf[384];
+  char buf[512];
+  char dec[160] = "";
+  if (s.deconvolve > 0)
+    std::snprintf(dec, sizeof dec, ", deconvolved target (explorer disk %g r_a, spread %g r_a, mix %g)", s.deconvolve,
+                  s.deconvolve_spread >= 0 ? s.deconvolve_spread : s.deconvolve, s.deconvolve_mix);
   char potential[64];
   if (s.accumulating) std::snprintf(potential, sizeof potential, "accumulating potential");
   else std::snprintf(potential, sizeof potential, "screened potential (kappa = %g dt)", s.screening_ticks);
   std::snprintf(buf, sizeof buf,
                 "%s, %s%s drive, %s footprint (sharpness %g), %s velocity, leash %.1f mm, %s Laplacian, v_max %.1f mm, "
-                "a_max %.1f mm, h x %g, look-ahead %d",
+                "a_max %.1f mm, h x %g, look-ahead %d%s",
                 potential, s.first_order ? "first-order agent, " : "", s.unit ? "unit" : "raw", s.disk ? "disk" : "Gaussian", s.sharpness,
                 s.transport ? "transported" : "raw 3-D", 1e3 * s.leash,
-                s.laplacian == tec::LaplacianMode::compat ? "compat" : "accurate", 1e3 * s.v_max, 1e3 * s.a_max, s.h_scale, s.lookahead);
+                s.laplacian == tec::LaplacianMode::compat ? "compat" : "accurate", 1e3 * s.v_max, 1e3 * s.a_max, s.h_scale, s.lookahead, dec);
   return buf;
 }
 
@@ -107,6 +114,7 @@ struct Scan {
   double h = 0;
   tec::Eigenbasisd basis_tec, basis_ref;
   std::vector<Index> starts;
+  std::map<double, Eigen::VectorXd> deconvolved;  // r_a -> the explorer's target q (--target-deconvolution)
   Scan(std::string n, tec::PointCloud<double> c, std::vector<double> r)
       : name(std::move(n)), cloud(std::move(c)), radii(std::move(r)), tree(cloud) {}
 };
@@ -181,7 +189,9 @@ inline Run run_tec(const Scan& s, double radius, const Settings& st, int start) 
   Run r;
   tec::SpectralHeatIntegratord heat(s.basis_tec, tec::diffusion_time_step(st.alpha, st.tec.h_scale * s.h));
   Evaluator ev(s.tree, s.p, radius);
-  with_tec_explorer(st.tec, s.tree, heat, s.p, radius, s.cloud.positions.col(s.starts[static_cast<std::size_t>(start)]),
+  const bool dec = st.tec.deconvolve > 0;
+  with_tec_explorer(st.tec, s.tree, heat, dec ? s.deconvolved.at(radius) : s.p, dec ? st.tec.deconvolve * radius : radius,
+                    s.cloud.positions.col(s.starts[static_cast<std::size_t>(start)]),
                     [&](auto& ex) {
                       const auto t0 = tec::bench::Clock::now();
                       double t_step = 0;
@@ -281,6 +291,18 @@ inline int run(const std::filesystem::path& dir, bool with_set, const std::vecto
       s.basis_ref = tec::compute_eigenbasis(
           tec::point_cloud_laplacian(s.cloud.positions, {.n_neighbors = 40, .mode = tec::LaplacianMode::compat}), st.nK);
     s.starts = tec::random_start_points(s.cloud.size(), st.starts, 1);
+    if (st.run_tec && st.tec.deconvolve > 0)
+      for (const double rad : s.radii) {
+        const auto t_dec = tec::bench::Clock::now();
+        const double spread = st.tec.deconvolve_spread >= 0 ? st.tec.deconvolve_spread : st.tec.deconvolve;
+        const auto d = tec::deconvolve_target(s.tree, s.p,
+                                              tec::TargetDeconvolutionOptions<double>{.radius = rad, .spread_radius = spread * rad,
+                                                                                      .mix = st.tec.deconvolve_mix});
+        s.deconvolved[rad] = d.target;
+        std::fprintf(stderr, "  %-8s r_a %.1f mm: deconvolved target, %ld centres, %d iterations in %.2f s; eps of the oracle %.3f, of disks at p %.3f\n",
+                     s.name.c_str(), 1e3 * rad, static_cast<long>(d.centres), d.iterations, tec::bench::seconds_since(t_dec), d.epsilon,
+                     d.epsilon_plain);
+      }
     std::fprintf(stderr, "  %-8s %5ld points, %4ld target, h = %.2f mm\n", s.name.c_str(), static_cast<long>(s.cloud.size()),
                  static_cast<long>((s.p.array() > 0).count()), 1e3 * s.h);
   }

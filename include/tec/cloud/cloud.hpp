@@ -12,6 +12,7 @@
 #include <tec/cloud/shapes.hpp>
 #include <tec/cloud/surface_normal.hpp>
 #include <tec/cloud/target.hpp>
+#include <tec/cloud/target_deconvolution.hpp>
 #include <tec/cloud/triangle_mesh.hpp>
 
 // With tec::compiled linked (TEC_COMPILED), this module's heavy templates come from the library.
