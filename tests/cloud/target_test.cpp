@@ -1,6 +1,8 @@
-// Masks (X, block letters, PGM), colour rules, mask projections, normalisation, painting.
+// Masks (X, block letters, PGM), colour rules, mask projections, normalisation, painting, the
+// deconvolved target.
 #include <tec/cloud/mask.hpp>
 #include <tec/cloud/target.hpp>
+#include <tec/cloud/target_deconvolution.hpp>
 
 #include "support/allocation_counter.hpp"
 #include "support/approx.hpp"
@@ -434,4 +436,81 @@ TEST_CASE("mask projections in float") {
   CHECK(p(1) == 0.0f);           // -z: the seam, the middle of the X's right edge, dark
   const Eigen::VectorXf q = tec::planar_target(cloud, tec::GreyImage(2, 2, 1.0f), tec::PlanarMapping<float>{});
   CHECK(q(0) == Approx(1.0f));  // (0, 0, 1) projects to u = v = 0 of the default plane
+}
+
+namespace {
+
+// ε = ‖max(p̂ − ĉ, 0)‖ / ‖p̂‖ of the coverage that disks of radius r with time shares w leave
+// (brute force over all pairs, independent of deconvolve_target's sparse matrix).
+double disk_eps(const Eigen::Matrix3Xd& x, const Eigen::VectorXd& p_hat, const Eigen::VectorXd& w, double r) {
+  Eigen::VectorXd c = Eigen::VectorXd::Zero(x.cols());
+  for (Eigen::Index j = 0; j < x.cols(); ++j)
+    if (w[j] > 0)
+      for (Eigen::Index i = 0; i < x.cols(); ++i)
+        if ((x.col(i) - x.col(j)).squaredNorm() <= r * r) c[i] += w[j];
+  return (p_hat - c / c.sum()).cwiseMax(0.0).norm() / p_hat.norm();
+}
+
+}  // namespace
+
+TEST_CASE("deconvolve_target: on a stroke narrower than the disk the centre weights beat the target itself") {
+  // A flat 61 x 41 mm sheet at 1 mm spacing with a 3 mm wide stroke (|y| <= 1 mm, |x| <= 20 mm)
+  // and a disk of r_a = 5 mm: a disk holds at most 33 of its ~81 points on the stroke.
+  tec::PointCloudd cloud;
+  cloud.positions.resize(3, 61 * 41);
+  Eigen::VectorXd p(61 * 41);
+  Eigen::Index k = 0;
+  for (int ix = -30; ix <= 30; ++ix)
+    for (int iy = -20; iy <= 20; ++iy, ++k) {
+      cloud.positions.col(k) = Eigen::Vector3d(1e-3 * ix, 1e-3 * iy, 0);
+      p[k] = (std::abs(iy) <= 1 && std::abs(ix) <= 20) ? 1.0 : 0.0;
+    }
+  const tec::KdTree<double> tree(cloud);
+  const double r = 5e-3;
+  const auto dec = tec::deconvolve_target(tree, p, {.radius = r, .spread_radius = 2.5e-3, .mix = 0.2});
+  const Eigen::VectorXd p_hat = p / p.sum();
+
+  CHECK(dec.weights.minCoeff() >= 0.0);
+  CHECK(dec.weights.sum() == Approx(1.0).epsilon(1e-12));
+  CHECK(dec.target.minCoeff() >= 0.0);
+  CHECK(dec.target.sum() == Approx(1.0).epsilon(1e-12));
+  CHECK((dec.target.array() >= 0.2 * p_hat.array() - 1e-15).all());  // every target point keeps its mixed-in share
+  CHECK(dec.centres > 0);
+  CHECK(dec.centres < tree.size());  // disks without target are no candidates
+  for (Eigen::Index j = 0; j < p.size(); ++j)
+    if (std::abs(cloud.positions(1, j)) > 1e-3 + r + 1e-9) CHECK(dec.weights[j] == 0.0);
+
+  // The reported figures are the evaluator's, recomputed here by brute force.
+  const double eps_w = disk_eps(cloud.positions, p_hat, dec.weights, r);
+  const double eps_p = disk_eps(cloud.positions, p_hat, p_hat, r);
+  CHECK(dec.epsilon == Approx(eps_w).epsilon(1e-9));
+  CHECK(dec.epsilon_plain == Approx(eps_p).epsilon(1e-9));
+  // Disks placed in proportion to p spill onto the background on both sides and undercover the
+  // stroke's ends; the deconvolved weights do clearly better ...
+  CHECK(eps_w < eps_p - 0.02);  // measured: 0.633 against 0.663
+  // ... and at least as well as an obvious feasible plan, even time on the centre line
+  // (the solve is a convex minimisation over all time shares, which include this one).
+  Eigen::VectorXd line = Eigen::VectorXd::Zero(p.size());
+  for (Eigen::Index j = 0; j < p.size(); ++j)
+    if (cloud.positions(1, j) == 0.0 && p[j] > 0) line[j] = 1.0;
+  line /= line.sum();
+  CHECK(eps_w <= disk_eps(cloud.positions, p_hat, line, r) + 1e-4);
+
+  // The iterations do the work: the start (disks in proportion to the target they hold) is worse.
+  const auto first = tec::deconvolve_target(tree, p, {.radius = r, .iterations = 1});
+  INFO("eps after 1 iteration " << first.epsilon << ", after " << dec.iterations << ": " << dec.epsilon);
+  CHECK(first.epsilon > dec.epsilon + 0.01);
+
+  // Without spreading or mixing, q is the weights themselves.
+  const auto raw = tec::deconvolve_target(tree, p, {.radius = r, .spread_radius = 0, .mix = 0});
+  CHECK((raw.target - raw.weights).cwiseAbs().maxCoeff() < 1e-15);
+
+  // Bad input names the problem.
+  CHECK_THROWS_AS(tec::deconvolve_target(tree, Eigen::VectorXd(Eigen::VectorXd::Ones(3)), {.radius = r}),
+                  tec::InvalidArgument);
+  CHECK_THROWS_AS(tec::deconvolve_target(tree, p, {.radius = 0}), tec::InvalidArgument);
+  CHECK_THROWS_AS(tec::deconvolve_target(tree, p, {.radius = r, .mix = 1.5}), tec::InvalidArgument);
+  CHECK_THROWS_AS(tec::deconvolve_target(tree, p, {.radius = r, .spread_radius = -1}), tec::InvalidArgument);
+  CHECK_THROWS_AS(tec::deconvolve_target(tree, p, {.radius = r, .iterations = 0}), tec::InvalidArgument);
+  CHECK_THROWS_AS(tec::deconvolve_target(tree, Eigen::VectorXd(Eigen::VectorXd::Zero(p.size())), {.radius = r}), tec::Error);
 }

@@ -253,6 +253,49 @@ def path_limited(scan_dir, scan, r_mm, arg_mm, n_starts, mode):
           f"{' '.join(f'{e:.3f}' for e in out)}, mean {np.mean(out):.3f}")
 
 
+def tour(scan_dir, scan, r_mm, rho_mm, n_starts, reach_mm=None):
+    """A path-limited tour over the oracle's centres: budget b_j = 500 w_j ticks at centre j (w the
+    oracle's time shares, oracle_coverage). A tick spent at a point credits the centres within RHO
+    (one tick, shared in proportion to their remaining budgets). The next goal, among the centres within REACH (default everywhere), maximises
+    the remaining budget within RHO of it divided by 1 + distance / 6 mm; the disk moves up to 6 mm
+    per tick towards it, and stays there while the budget there is left."""
+    x, t = read_ply(f"{scan_dir}/{scan}.ply")
+    r, step, rho = r_mm * 1e-3, 6e-3, rho_mm * 1e-3
+    tree = cKDTree(x)
+    _, w_c, _ = oracle_coverage(x, t, r)
+    inside = tree.query_ball_point(x, r)
+    centres = np.array([j for j in range(len(x)) if t[inside[j]].any()])
+    w = np.zeros(len(x))
+    w[centres] = w_c
+    p = t / t.sum()
+    near_rho = tree.query_ball_point(x, rho)
+    keep = np.where(w > 1e-4 * w.max())[0]
+    out = []
+    for s0 in start_points(len(x), 10, 1)[:n_starts]:
+        budget = 500 * w.copy()
+        c = np.zeros(len(x))
+        cur, goal = s0, None
+        for _ in range(500):
+            if goal is None or budget[near_rho[goal]].max() <= 1e-9:
+                rem = np.array([np.maximum(budget[near_rho[j]], 0).sum() for j in keep])
+                d = np.linalg.norm(x[keep] - x[cur], axis=1)
+                score = rem / (1 + d / step)
+                if reach_mm is not None:
+                    score[d > reach_mm * 1e-3] = -1
+                goal = keep[np.argmax(score)]
+            if goal != cur:
+                v = x[goal] - x[cur]
+                cur = tree.query(x[cur] + min(1.0, step / np.linalg.norm(v)) * v)[1]
+            nb = near_rho[cur]
+            pos = np.maximum(budget[nb], 0)
+            if pos.sum() > 0:  # one tick of credit, shared in proportion to what is left
+                budget[nb] -= pos * min(1.0, 1.0 / pos.sum())
+            c[inside[cur]] += 1
+        out.append(eps_of(p, c))
+    print(f"{scan} r_a = {r_mm} mm, tour rho {rho_mm} mm: eps(500) over {len(out)} starts "
+          f"{' '.join(f'{e:.3f}' for e in out)}, mean {np.mean(out):.3f}")
+
+
 def evaluate(x, target, traj, radius):
     tree = cKDTree(x)
     p = target / target.sum()
@@ -298,6 +341,10 @@ def main(argv):
         return 0
     if len(argv) in (6, 7) and argv[1] in ("greedy", "plan"):
         path_limited(argv[2], argv[3], float(argv[4]), float(argv[5]), int(argv[6]) if len(argv) == 7 else 10, argv[1])
+        return 0
+    if len(argv) in (6, 7, 8) and argv[1] == "tour":
+        tour(argv[2], argv[3], float(argv[4]), float(argv[5]), int(argv[6]) if len(argv) >= 7 else 10,
+             float(argv[7]) if len(argv) == 8 else None)
         return 0
     print(__doc__)
     return 2
