@@ -235,6 +235,8 @@ int main(int argc, char** argv) {
   cli.real("--deconvolution-spread", st.tec.deconvolve_spread, "q's spreading disk, F r_a (default: the explorer's disk)",
            "F", 0, 10);
   cli.real("--deconvolution-mix", st.tec.deconvolve_mix, "share of p mixed into q", "MU", 0, 1);
+  double tour_mm = 0;
+  cli.real("--tour", tour_mm, "experiment: replace tec's explorer by a tour over the oracle's disk centres, crediting dwell within RHO (0 = off)", "mm", 0, 1000);
   if (const int rc = cli.parse(argc, argv, false); rc >= 0) return rc;
   const auto dir = cli.dir();
   views_dir = dir / "views";
@@ -243,7 +245,7 @@ int main(int argc, char** argv) {
   const std::vector<const char*> scan_only = {"--nk", "--alpha", "--tec-only", "--ref-only", "--laplacian", "--gaussian",
                                    "--raw-gradient", "--first-order", "--accumulating", "--screening", "--leash",
                                    "--lookahead", "--target-deconvolution", "--deconvolution-spread",
-                                   "--deconvolution-mix"};
+                                   "--deconvolution-mix", "--tour"};
   const std::vector<const char*> study_only = {"--quick", "--headline", "--agents"};
   for (const char* o : scan_mode ? study_only : scan_only)
     if (cli.given(o))
@@ -261,6 +263,7 @@ int main(int argc, char** argv) {
     st.steps = n_steps;
     st.nK = nk;
     st.run_tec = !ref_only;
+    st.tec.tour = 1e-3 * tour_mm;
     st.run_ref = !tec_only;
     st.tec.laplacian = laplacian == "compat" ? tec::LaplacianMode::compat : tec::LaplacianMode::accurate;
     st.tec.transport = !no_transport;

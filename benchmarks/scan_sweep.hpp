@@ -51,6 +51,7 @@ struct TecSwitches {
   double deconvolve = 0;            // --target-deconvolution F: explorer footprint F r_a on tec::deconvolve_target's q (0 = off)
   double deconvolve_spread = -1;    // --deconvolution-spread F: q's spreading disk F r_a (default: the explorer's footprint)
   double deconvolve_mix = 0.1;      // --deconvolution-mix MU: share of p in q
+  double tour = 0;                  // --tour RHO_MM: replace the explorer by the oracle tour (run_tour; 0 = off)
 };
 
 struct Settings {
@@ -90,6 +91,11 @@ void with_tec_explorer(const TecSwitches& sw, const tec::KdTree<double>& tree, c
 inline std::string describe(const TecSwitches& s) {
   char buf[512];
   char dec[160] = "";
+  if (s.tour > 0) {
+    std::snprintf(buf, sizeof buf, "NOT tec's explorer: the oracle tour (run_tour), rho %.1f mm, v_max %.1f mm, a_max %.1f mm",
+                  1e3 * s.tour, 1e3 * s.v_max, 1e3 * s.a_max);
+    return buf;
+  }
   if (s.deconvolve > 0)
     std::snprintf(dec, sizeof dec, ", deconvolved target (explorer disk %g r_a, spread %g r_a, mix %g)", s.deconvolve,
                   s.deconvolve_spread >= 0 ? s.deconvolve_spread : s.deconvolve, s.deconvolve_mix);
@@ -115,6 +121,7 @@ struct Scan {
   tec::Eigenbasisd basis_tec, basis_ref;
   std::vector<Index> starts;
   std::map<double, Eigen::VectorXd> deconvolved;  // r_a -> the explorer's target q (--target-deconvolution)
+  std::map<double, Eigen::VectorXd> oracle;       // r_a -> the oracle's centre time shares w (--tour)
   Scan(std::string n, tec::PointCloud<double> c, std::vector<double> r)
       : name(std::move(n)), cloud(std::move(c)), radii(std::move(r)), tree(cloud) {}
 };
@@ -215,6 +222,74 @@ inline Run run_tec(const Scan& s, double radius, const Settings& st, int start) 
   return r;
 }
 
+// --tour RHO: not tec's explorer, an experiment on the second idea of "The plate at 15 mm": a
+// tour over the oracle's disk centres. Centre j has a budget of T w_j ticks (w: the oracle's time
+// shares, deconvolve_target's weights); a tick at x credits one tick to the centres within RHO of
+// x, in proportion to their remaining budgets. The next goal is the centre that maximises the
+// budget left within RHO of it over 1 + distance / (v_max + a_max / 2); it is kept until its
+// neighbourhood's budget is spent. The agent is the protocol's second-order one (x <- x + v + a/2,
+// v <- clip(v + a, v_max), |a| <= a_max) with the dead-beat a = clip(2 (goal - x - v), a_max), and
+// it is applied at its nearest cloud point.
+inline Run run_tour(const Scan& s, double radius, const Settings& st, int start) {
+  Run r;
+  const Eigen::VectorXd& w = s.oracle.at(radius);
+  const double rho = st.tec.tour, reach = st.tec.v_max + 0.5 * st.tec.a_max;
+  Evaluator ev(s.tree, s.p, radius);
+  std::vector<Index> keep;
+  for (Index j = 0; j < w.size(); ++j)
+    if (w[j] > 1e-4 * w.maxCoeff()) keep.push_back(j);
+  std::vector<std::vector<Index>> near(keep.size());
+  tec::Neighbors<double> nb;
+  for (std::size_t k = 0; k < keep.size(); ++k) {
+    s.tree.radius(s.cloud.positions.col(keep[k]), rho, s.tree.size(), nb);
+    near[k] = nb.indices;
+  }
+  Eigen::VectorXd budget = double(st.steps) * w;
+  Eigen::Vector3d x = s.cloud.positions.col(s.starts[static_cast<std::size_t>(start)]), v = Eigen::Vector3d::Zero();
+  long goal = -1;
+  double t_step = 0;
+  for (int t = 0; t < st.steps; ++t) {
+    const auto a0 = tec::bench::Clock::now();
+    auto left = [&](std::size_t k) {
+      double b = 0;
+      for (const Index i : near[k]) b += std::max(budget[i], 0.0);
+      return b;
+    };
+    if (goal < 0 || left(static_cast<std::size_t>(goal)) <= 1e-9) {
+      double best = -1;
+      for (std::size_t k = 0; k < keep.size(); ++k) {
+        const double sc = left(k) / (1 + (s.cloud.positions.col(keep[k]) - x).norm() / reach);
+        if (sc > best) best = sc, goal = static_cast<long>(k);
+      }
+    }
+    const Eigen::Vector3d g = s.cloud.positions.col(keep[static_cast<std::size_t>(goal)]);
+    Eigen::Vector3d a = 2 * (g - x - v);
+    if (a.norm() > st.tec.a_max) a *= st.tec.a_max / a.norm();
+    x += v + 0.5 * a;
+    v += a;
+    if (v.norm() > st.tec.v_max) v *= st.tec.v_max / v.norm();
+    s.tree.knn(x, 1, nb);
+    const Index at = nb.indices[0];
+    s.tree.radius(s.cloud.positions.col(at), rho, s.tree.size(), nb);
+    double pos = 0;
+    for (const Index i : nb.indices) pos += std::max(budget[i], 0.0);
+    if (pos > 0)
+      for (const Index i : nb.indices) budget[i] -= std::max(budget[i], 0.0) * std::min(1.0, 1.0 / pos);
+    t_step += tec::bench::seconds_since(a0);
+    const Eigen::Vector3d applied = s.cloud.positions.col(at);
+    r.off.push_back(ev.add(applied));
+    r.untouched.push_back(ev.untouched());
+    r.untouched_count.push_back(ev.untouched_count());
+    r.epsilon.push_back(ev.epsilon());
+    Eigen::Matrix<double, 6, 1> row;
+    row << applied, Eigen::Vector3d::UnitZ();
+    r.traj.push_back(row);
+  }
+  r.us_per_tick = 1e6 * t_step / st.steps;
+  classify(r);
+  return r;
+}
+
 inline Run run_ref(const Scan& s, double radius, const Settings& st, int start) {
   Run r;
   tec::bench::ReferenceParams prm;
@@ -291,6 +366,9 @@ inline int run(const std::filesystem::path& dir, bool with_set, const std::vecto
       s.basis_ref = tec::compute_eigenbasis(
           tec::point_cloud_laplacian(s.cloud.positions, {.n_neighbors = 40, .mode = tec::LaplacianMode::compat}), st.nK);
     s.starts = tec::random_start_points(s.cloud.size(), st.starts, 1);
+    if (st.run_tec && st.tec.tour > 0)
+      for (const double rad : s.radii)
+        s.oracle[rad] = tec::deconvolve_target(s.tree, s.p, tec::TargetDeconvolutionOptions<double>{.radius = rad, .mix = 0}).weights;
     if (st.run_tec && st.tec.deconvolve > 0)
       for (const double rad : s.radii) {
         const auto t_dec = tec::bench::Clock::now();
@@ -328,7 +406,7 @@ inline int run(const std::filesystem::path& dir, bool with_set, const std::vecto
       const std::size_t i = next.fetch_add(1);
       if (i >= jobs.size()) return;
       const Job& j = jobs[i];
-      runs[i] = j.method == 0 ? run_tec(*scans[j.scan], j.radius, st, j.start) : run_ref(*scans[j.scan], j.radius, st, j.start);
+      runs[i] = j.method == 0 ? (st.tec.tour > 0 ? run_tour(*scans[j.scan], j.radius, st, j.start) : run_tec(*scans[j.scan], j.radius, st, j.start)) : run_ref(*scans[j.scan], j.radius, st, j.start);
       const std::size_t d = done.fetch_add(1) + 1;
       std::lock_guard<std::mutex> lock(io);
       progress.update(double(d));
