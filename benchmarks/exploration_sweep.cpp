@@ -236,6 +236,12 @@ int main(int argc, char** argv) {
            "F", 0, 10);
   cli.real("--deconvolution-mix", st.tec.deconvolve_mix, "share of p mixed into q", "MU", 0, 1);
   double tour_mm = 0;
+  cli.count("--tour-dwell", st.tec.tour_dwell, "with --tour: release a goal after N ticks within RHO of it (0 = when its budget is spent)", 0, 100000);
+  cli.count("--tour-horizon", st.tec.tour_horizon, "with --tour: at tick t only the share (t + H) / T of a budget is due (0 = all)", 0, 100000);
+  cli.count("--tour-after", st.tec.tour_after, "with --tour: tec's explorer runs the first T0 ticks, the tour the rest", 0, 100000);
+  cli.count("--tour-touch", st.tec.tour_touch, "with --tour: until tick T1 (or all target touched) go to the nearest disks with untouched target first", 0, 100000);
+  cli.real("--tour-touch-bias", st.tec.tour_touch_bias, "with --tour-touch: weight phase-1 goals by 1 + B x the ticks they are owed", "B", 0, 1e6);
+  cli.real("--tour-mix", st.tec.tour_mix, "with --tour: budgets (1 - MU) w + MU p", "MU", 0, 1);
   cli.real("--tour", tour_mm, "experiment: replace tec's explorer by a tour over the oracle's disk centres, crediting dwell within RHO (0 = off)", "mm", 0, 1000);
   if (const int rc = cli.parse(argc, argv, false); rc >= 0) return rc;
   const auto dir = cli.dir();
@@ -245,7 +251,7 @@ int main(int argc, char** argv) {
   const std::vector<const char*> scan_only = {"--nk", "--alpha", "--tec-only", "--ref-only", "--laplacian", "--gaussian",
                                    "--raw-gradient", "--first-order", "--accumulating", "--screening", "--leash",
                                    "--lookahead", "--target-deconvolution", "--deconvolution-spread",
-                                   "--deconvolution-mix", "--tour"};
+                                   "--deconvolution-mix", "--tour", "--tour-dwell", "--tour-mix", "--tour-horizon", "--tour-after", "--tour-touch", "--tour-touch-bias"};
   const std::vector<const char*> study_only = {"--quick", "--headline", "--agents"};
   for (const char* o : scan_mode ? study_only : scan_only)
     if (cli.given(o))

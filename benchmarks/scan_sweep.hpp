@@ -52,6 +52,12 @@ struct TecSwitches {
   double deconvolve_spread = -1;    // --deconvolution-spread F: q's spreading disk F r_a (default: the explorer's footprint)
   double deconvolve_mix = 0.1;      // --deconvolution-mix MU: share of p in q
   double tour = 0;                  // --tour RHO_MM: replace the explorer by the oracle tour (run_tour; 0 = off)
+  int tour_dwell = 0;               // --tour-dwell N: release a goal after N ticks there (0 = when its budget is spent)
+  double tour_mix = 0;              // --tour-mix MU: budgets from (1 - MU) w + MU p^ (every target point gets some)
+  int tour_after = 0;               // --tour-after T0: tec's explorer runs ticks 1..T0, the tour the rest (its ticks credited too)
+  int tour_touch = 0;               // --tour-touch T1: until T1 (or all target touched) goals are disks with untouched target
+  double tour_touch_bias = 0;       // --tour-touch-bias B: phase-1 score x (1 + B x the ticks owed within rho)
+  int tour_horizon = 0;             // --tour-horizon H: at tick t only the share (t + H) / T of each budget is due (0 = all from the start)
 };
 
 struct Settings {
@@ -237,29 +243,95 @@ inline Run run_tour(const Scan& s, double radius, const Settings& st, int start)
   Evaluator ev(s.tree, s.p, radius);
   std::vector<Index> keep;
   for (Index j = 0; j < w.size(); ++j)
-    if (w[j] > 1e-4 * w.maxCoeff()) keep.push_back(j);
+    if (w[j] > 1e-4 * w.maxCoeff() || (st.tec.tour_mix > 0 && s.p[j] > 0)) keep.push_back(j);
   std::vector<std::vector<Index>> near(keep.size());
   tec::Neighbors<double> nb;
   for (std::size_t k = 0; k < keep.size(); ++k) {
     s.tree.radius(s.cloud.positions.col(keep[k]), rho, s.tree.size(), nb);
     near[k] = nb.indices;
   }
-  Eigen::VectorXd budget = double(st.steps) * w;
+  // for --tour-touch: each kept centre's r_a disk, and which target points the tour has touched
+  std::vector<std::vector<Index>> disk(st.tec.tour_touch > 0 ? keep.size() : 0);
+  for (std::size_t k = 0; k < disk.size(); ++k) {
+    s.tree.radius(s.cloud.positions.col(keep[k]), radius, s.tree.size(), nb);
+    for (const Index i : nb.indices)
+      if (s.p[i] > 0) disk[k].push_back(i);
+  }
+  std::vector<char> touched(static_cast<std::size_t>(s.p.size()), 0);
+  bool touching = st.tec.tour_touch > 0;
+  const Eigen::VectorXd total = double(st.steps) * ((1 - st.tec.tour_mix) * w + st.tec.tour_mix * s.p / s.p.sum());
+  Eigen::VectorXd spent = Eigen::VectorXd::Zero(total.size());
+  double due = 1;
   Eigen::Vector3d x = s.cloud.positions.col(s.starts[static_cast<std::size_t>(start)]), v = Eigen::Vector3d::Zero();
   long goal = -1;
+  int at_goal = 0;
   double t_step = 0;
-  for (int t = 0; t < st.steps; ++t) {
+  auto credit = [&](Index at) {  // one tick at point `at`, shared in proportion to what is owed within rho
+    s.tree.radius(s.cloud.positions.col(at), rho, s.tree.size(), nb);
+    double pos = 0;
+    for (const Index i : nb.indices) pos += std::max(due * total[i] - spent[i], 0.0);
+    if (pos > 0)
+      for (const Index i : nb.indices) spent[i] += std::max(due * total[i] - spent[i], 0.0) * std::min(1.0, 1.0 / pos);
+  };
+  auto record = [&](const Eigen::Vector3d& applied, const Eigen::Vector3d& normal) {
+    r.off.push_back(ev.add(applied));
+    r.untouched.push_back(ev.untouched());
+    r.untouched_count.push_back(ev.untouched_count());
+    r.epsilon.push_back(ev.epsilon());
+    Eigen::Matrix<double, 6, 1> row;
+    row << applied, normal;
+    r.traj.push_back(row);
+  };
+  const int t0 = std::min(st.tec.tour_after, st.steps);
+  if (t0 > 0) {
+    tec::SpectralHeatIntegratord heat(s.basis_tec, tec::diffusion_time_step(st.alpha, st.tec.h_scale * s.h));
+    with_tec_explorer(st.tec, s.tree, heat, s.p, radius, x, [&](auto& ex) {
+      Eigen::Vector3d prev = x;
+      for (int t = 0; t < t0; ++t) {
+        const auto a0 = tec::bench::Clock::now();
+        ex.step();
+        t_step += tec::bench::seconds_since(a0);
+        const auto& o = ex.output(0);
+        s.tree.knn(o.position, 1, nb);
+        credit(nb.indices[0]);
+        record(o.position, o.normal);
+        v = o.position - prev;
+        prev = o.position;
+      }
+      x = prev;
+      if (v.norm() > st.tec.v_max) v *= st.tec.v_max / v.norm();
+    });
+  }
+  for (int t = t0; t < st.steps; ++t) {
     const auto a0 = tec::bench::Clock::now();
+    if (st.tec.tour_horizon > 0) due = std::min(1.0, double(t + st.tec.tour_horizon) / double(st.steps));
+    auto owed = [&](Index i) { return std::max(due * total[i] - spent[i], 0.0); };
     auto left = [&](std::size_t k) {
       double b = 0;
-      for (const Index i : near[k]) b += std::max(budget[i], 0.0);
+      for (const Index i : near[k]) b += owed(i);
       return b;
     };
-    if (goal < 0 || left(static_cast<std::size_t>(goal)) <= 1e-9) {
+    if (touching && t >= st.tec.tour_touch) touching = false, goal = -1;
+    if (touching && (goal < 0 || at_goal >= 1)) {  // phase 1: the nearest disks with untouched target, one tick each
+      at_goal = 0;
+      double best = 0;
+      goal = -1;
+      for (std::size_t k = 0; k < keep.size(); ++k) {
+        double fresh = 0;
+        for (const Index i : disk[k]) fresh += touched[static_cast<std::size_t>(i)] ? 0.0 : 1.0;
+        const double d = 1 + (s.cloud.positions.col(keep[k]) - x).norm() / reach;
+        const double sc = fresh * (1 + st.tec.tour_touch_bias * (fresh > 0 ? left(k) : 0.0)) / (d * d);
+        if (sc > best) best = sc, goal = static_cast<long>(k);
+      }
+      if (goal < 0) touching = false;  // everything touched
+    }
+    if (!touching && (goal < 0 || left(static_cast<std::size_t>(goal)) <= 1e-9 || (st.tec.tour_dwell > 0 && at_goal >= st.tec.tour_dwell))) {
+      at_goal = 0;
+      const long previous = goal;
       double best = -1;
       for (std::size_t k = 0; k < keep.size(); ++k) {
         const double sc = left(k) / (1 + (s.cloud.positions.col(keep[k]) - x).norm() / reach);
-        if (sc > best) best = sc, goal = static_cast<long>(k);
+        if (sc > best && static_cast<long>(k) != previous) best = sc, goal = static_cast<long>(k);
       }
     }
     const Eigen::Vector3d g = s.cloud.positions.col(keep[static_cast<std::size_t>(goal)]);
@@ -270,20 +342,14 @@ inline Run run_tour(const Scan& s, double radius, const Settings& st, int start)
     if (v.norm() > st.tec.v_max) v *= st.tec.v_max / v.norm();
     s.tree.knn(x, 1, nb);
     const Index at = nb.indices[0];
-    s.tree.radius(s.cloud.positions.col(at), rho, s.tree.size(), nb);
-    double pos = 0;
-    for (const Index i : nb.indices) pos += std::max(budget[i], 0.0);
-    if (pos > 0)
-      for (const Index i : nb.indices) budget[i] -= std::max(budget[i], 0.0) * std::min(1.0, 1.0 / pos);
+    if ((s.cloud.positions.col(at) - g).norm() <= rho) ++at_goal;
+    credit(at);
+    if (touching) {
+      s.tree.radius(s.cloud.positions.col(at), radius, s.tree.size(), nb);
+      for (const Index i : nb.indices) touched[static_cast<std::size_t>(i)] = 1;
+    }
     t_step += tec::bench::seconds_since(a0);
-    const Eigen::Vector3d applied = s.cloud.positions.col(at);
-    r.off.push_back(ev.add(applied));
-    r.untouched.push_back(ev.untouched());
-    r.untouched_count.push_back(ev.untouched_count());
-    r.epsilon.push_back(ev.epsilon());
-    Eigen::Matrix<double, 6, 1> row;
-    row << applied, Eigen::Vector3d::UnitZ();
-    r.traj.push_back(row);
+    record(s.cloud.positions.col(at), Eigen::Vector3d::UnitZ());
   }
   r.us_per_tick = 1e6 * t_step / st.steps;
   classify(r);
