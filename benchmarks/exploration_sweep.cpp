@@ -29,6 +29,10 @@
 //     tec variants: [--laplacian accurate|compat] [--no-transport] [--raw-gradient] [--gaussian]
 //                   [--sharpness S] [--vmax MM] [--amax MM] [--h-scale F] [--accumulating]
 //                   [--screening N] [--leash MM] [--first-order] [--lookahead N]
+//                   [--target-deconvolution F [--deconvolution-spread F] [--deconvolution-mix MU]]
+//     experiment (replaces tec's explorer): [--tour RHO_MM [--tour-dwell N] [--tour-mix MU]
+//                   [--tour-touch T1] [--tour-touch-bias B] [--tour-horizon H] [--tour-after T0]]
+//     (docs/exploration.md, "The plate at 15 mm": the deconvolved target and the oracle tour)
 //     tec's defaults here are the library's (Eq. 4's screened potential, kappa = 10 dt, the unit
 //     drive, the 4 mm surface leash) with the disk footprint and the 16-direction look-ahead
 //     drive, as tec-explore's (ExplorerOptions, docs/exploration.md); --lookahead 0 turns it off.

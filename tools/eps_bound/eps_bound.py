@@ -10,6 +10,8 @@
                                               a path-limited greedy on the evaluator's exact eps^2
   eps_bound.py plan SCAN_DIR SCAN R_MM REACH_MM [STARTS]
                                               a goal-committing planner on the same (see below)
+  eps_bound.py tour SCAN_DIR SCAN R_MM RHO_MM [STARTS [REACH_MM]]
+                                              a tour over the oracle's centres, dwell ~ its time shares
 
 The evaluator of exploration_sweep: a flat disk (3-D ball) of radius r_a at each applied position
 adds +1 to every cloud point inside; p^ = uniform on the pure-red points, c^ = c / sum c,
