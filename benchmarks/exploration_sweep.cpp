@@ -237,7 +237,8 @@ int main(int argc, char** argv) {
   cli.real("--target-deconvolution", st.tec.deconvolve,
            "explore tec::deconvolve_target's q with a disk of F r_a (the evaluator keeps r_a; 0 = off)", "F", 0, 10);
   cli.real("--deconvolution-spread", st.tec.deconvolve_spread, "q's spreading disk, F r_a (default: the explorer's disk)",
-           "F", 0, 10);
+           "F", 0, 10)
+      ->default_str("the explorer's");
   cli.real("--deconvolution-mix", st.tec.deconvolve_mix, "share of p mixed into q", "MU", 0, 1);
   double tour_mm = 0;
   cli.count("--tour-dwell", st.tec.tour_dwell, "with --tour: release a goal after N ticks within RHO of it (0 = when its budget is spent)", 0, 100000);
