@@ -32,7 +32,7 @@
 /// \code
 /// tec::KdTree<double> tree(cloud);
 /// auto dec = tec::deconvolve_target(tree, p, {.radius = 15e-3, .spread_radius = 7.5e-3});
-/// tec::Explorer ex(tree, heat, dec.target, tec::DiskFootprintd(7.5e-3), options, starts);
+/// tec::Explorer<double, tec::DiskFootprintd> ex(tree, heat, dec.target, tec::DiskFootprintd(7.5e-3), options, starts);
 /// // dec.epsilon: the oracle's ε; dec.epsilon_plain: ε of disks placed ∝ p̂ itself
 /// \endcode
 
