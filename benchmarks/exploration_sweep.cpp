@@ -29,6 +29,10 @@
 //     tec variants: [--laplacian accurate|compat] [--no-transport] [--raw-gradient] [--gaussian]
 //                   [--sharpness S] [--vmax MM] [--amax MM] [--h-scale F] [--accumulating]
 //                   [--screening N] [--leash MM] [--first-order] [--lookahead N]
+//                   [--target-deconvolution F [--deconvolution-spread F] [--deconvolution-mix MU]]
+//     experiment (replaces tec's explorer): [--tour RHO_MM [--tour-dwell N] [--tour-mix MU]
+//                   [--tour-touch T1] [--tour-touch-bias B] [--tour-horizon H] [--tour-after T0]]
+//     (docs/exploration.md, "The plate at 15 mm": the deconvolved target and the oracle tour)
 //     tec's defaults here are the library's (Eq. 4's screened potential, kappa = 10 dt, the unit
 //     drive, the 4 mm surface leash) with the disk footprint and the 16-direction look-ahead
 //     drive, as tec-explore's (ExplorerOptions, docs/exploration.md); --lookahead 0 turns it off.
@@ -230,6 +234,20 @@ int main(int argc, char** argv) {
   cli.real("--screening", st.tec.screening_ticks, "kappa = N dt of the screened potential", "ticks", 0, 1e6, true);
   cli.real("--leash", leash_mm, "surface leash (0 = off)", "mm", 0, 1000);
   cli.count("--lookahead", st.tec.lookahead, "directions of the look-ahead drive (0 = off)", 0, 64);
+  cli.real("--target-deconvolution", st.tec.deconvolve,
+           "explore tec::deconvolve_target's q with a disk of F r_a (the evaluator keeps r_a; 0 = off)", "F", 0, 10);
+  cli.real("--deconvolution-spread", st.tec.deconvolve_spread, "q's spreading disk, F r_a (default: the explorer's disk)",
+           "F", 0, 10)
+      ->default_str("the explorer's");
+  cli.real("--deconvolution-mix", st.tec.deconvolve_mix, "share of p mixed into q", "MU", 0, 1);
+  double tour_mm = 0;
+  cli.count("--tour-dwell", st.tec.tour_dwell, "with --tour: release a goal after N ticks within RHO of it (0 = when its budget is spent)", 0, 100000);
+  cli.count("--tour-horizon", st.tec.tour_horizon, "with --tour: at tick t only the share (t + H) / T of a budget is due (0 = all)", 0, 100000);
+  cli.count("--tour-after", st.tec.tour_after, "with --tour: tec's explorer runs the first T0 ticks, the tour the rest", 0, 100000);
+  cli.count("--tour-touch", st.tec.tour_touch, "with --tour: until tick T1 (or all target touched) go to the nearest disks with untouched target first", 0, 100000);
+  cli.real("--tour-touch-bias", st.tec.tour_touch_bias, "with --tour-touch: weight phase-1 goals by 1 + B x the ticks they are owed", "B", 0, 1e6);
+  cli.real("--tour-mix", st.tec.tour_mix, "with --tour: budgets (1 - MU) w + MU p", "MU", 0, 1);
+  cli.real("--tour", tour_mm, "experiment: replace tec's explorer by a tour over the oracle's disk centres, crediting dwell within RHO (0 = off)", "mm", 0, 1000);
   if (const int rc = cli.parse(argc, argv, false); rc >= 0) return rc;
   const auto dir = cli.dir();
   views_dir = dir / "views";
@@ -237,7 +255,8 @@ int main(int argc, char** argv) {
   const bool scan_mode = with_set || !user.empty();
   const std::vector<const char*> scan_only = {"--nk", "--alpha", "--tec-only", "--ref-only", "--laplacian", "--gaussian",
                                    "--raw-gradient", "--first-order", "--accumulating", "--screening", "--leash",
-                                   "--lookahead"};
+                                   "--lookahead", "--target-deconvolution", "--deconvolution-spread",
+                                   "--deconvolution-mix", "--tour", "--tour-dwell", "--tour-mix", "--tour-horizon", "--tour-after", "--tour-touch", "--tour-touch-bias"};
   const std::vector<const char*> study_only = {"--quick", "--headline", "--agents"};
   for (const char* o : scan_mode ? study_only : scan_only)
     if (cli.given(o))
@@ -255,6 +274,7 @@ int main(int argc, char** argv) {
     st.steps = n_steps;
     st.nK = nk;
     st.run_tec = !ref_only;
+    st.tec.tour = 1e-3 * tour_mm;
     st.run_ref = !tec_only;
     st.tec.laplacian = laplacian == "compat" ? tec::LaplacianMode::compat : tec::LaplacianMode::accurate;
     st.tec.transport = !no_transport;

@@ -48,6 +48,16 @@ struct TecSwitches {
   double screening_ticks = 10;      // --screening N: kappa = N dt
   double leash = 4e-3;              // --leash MM (0 = off)
   int lookahead = 16;               // --lookahead N: ExplorerOptions::lookahead (0 = off; the tools' default 16)
+  double deconvolve = 0;            // --target-deconvolution F: explorer footprint F r_a on tec::deconvolve_target's q (0 = off)
+  double deconvolve_spread = -1;    // --deconvolution-spread F: q's spreading disk F r_a (default: the explorer's footprint)
+  double deconvolve_mix = 0.1;      // --deconvolution-mix MU: share of p in q
+  double tour = 0;                  // --tour RHO_MM: replace the explorer by the oracle tour (run_tour; 0 = off)
+  int tour_dwell = 0;               // --tour-dwell N: release a goal after N ticks there (0 = when its budget is spent)
+  double tour_mix = 0;              // --tour-mix MU: budgets from (1 - MU) w + MU p^ (every target point gets some)
+  int tour_after = 0;               // --tour-after T0: tec's explorer runs ticks 1..T0, the tour the rest (its ticks credited too)
+  int tour_touch = 0;               // --tour-touch T1: until T1 (or all target touched) goals are disks with untouched target
+  double tour_touch_bias = 0;       // --tour-touch-bias B: phase-1 score x (1 + B x the ticks owed within rho)
+  int tour_horizon = 0;             // --tour-horizon H: at tick t only the share (t + H) / T of each budget is due (0 = all from the start)
 };
 
 struct Settings {
@@ -85,16 +95,25 @@ void with_tec_explorer(const TecSwitches& sw, const tec::KdTree<double>& tree, c
 }
 
 inline std::string describe(const TecSwitches& s) {
-  char buf[384];
+  char buf[512];
+  char dec[160] = "";
+  if (s.tour > 0) {
+    std::snprintf(buf, sizeof buf, "NOT tec's explorer: the oracle tour (run_tour), rho %.1f mm, v_max %.1f mm, a_max %.1f mm",
+                  1e3 * s.tour, 1e3 * s.v_max, 1e3 * s.a_max);
+    return buf;
+  }
+  if (s.deconvolve > 0)
+    std::snprintf(dec, sizeof dec, ", deconvolved target (explorer disk %g r_a, spread %g r_a, mix %g)", s.deconvolve,
+                  s.deconvolve_spread >= 0 ? s.deconvolve_spread : s.deconvolve, s.deconvolve_mix);
   char potential[64];
   if (s.accumulating) std::snprintf(potential, sizeof potential, "accumulating potential");
   else std::snprintf(potential, sizeof potential, "screened potential (kappa = %g dt)", s.screening_ticks);
   std::snprintf(buf, sizeof buf,
                 "%s, %s%s drive, %s footprint (sharpness %g), %s velocity, leash %.1f mm, %s Laplacian, v_max %.1f mm, "
-                "a_max %.1f mm, h x %g, look-ahead %d",
+                "a_max %.1f mm, h x %g, look-ahead %d%s",
                 potential, s.first_order ? "first-order agent, " : "", s.unit ? "unit" : "raw", s.disk ? "disk" : "Gaussian", s.sharpness,
                 s.transport ? "transported" : "raw 3-D", 1e3 * s.leash,
-                s.laplacian == tec::LaplacianMode::compat ? "compat" : "accurate", 1e3 * s.v_max, 1e3 * s.a_max, s.h_scale, s.lookahead);
+                s.laplacian == tec::LaplacianMode::compat ? "compat" : "accurate", 1e3 * s.v_max, 1e3 * s.a_max, s.h_scale, s.lookahead, dec);
   return buf;
 }
 
@@ -107,6 +126,8 @@ struct Scan {
   double h = 0;
   tec::Eigenbasisd basis_tec, basis_ref;
   std::vector<Index> starts;
+  std::map<double, Eigen::VectorXd> deconvolved;  // r_a -> the explorer's target q (--target-deconvolution)
+  std::map<double, Eigen::VectorXd> oracle;       // r_a -> the oracle's centre time shares w (--tour)
   Scan(std::string n, tec::PointCloud<double> c, std::vector<double> r)
       : name(std::move(n)), cloud(std::move(c)), radii(std::move(r)), tree(cloud) {}
 };
@@ -181,7 +202,9 @@ inline Run run_tec(const Scan& s, double radius, const Settings& st, int start) 
   Run r;
   tec::SpectralHeatIntegratord heat(s.basis_tec, tec::diffusion_time_step(st.alpha, st.tec.h_scale * s.h));
   Evaluator ev(s.tree, s.p, radius);
-  with_tec_explorer(st.tec, s.tree, heat, s.p, radius, s.cloud.positions.col(s.starts[static_cast<std::size_t>(start)]),
+  const bool dec = st.tec.deconvolve > 0;
+  with_tec_explorer(st.tec, s.tree, heat, dec ? s.deconvolved.at(radius) : s.p, dec ? st.tec.deconvolve * radius : radius,
+                    s.cloud.positions.col(s.starts[static_cast<std::size_t>(start)]),
                     [&](auto& ex) {
                       const auto t0 = tec::bench::Clock::now();
                       double t_step = 0;
@@ -201,6 +224,134 @@ inline Run run_tec(const Scan& s, double radius, const Settings& st, int start) 
                       (void)t0;
                       r.us_per_tick = 1e6 * t_step / st.steps;
                     });
+  classify(r);
+  return r;
+}
+
+// --tour RHO: not tec's explorer, an experiment on the second idea of "The plate at 15 mm": a
+// tour over the oracle's disk centres. Centre j has a budget of T w_j ticks (w: the oracle's time
+// shares, deconvolve_target's weights); a tick at x credits one tick to the centres within RHO of
+// x, in proportion to their remaining budgets. The next goal is the centre that maximises the
+// budget left within RHO of it over 1 + distance / (v_max + a_max / 2); it is kept until its
+// neighbourhood's budget is spent. The agent is the protocol's second-order one (x <- x + v + a/2,
+// v <- clip(v + a, v_max), |a| <= a_max) with the dead-beat a = clip(2 (goal - x - v), a_max), and
+// it is applied at its nearest cloud point.
+inline Run run_tour(const Scan& s, double radius, const Settings& st, int start) {
+  Run r;
+  const Eigen::VectorXd& w = s.oracle.at(radius);
+  const double rho = st.tec.tour, reach = st.tec.v_max + 0.5 * st.tec.a_max;
+  Evaluator ev(s.tree, s.p, radius);
+  std::vector<Index> keep;
+  for (Index j = 0; j < w.size(); ++j)
+    if (w[j] > 1e-4 * w.maxCoeff() || (st.tec.tour_mix > 0 && s.p[j] > 0)) keep.push_back(j);
+  std::vector<std::vector<Index>> near(keep.size());
+  tec::Neighbors<double> nb;
+  for (std::size_t k = 0; k < keep.size(); ++k) {
+    s.tree.radius(s.cloud.positions.col(keep[k]), rho, s.tree.size(), nb);
+    near[k] = nb.indices;
+  }
+  // for --tour-touch: each kept centre's r_a disk, and which target points the tour has touched
+  std::vector<std::vector<Index>> disk(st.tec.tour_touch > 0 ? keep.size() : 0);
+  for (std::size_t k = 0; k < disk.size(); ++k) {
+    s.tree.radius(s.cloud.positions.col(keep[k]), radius, s.tree.size(), nb);
+    for (const Index i : nb.indices)
+      if (s.p[i] > 0) disk[k].push_back(i);
+  }
+  std::vector<char> touched(static_cast<std::size_t>(s.p.size()), 0);
+  bool touching = st.tec.tour_touch > 0;
+  const Eigen::VectorXd total = double(st.steps) * ((1 - st.tec.tour_mix) * w + st.tec.tour_mix * s.p / s.p.sum());
+  Eigen::VectorXd spent = Eigen::VectorXd::Zero(total.size());
+  double due = 1;
+  Eigen::Vector3d x = s.cloud.positions.col(s.starts[static_cast<std::size_t>(start)]), v = Eigen::Vector3d::Zero();
+  long goal = -1;
+  int at_goal = 0;
+  double t_step = 0;
+  auto credit = [&](Index at) {  // one tick at point `at`, shared in proportion to what is owed within rho
+    s.tree.radius(s.cloud.positions.col(at), rho, s.tree.size(), nb);
+    double pos = 0;
+    for (const Index i : nb.indices) pos += std::max(due * total[i] - spent[i], 0.0);
+    if (pos > 0)
+      for (const Index i : nb.indices) spent[i] += std::max(due * total[i] - spent[i], 0.0) * std::min(1.0, 1.0 / pos);
+  };
+  auto record = [&](const Eigen::Vector3d& applied, const Eigen::Vector3d& normal) {
+    r.off.push_back(ev.add(applied));
+    r.untouched.push_back(ev.untouched());
+    r.untouched_count.push_back(ev.untouched_count());
+    r.epsilon.push_back(ev.epsilon());
+    Eigen::Matrix<double, 6, 1> row;
+    row << applied, normal;
+    r.traj.push_back(row);
+  };
+  const int t0 = std::min(st.tec.tour_after, st.steps);
+  if (t0 > 0) {
+    tec::SpectralHeatIntegratord heat(s.basis_tec, tec::diffusion_time_step(st.alpha, st.tec.h_scale * s.h));
+    with_tec_explorer(st.tec, s.tree, heat, s.p, radius, x, [&](auto& ex) {
+      Eigen::Vector3d prev = x;
+      for (int t = 0; t < t0; ++t) {
+        const auto a0 = tec::bench::Clock::now();
+        ex.step();
+        t_step += tec::bench::seconds_since(a0);
+        const auto& o = ex.output(0);
+        s.tree.knn(o.position, 1, nb);
+        credit(nb.indices[0]);
+        record(o.position, o.normal);
+        v = o.position - prev;
+        prev = o.position;
+      }
+      x = prev;
+      if (v.norm() > st.tec.v_max) v *= st.tec.v_max / v.norm();
+    });
+  }
+  for (int t = t0; t < st.steps; ++t) {
+    const auto a0 = tec::bench::Clock::now();
+    if (st.tec.tour_horizon > 0) due = std::min(1.0, double(t + st.tec.tour_horizon) / double(st.steps));
+    auto owed = [&](Index i) { return std::max(due * total[i] - spent[i], 0.0); };
+    auto left = [&](std::size_t k) {
+      double b = 0;
+      for (const Index i : near[k]) b += owed(i);
+      return b;
+    };
+    if (touching && t >= st.tec.tour_touch) touching = false, goal = -1;
+    if (touching && (goal < 0 || at_goal >= 1)) {  // phase 1: the nearest disks with untouched target, one tick each
+      at_goal = 0;
+      double best = 0;
+      goal = -1;
+      for (std::size_t k = 0; k < keep.size(); ++k) {
+        double fresh = 0;
+        for (const Index i : disk[k]) fresh += touched[static_cast<std::size_t>(i)] ? 0.0 : 1.0;
+        const double d = 1 + (s.cloud.positions.col(keep[k]) - x).norm() / reach;
+        const double sc = fresh * (1 + st.tec.tour_touch_bias * (fresh > 0 ? left(k) : 0.0)) / (d * d);
+        if (sc > best) best = sc, goal = static_cast<long>(k);
+      }
+      if (goal < 0) touching = false;  // everything touched
+    }
+    if (!touching && (goal < 0 || left(static_cast<std::size_t>(goal)) <= 1e-9 || (st.tec.tour_dwell > 0 && at_goal >= st.tec.tour_dwell))) {
+      at_goal = 0;
+      const long previous = goal;
+      double best = -1;
+      for (std::size_t k = 0; k < keep.size(); ++k) {
+        const double sc = left(k) / (1 + (s.cloud.positions.col(keep[k]) - x).norm() / reach);
+        if (sc > best && static_cast<long>(k) != previous) best = sc, goal = static_cast<long>(k);
+      }
+    }
+    const Eigen::Vector3d g = s.cloud.positions.col(keep[static_cast<std::size_t>(goal)]);
+    Eigen::Vector3d a = 2 * (g - x - v);
+    if (a.norm() > st.tec.a_max) a *= st.tec.a_max / a.norm();
+    x += v + 0.5 * a;
+    v += a;
+    if (v.norm() > st.tec.v_max) v *= st.tec.v_max / v.norm();
+    s.tree.knn(x, 1, nb);
+    const Index at = nb.indices[0];
+    if ((s.cloud.positions.col(at) - g).norm() <= rho) ++at_goal;
+    credit(at);
+    if (touching) {
+      s.tree.radius(s.cloud.positions.col(at), radius, s.tree.size(), nb);
+      for (const Index i : nb.indices) touched[static_cast<std::size_t>(i)] = 1;
+    }
+    t_step += tec::bench::seconds_since(a0);
+    record(s.cloud.positions.col(at), Eigen::Vector3d::UnitZ());
+  }
+  r.us_per_tick = 1e6 * t_step / st.steps;
   classify(r);
   return r;
 }
@@ -281,6 +432,21 @@ inline int run(const std::filesystem::path& dir, bool with_set, const std::vecto
       s.basis_ref = tec::compute_eigenbasis(
           tec::point_cloud_laplacian(s.cloud.positions, {.n_neighbors = 40, .mode = tec::LaplacianMode::compat}), st.nK);
     s.starts = tec::random_start_points(s.cloud.size(), st.starts, 1);
+    if (st.run_tec && st.tec.tour > 0)
+      for (const double rad : s.radii)
+        s.oracle[rad] = tec::deconvolve_target(s.tree, s.p, tec::TargetDeconvolutionOptions<double>{.radius = rad, .mix = 0}).weights;
+    if (st.run_tec && st.tec.deconvolve > 0)
+      for (const double rad : s.radii) {
+        const auto t_dec = tec::bench::Clock::now();
+        const double spread = st.tec.deconvolve_spread >= 0 ? st.tec.deconvolve_spread : st.tec.deconvolve;
+        const auto d = tec::deconvolve_target(s.tree, s.p,
+                                              tec::TargetDeconvolutionOptions<double>{.radius = rad, .spread_radius = spread * rad,
+                                                                                      .mix = st.tec.deconvolve_mix});
+        s.deconvolved[rad] = d.target;
+        std::fprintf(stderr, "  %-8s r_a %.1f mm: deconvolved target, %ld centres, %d iterations in %.2f s; eps of the oracle %.3f, of disks at p %.3f\n",
+                     s.name.c_str(), 1e3 * rad, static_cast<long>(d.centres), d.iterations, tec::bench::seconds_since(t_dec), d.epsilon,
+                     d.epsilon_plain);
+      }
     std::fprintf(stderr, "  %-8s %5ld points, %4ld target, h = %.2f mm\n", s.name.c_str(), static_cast<long>(s.cloud.size()),
                  static_cast<long>((s.p.array() > 0).count()), 1e3 * s.h);
   }
@@ -306,7 +472,7 @@ inline int run(const std::filesystem::path& dir, bool with_set, const std::vecto
       const std::size_t i = next.fetch_add(1);
       if (i >= jobs.size()) return;
       const Job& j = jobs[i];
-      runs[i] = j.method == 0 ? run_tec(*scans[j.scan], j.radius, st, j.start) : run_ref(*scans[j.scan], j.radius, st, j.start);
+      runs[i] = j.method == 0 ? (st.tec.tour > 0 ? run_tour(*scans[j.scan], j.radius, st, j.start) : run_tec(*scans[j.scan], j.radius, st, j.start)) : run_ref(*scans[j.scan], j.radius, st, j.start);
       const std::size_t d = done.fetch_add(1) + 1;
       std::lock_guard<std::mutex> lock(io);
       progress.update(double(d));
