@@ -89,6 +89,7 @@
 #include <cstdint>
 #include <memory>
 #include <numbers>
+#include <limits>
 #include <optional>
 #include <string>
 #include <thread>
@@ -190,6 +191,21 @@ struct CleaningOptions {
   Scalar force_ramp_time{0.3};             ///< s from first contact to the full force
   Scalar approach_speed{0.02};             ///< m/s along the tool axis
   Scalar max_approach_distance{0.12};      ///< m without contact → failed
+  /// Progress along the tool axis in the stages that move the tool along it with the force loop
+  /// off (approach, in-place lift and descent). The line law has no stiffness along its line:
+  /// the stage's push goes through the damping (f_z = D_z · v), and a force the law does not
+  /// model holds the tool. The posture torque leaks into that free direction through the static
+  /// null-space projector when the wrist is far from its rest pose: on the bowl under camera
+  /// noise (25 Dec 2026) it pulled a lifted tool 3 cm back down before the picture and stopped the
+  /// descent 2 cm short, then let it creep at 2 mm/s instead of 20 ("no contact and no progress
+  /// after 14 s"). So the stage also follows a reference that moves at its speed: when the tool
+  /// lags it by more than `progress_band`, `progress_stiffness` times the excess is added to the
+  /// push (at most `progress_max_push`; only forwards). The band is above the lag of a free push
+  /// (v · m / D_z: 8 mm at the 0.2 m/s of the lift), so where nothing holds the tool it never acts.
+  /// 0 stiffness: off.
+  Scalar progress_band{0.012};             ///< m
+  Scalar progress_stiffness{300};          ///< N/m
+  Scalar progress_max_push{6};             ///< N
   Scalar contact_threshold{1.0};           ///< N: contact made
   Scalar contact_lost_threshold{0.3};      ///< N ...
   Scalar contact_lost_time{0.05};          ///< ... for this long (s): contact lost
@@ -437,6 +453,7 @@ struct CleaningReport {
   int predicted_updates = 0;  ///< re-measurements taken from the contact path alone (no picture)
   int tares = 0, tares_refused = 0;  ///< `tare_in_air`: tares taken and refused
   int registrations = 0, registrations_applied = 0;  ///< `register_view`: views registered, corrections applied
+  std::uint64_t progress_ticks = 0;   ///< ticks in which the progress push acted (`progress_stiffness`)
   double registered_shift = 0;        ///< m: the model centroid's total move by the applied corrections
   Eigen::Matrix<Scalar, 6, 1> tare = Eigen::Matrix<Scalar, 6, 1>::Zero();  ///< the wrench subtracted now ([τ; f], tool frame)
 };
@@ -522,6 +539,11 @@ class CleaningTask {
     if (!(opt_.desired_force > Scalar(0)) || !(opt_.approach_speed > Scalar(0)) || !(opt_.retract_speed > Scalar(0)) ||
         !(opt_.agent_speed > Scalar(0)) || !(opt_.agent_acceleration > Scalar(0)) || !(opt_.agent_radius > Scalar(0)))
       throw InvalidArgument("CleaningTask: forces, speeds and the agent radius must be > 0");
+    if (!(opt_.progress_band >= Scalar(0)) || !(opt_.progress_stiffness >= Scalar(0)) || !(opt_.progress_max_push >= Scalar(0)) ||
+        !std::isfinite(double(opt_.progress_band)) || !std::isfinite(double(opt_.progress_stiffness)) || !std::isfinite(double(opt_.progress_max_push)))
+      throw InvalidArgument("CleaningTask: progress_band = " + std::to_string(double(opt_.progress_band)) + " m, progress_stiffness = " +
+                            std::to_string(double(opt_.progress_stiffness)) + " N/m and progress_max_push = " +
+                            std::to_string(double(opt_.progress_max_push)) + " N must be finite and >= 0");
     if (!(opt_.line_normal_radius >= Scalar(0)) || !std::isfinite(double(opt_.line_normal_radius)) || opt_.line_normal_max_points < 1)
       throw InvalidArgument("CleaningTask: line_normal_radius = " + std::to_string(double(opt_.line_normal_radius)) +
                             " must be finite and >= 0, line_normal_max_points = " + std::to_string(opt_.line_normal_max_points) + " >= 1");
@@ -769,6 +791,9 @@ class CleaningTask {
     stage_origin_ = data_.world_M_tool.translation();
     below_since_ = -1;
     holding_ = false;
+    if (st == Stage::approach) start_progress(opt_.approach_speed);
+    else if (in_place_) start_progress(opt_.lift_speed, opt_.view_lift - lift_brake_distance());  // the in-place lift
+    else start_progress(Scalar(0));
     if (st == Stage::retract && (opt_.retract_turn_time <= Scalar(0) || in_place_)) {
       // Out along the tool axis (off the surface), then straight up with the orientation
       // held: the pad ends `retract_distance` above where it left, over a bowl's rim, and the
@@ -1009,6 +1034,11 @@ class CleaningTask {
   Scalar travelled() const noexcept { return (line_.data().world_M_tool.translation() - stage_origin_).norm(); }
   void tick_approach(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
     if (in_place_) line_now_ = rising_line(resume_line_);  // the in-place descent: down the lift's path
+    {
+      Vector6 ff = Vector6::Zero();
+      ff(5) = line_.gains().damping(5) * (descending_ ? opt_.lift_speed : opt_.approach_speed) + progress_push();
+      line_.set_feedforward_wrench(ff);
+    }
     const auto st = line_step(s, c);
     if (st.safe_stop) return fail(std::string("approach: safe stop (") + control::to_string(st.fault) + ")");
     if (descending_ && travelled() >= lifted_ - opt_.approach_margin) {
@@ -1016,6 +1046,7 @@ class CleaningTask {
       Vector6 ff = Vector6::Zero();
       ff(5) = line_.gains().damping(5) * opt_.approach_speed;
       line_.set_feedforward_wrench(ff);
+      start_progress(opt_.approach_speed, std::numeric_limits<Scalar>::infinity(), travelled());
     }
     const bool touching = st.wrench_issue == control::WrenchIssue::none && force_ >= opt_.contact_threshold;
     if (!touching || !descending_) descent_touch_since_ = -1;
@@ -1109,6 +1140,7 @@ class CleaningTask {
         stage_origin_ = data_.world_M_tool.translation();
         line_from_ = line_now_;
         xi_ = cga::Twist<Scalar>();
+        start_progress(opt_.approach_speed);
         enter(Stage::approach, "contact_lost");
         return;
       }
@@ -1305,6 +1337,11 @@ class CleaningTask {
       line_.set_feedforward_wrench(Vector6::Zero());
       rise_start_ = now_;
     }
+    {
+      Vector6 ff = Vector6::Zero();
+      ff(5) = (retract_rising_ ? Scalar(0) : -line_.gains().damping(5) * opt_.lift_speed) - progress_push();  // out: −z
+      line_.set_feedforward_wrench(ff);
+    }
     const auto st = line_step(s, c);
     if (st.safe_stop) return fail(std::string("lift: safe stop (") + control::to_string(st.fault) + ")");
     const Scalar speed = line_.last_tool_twist().template tail<3>().norm();
@@ -1336,6 +1373,24 @@ class CleaningTask {
     const Scalar low = x.z() + r * (nz - Scalar(1)) - opt_.pad_margin * std::sqrt(Scalar(1) - nz * nz);
     if (low < table) x.z() += table - low;
     return x;
+  }
+  // progress_stiffness: the reference distance along the stage's path moves from `from` at
+  // `speed` (up to `cap`), from now on; speed 0: no reference.
+  void start_progress(Scalar speed, Scalar cap = std::numeric_limits<Scalar>::infinity(), Scalar from = Scalar(0)) noexcept {
+    progress_speed_ = speed;
+    progress_cap_ = cap;
+    progress_from_ = from;
+    progress_since_ = now_;
+  }
+  // The extra push (N, >= 0, along the stage's motion) when the tool lags the reference by more
+  // than progress_band.
+  Scalar progress_push() noexcept {
+    if (!(opt_.progress_stiffness > Scalar(0)) || !(progress_speed_ > Scalar(0))) return Scalar(0);
+    const Scalar ref = std::min(progress_cap_, progress_from_ + progress_speed_ * Scalar(now_ - progress_since_));
+    const Scalar excess = ref - travelled() - opt_.progress_band;
+    if (!(excess > Scalar(0))) return Scalar(0);
+    ++report_.progress_ticks;
+    return std::min(opt_.progress_max_push, opt_.progress_stiffness * excess);
   }
   // The in-place lift's (or descent's) line at the tool's distance out along it from where the
   // lift left: `base`, shifted up (perpendicular to it) so the path rises at lift_min_rise;
@@ -1371,6 +1426,7 @@ class CleaningTask {
     Vector6 ff = Vector6::Zero();
     ff(5) = line_.gains().damping(5) * opt_.lift_speed;
     line_.set_feedforward_wrench(ff);
+    start_progress(opt_.lift_speed);
     descending_ = true;
     descent_touch_since_ = -1;
   }
@@ -1443,6 +1499,8 @@ class CleaningTask {
   std::vector<std::uint8_t> wiped_;             ///< per model point: under the pad in contact since the last picture
   Neighbors<Scalar> wipe_nb_;
   Scalar lifted_{0};                            ///< m the last in-place lift went out
+  Scalar progress_speed_{0}, progress_cap_{0}, progress_from_{0};  ///< progress_push's reference (m/s, m, m)
+  double progress_since_ = 0;                   ///< robot time the reference left progress_from_
   int remeasure_points_ = 0;                    ///< re-measurement points reached (pictures or predictions)
   Neighbors<Scalar> next_nb_;
   double rise_start_ = 0;
