@@ -281,8 +281,8 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
                                              "as clean at the next re-measurement (0 = off; the simulated pad wipes 0.012)", "m", 0, 0.1);
   cli.count<int>("--pictures-every", a.pictures_every, "with --predict-wipe: a picture at every n-th re-measurement only, "
                                                        "the prediction alone at the others (no robot time)", 1, 1000);
-  cli.real("--progress-stiffness", a.progress_stiffness, "push added along the tool axis per metre the approach, lift or "
-           "descent lags its reference beyond 12 mm (CleaningOptions::progress_stiffness; 0 = off)", "N/m", 0, 1e5);
+  cli.real("--progress-stiffness", a.progress_stiffness, "push added along the tool axis per metre the approach (or the "
+           "in-place descent) lags its reference beyond 12 mm (CleaningOptions::progress_stiffness; 0 = off)", "N/m", 0, 1e5);
   cli.real("--lift-speed", a.lift_speed, "in-place re-measurement: speed out and back", "m/s", 0, 0.5, true);
   cli.real("--agent-speed", a.agent_speed, "agent speed on the surface (bowl 0.02)", "m/s", 0, 1, true)->default_str("0.03");
   cli.real("--agent-radius", a.agent_radius, "footprint radius r_a", "m", 0, 0.2, true);
@@ -847,7 +847,7 @@ int main(int argc, char** argv) try {
   std::printf("  law per tick in explore (median, p99)  %6.1f / %.1f us  <= 1000 us\n", percentile(tick_us, 0.5), percentile(tick_us, 0.99));
   std::printf("  exploration step (median)              %6.1f us\n", percentile(step_tick_us, 0.5));
   std::printf("  wrench samples dropped / not usable    %lu / %lu ticks\n", (unsigned long)rep.dropped_samples, (unsigned long)rep.wrench_issue_ticks);
-  std::printf("  progress push acting (approach, lift)  %lu ticks\n", (unsigned long)rep.progress_ticks);
+  std::printf("  progress push acting (approach)        %lu ticks\n", (unsigned long)rep.progress_ticks);
   if (args.perturb.retare)
     std::printf("  F/T tares in free air                  %d (%d refused), last f_z %.3f N\n", rep.tares, rep.tares_refused, double(rep.tare(5)));
   if (args.perturb.register_view)

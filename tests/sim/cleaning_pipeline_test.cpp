@@ -424,6 +424,51 @@ TEST_CASE("Contact lost and regained: the plate drops 4 cm away under the tool, 
   check_safe(r);
 }
 
+TEST_CASE("The approach makes progress against a force along the tool axis that the line law does not model (progress_stiffness)") {
+  // A pull of 2.5 N out of the surface at the tool, put on the joints (J^T f: the F/T sensor
+  // does not see it, as it does not see the posture term's leak), during every approach. The
+  // approach's own push is D_z * 2 cm/s = 1 N, so without the progress push the tool backs away.
+  auto approach_with = [](double stiffness, std::uint64_t& progress_ticks, double& contact_after) {
+    sim::CleaningWorld world(small_plate());
+    const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+    auto opt = quick_options(world, chain);
+    opt.remeasure_steps = 0;
+    opt.progress_stiffness = stiffness;
+    Task task(chain, world.sensor(), world.camera(), opt);
+    sim::MujocoRobot::Jacobian j;
+    double approach_from = -1;
+    contact_after = -1;
+    auto law = [&](const hw::RobotState<double, 7>& s, hw::TorqueCommand<double, 7>& c) {
+      task(s, c);
+      if (task.stage() == pipeline::Stage::approach) {
+        if (approach_from < 0) approach_from = s.time;
+        world.robot().site_jacobian(j);
+        Eigen::Matrix<double, 6, 1> w = Eigen::Matrix<double, 6, 1>::Zero();
+        w.tail<3>() = -2.5 * world.robot().world_T_tool().linear().col(2);  // out along the tool axis
+        c.tau += j.transpose() * w;
+      }
+      if (contact_after < 0 && task.report().contacts >= 1) contact_after = s.time - approach_from;
+    };
+    hw::RunOptions ro;
+    ro.max_ticks = 16000;
+    (void)hw::run(world.robot(), law, ro);
+    progress_ticks = task.report().progress_ticks;
+    return task.report();
+  };
+  std::uint64_t ticks_off = 0, ticks_on = 0;
+  double after_off = -1, after_on = -1;
+  const auto off = approach_with(0, ticks_off, after_off);
+  const auto on = approach_with(pipeline::CleaningOptions<double, 7>{}.progress_stiffness, ticks_on, after_on);
+  INFO("off: " << off.message << ", contact after " << after_off << " s; on: " << on.message << ", contact after " << after_on << " s, "
+               << ticks_on << " progress ticks");
+  CHECK(off.contacts == 0);
+  CHECK(ticks_off == 0);
+  CHECK(on.contacts >= 1);
+  CHECK(ticks_on > 0);
+  CHECK(after_on > 0);
+  CHECK(after_on < 6.0);  // 4 cm of hover at 2 cm/s, and the lag to build up
+}
+
 TEST_CASE("No surface where the camera saw one: the approach gives up with a clear message and the arm holds") {
   sim::CleaningWorld world(small_plate());
   const auto chain = robot::panda<double>(world.robot().flange_M_tool());
@@ -603,6 +648,12 @@ TEST_CASE("Cleaning options out of range are refused by name") {
   opt.descent_contact_time = std::numeric_limits<double>::infinity();
   CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("descent_contact_time"));
   opt.descent_contact_time = 0.05;
+  opt.progress_stiffness = -1;
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("progress_stiffness"));
+  opt.progress_stiffness = 300;
+  opt.progress_band = std::nan("");
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("progress_band"));
+  opt.progress_band = 0.012;
   opt.domain_leash = 0;
   CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("domain_leash"));
   opt.domain_leash = 0.003;

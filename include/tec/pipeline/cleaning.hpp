@@ -191,17 +191,18 @@ struct CleaningOptions {
   Scalar force_ramp_time{0.3};             ///< s from first contact to the full force
   Scalar approach_speed{0.02};             ///< m/s along the tool axis
   Scalar max_approach_distance{0.12};      ///< m without contact → failed
-  /// Progress along the tool axis in the stages that move the tool along it with the force loop
-  /// off (approach, in-place lift and descent). The line law has no stiffness along its line:
+  /// Progress along the tool axis in the approach (from the hover, after a contact loss, and the
+  /// in-place descent), where the force loop is off. The line law has no stiffness along its line:
   /// the stage's push goes through the damping (f_z = D_z · v), and a force the law does not
   /// model holds the tool. The posture torque leaks into that free direction through the static
   /// null-space projector when the wrist is far from its rest pose: on the bowl under camera
-  /// noise (25 Dec 2026) it pulled a lifted tool 3 cm back down before the picture and stopped the
-  /// descent 2 cm short, then let it creep at 2 mm/s instead of 20 ("no contact and no progress
-  /// after 14 s"). So the stage also follows a reference that moves at its speed: when the tool
-  /// lags it by more than `progress_band`, `progress_stiffness` times the excess is added to the
-  /// push (at most `progress_max_push`; only forwards). The band is above the lag of a free push
-  /// (v · m / D_z: 8 mm at the 0.2 m/s of the lift), so where nothing holds the tool it never acts.
+  /// noise (25 Dec 2026) it stopped an in-place descent 2 cm short and let it creep at 2 mm/s
+  /// instead of 20 ("no contact and no progress after 14 s"; it also pulled the lifted tool 3 cm
+  /// back down before the picture, which this does not act on); with the posture stiffness off
+  /// the same descent made contact. So the approach also follows a reference that moves at its
+  /// speed: when the tool lags it by more than `progress_band`, `progress_stiffness` times the
+  /// excess is added to the push (at most `progress_max_push`; only forwards). The band is above the lag of a free push
+  /// (v · m / D_z: 8 mm at the descent's 0.2 m/s), so where nothing holds the tool it never acts.
   /// 0 stiffness: off.
   Scalar progress_band{0.012};             ///< m
   Scalar progress_stiffness{300};          ///< N/m
@@ -791,9 +792,7 @@ class CleaningTask {
     stage_origin_ = data_.world_M_tool.translation();
     below_since_ = -1;
     holding_ = false;
-    if (st == Stage::approach) start_progress(opt_.approach_speed);
-    else if (in_place_) start_progress(opt_.lift_speed, opt_.view_lift - lift_brake_distance());  // the in-place lift
-    else start_progress(Scalar(0));
+    start_progress(st == Stage::approach ? opt_.approach_speed : Scalar(0));
     if (st == Stage::retract && (opt_.retract_turn_time <= Scalar(0) || in_place_)) {
       // Out along the tool axis (off the surface), then straight up with the orientation
       // held: the pad ends `retract_distance` above where it left, over a bowl's rim, and the
@@ -1046,7 +1045,7 @@ class CleaningTask {
       Vector6 ff = Vector6::Zero();
       ff(5) = line_.gains().damping(5) * opt_.approach_speed;
       line_.set_feedforward_wrench(ff);
-      start_progress(opt_.approach_speed, std::numeric_limits<Scalar>::infinity(), travelled());
+      start_progress(opt_.approach_speed, progress_now());
     }
     const bool touching = st.wrench_issue == control::WrenchIssue::none && force_ >= opt_.contact_threshold;
     if (!touching || !descending_) descent_touch_since_ = -1;
@@ -1337,11 +1336,6 @@ class CleaningTask {
       line_.set_feedforward_wrench(Vector6::Zero());
       rise_start_ = now_;
     }
-    {
-      Vector6 ff = Vector6::Zero();
-      ff(5) = (retract_rising_ ? Scalar(0) : -line_.gains().damping(5) * opt_.lift_speed) - progress_push();  // out: −z
-      line_.set_feedforward_wrench(ff);
-    }
     const auto st = line_step(s, c);
     if (st.safe_stop) return fail(std::string("lift: safe stop (") + control::to_string(st.fault) + ")");
     const Scalar speed = line_.last_tool_twist().template tail<3>().norm();
@@ -1374,20 +1368,26 @@ class CleaningTask {
     if (low < table) x.z() += table - low;
     return x;
   }
-  // progress_stiffness: the reference distance along the stage's path moves from `from` at
-  // `speed` (up to `cap`), from now on; speed 0: no reference.
-  void start_progress(Scalar speed, Scalar cap = std::numeric_limits<Scalar>::infinity(), Scalar from = Scalar(0)) noexcept {
+  // progress_stiffness: the approach's reference distance moves from `from` at `speed` from now
+  // on, measured from stage_origin_ along the tool axis as it is now (signed: a tool pushed back
+  // out lags); speed 0: no reference.
+  void start_progress(Scalar speed, Scalar from = Scalar(0)) noexcept {
     progress_speed_ = speed;
-    progress_cap_ = cap;
     progress_from_ = from;
     progress_since_ = now_;
+    progress_started_ = false;
+    progress_axis_ = data_.world_M_tool.apply_direction(Vector3<Scalar>::UnitZ());
   }
-  // The extra push (N, >= 0, along the stage's motion) when the tool lags the reference by more
-  // than progress_band.
+  Scalar progress_now() const noexcept { return (line_.data().world_M_tool.translation() - stage_origin_).dot(progress_axis_); }
+  // The extra push (N, >= 0, along the tool axis) when the tool lags the reference by more than
+  // progress_band.
   Scalar progress_push() noexcept {
-    if (!(opt_.progress_stiffness > Scalar(0)) || !(progress_speed_ > Scalar(0))) return Scalar(0);
-    const Scalar ref = std::min(progress_cap_, progress_from_ + progress_speed_ * Scalar(now_ - progress_since_));
-    const Scalar excess = ref - travelled() - opt_.progress_band;
+    // (Not on the reference's first tick: the line law's kinematics may be from an earlier stage.)
+    const bool started = progress_started_;
+    progress_started_ = true;
+    if (!(opt_.progress_stiffness > Scalar(0)) || !(progress_speed_ > Scalar(0)) || !started) return Scalar(0);
+    const Scalar ref = progress_from_ + progress_speed_ * Scalar(now_ - progress_since_);
+    const Scalar excess = ref - progress_now() - opt_.progress_band;
     if (!(excess > Scalar(0))) return Scalar(0);
     ++report_.progress_ticks;
     return std::min(opt_.progress_max_push, opt_.progress_stiffness * excess);
@@ -1499,8 +1499,10 @@ class CleaningTask {
   std::vector<std::uint8_t> wiped_;             ///< per model point: under the pad in contact since the last picture
   Neighbors<Scalar> wipe_nb_;
   Scalar lifted_{0};                            ///< m the last in-place lift went out
-  Scalar progress_speed_{0}, progress_cap_{0}, progress_from_{0};  ///< progress_push's reference (m/s, m, m)
+  Scalar progress_speed_{0}, progress_from_{0};  ///< progress_push's reference (m/s, m)
+  Vector3<Scalar> progress_axis_ = Vector3<Scalar>::UnitZ();  ///< world: the tool axis when the reference started
   double progress_since_ = 0;                   ///< robot time the reference left progress_from_
+  bool progress_started_ = false;               ///< progress_push has run since start_progress
   int remeasure_points_ = 0;                    ///< re-measurement points reached (pictures or predictions)
   Neighbors<Scalar> next_nb_;
   double rise_start_ = 0;
