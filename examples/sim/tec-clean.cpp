@@ -798,7 +798,8 @@ int main(int argc, char** argv) try {
               rep.remeasure_seconds.size(), rep.predicted_updates);
   std::printf("  agent re-seeded at the tool %d times, fitted-normal turns not followed %d\n", rep.reseeds, rep.normal_turns_rejected);
   std::printf("  goal                                   measured        target\n");
-  std::printf("  force RMS error after 0.5 s (sensor)   %6.3f N        <= %.2f N (10 %%)\n", rms, 0.1 * args.force);
+  std::printf("  force RMS error after 0.5 s (sensor)   %6.3f N        <= %.2f N (10 %%)%s\n", rms, 0.1 * args.force,
+              loss_times.empty() ? "" : ", the ticks of detected contact losses left out");
   std::printf("  force RMS error (true contact force)   %6.3f N\n", true_rms);
   if (!loss_times.empty())
     std::printf("  force RMS error, loss ticks counted    %6.3f N        (diagnostic: the %zu contact losses' %.0f ms below %.1f N in the sensor RMS)\n",
@@ -938,7 +939,9 @@ int main(int argc, char** argv) try {
                    {"progress_ticks", rep.progress_ticks}};
   record["perturbations"] = perturbation.json();
   const double f = args.force;
-  record.goal("force RMS error after 0.5 s (sensor)", rms, "N", "<= " + tec::tools::show(0.1 * f) + " N (10 %)", rms <= 0.1 * f);
+  record.goal("force RMS error after 0.5 s (sensor)", rms, "N",
+              "<= " + tec::tools::show(0.1 * f) + " N (10 %)" + (loss_times.empty() ? "" : ", the ticks of detected contact losses left out"),
+              rms <= 0.1 * f);
   record.goal("force RMS error (true contact force)", true_rms, "N");
   record.goal("force RMS error after 0.5 s, contact-loss ticks counted (sensor)", rms_all, "N");
   record.goal("max true contact force", max_true_force, "N", "< 30 N ceiling", max_true_force < 30);
