@@ -18,12 +18,17 @@ class ApproachStage : public Base {
   using typename Base::Scalar, typename Base::Line, typename Base::Vector6;
   using Base::descending_, Base::descent_touch_since_, Base::enter, Base::fail, Base::force_, Base::in_place_,
         Base::lift_origin_, Base::lifted_, Base::line_, Base::line_angular_velocity_, Base::line_from_,
-        Base::line_now_, Base::line_step, Base::line_velocity_, Base::now_, Base::opt_, Base::ramp_from_,
+        Base::line_now_, Base::line_step, Base::line_velocity_, Base::now_, Base::opt_, Base::progress_now, Base::progress_push, Base::ramp_from_,
         Base::ramp_start_, Base::remeasure_start_, Base::report_, Base::resume_line_, Base::stage_start_,
-        Base::start_line_stage, Base::ticks_since_step_, Base::travelled, Base::xi_;
+        Base::start_line_stage, Base::start_progress, Base::ticks_since_step_, Base::travelled, Base::xi_;
 
   void tick_approach(const hw::RobotState<Scalar, Dof>& s, hw::TorqueCommand<Scalar, Dof>& c) {
     if (in_place_) line_now_ = rising_line(resume_line_);  // the in-place descent: down the lift's path
+    {
+      Vector6 ff = Vector6::Zero();
+      ff(5) = line_.gains().damping(5) * (descending_ ? opt_.lift_speed : opt_.approach_speed) + progress_push();
+      line_.set_feedforward_wrench(ff);
+    }
     const auto st = line_step(s, c);
     if (st.safe_stop) return fail(std::string("approach: safe stop (") + control::to_string(st.fault) + ")");
     if (descending_ && travelled() >= lifted_ - opt_.approach_margin) {
@@ -31,6 +36,7 @@ class ApproachStage : public Base {
       Vector6 ff = Vector6::Zero();
       ff(5) = line_.gains().damping(5) * opt_.approach_speed;
       line_.set_feedforward_wrench(ff);
+      start_progress(opt_.approach_speed, progress_now());
     }
     const bool touching = st.wrench_issue == control::WrenchIssue::none && force_ >= opt_.contact_threshold;
     if (!touching || !descending_) descent_touch_since_ = -1;
@@ -90,6 +96,7 @@ class ApproachStage : public Base {
     Vector6 ff = Vector6::Zero();
     ff(5) = line_.gains().damping(5) * opt_.lift_speed;
     line_.set_feedforward_wrench(ff);
+    start_progress(opt_.lift_speed);
     descending_ = true;
     descent_touch_since_ = -1;
   }

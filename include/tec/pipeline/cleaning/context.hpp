@@ -46,6 +46,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <optional>
@@ -86,6 +87,11 @@ class CleaningContext {
     if (!(opt_.desired_force > Scalar(0)) || !(opt_.approach_speed > Scalar(0)) || !(opt_.retract_speed > Scalar(0)) ||
         !(opt_.agent_speed > Scalar(0)) || !(opt_.agent_acceleration > Scalar(0)) || !(opt_.agent_radius > Scalar(0)))
       throw InvalidArgument("CleaningTask: forces, speeds and the agent radius must be > 0");
+    if (!(opt_.progress_band >= Scalar(0)) || !(opt_.progress_stiffness >= Scalar(0)) || !(opt_.progress_max_push >= Scalar(0)) ||
+        !std::isfinite(double(opt_.progress_band)) || !std::isfinite(double(opt_.progress_stiffness)) || !std::isfinite(double(opt_.progress_max_push)))
+      throw InvalidArgument("CleaningTask: progress_band = " + std::to_string(double(opt_.progress_band)) + " m, progress_stiffness = " +
+                            std::to_string(double(opt_.progress_stiffness)) + " N/m and progress_max_push = " +
+                            std::to_string(double(opt_.progress_max_push)) + " N must be finite and >= 0");
     if (!(opt_.line_normal_radius >= Scalar(0)) || !std::isfinite(double(opt_.line_normal_radius)) || opt_.line_normal_max_points < 1)
       throw InvalidArgument("CleaningTask: line_normal_radius = " + std::to_string(double(opt_.line_normal_radius)) +
                             " must be finite and >= 0, line_normal_max_points = " + std::to_string(opt_.line_normal_max_points) + " >= 1");
@@ -212,6 +218,30 @@ class CleaningContext {
     }
     joint_.step(s.q, s.dq, Scalar(s.period), c.tau, s.tau_offset);
   }
+  // progress_stiffness: the approach's reference distance moves from `from` at `speed` from now
+  // on, measured from stage_origin_ along the tool axis as it is now (signed: a tool pushed back
+  // out lags); speed 0: no reference.
+  void start_progress(Scalar speed, Scalar from = Scalar(0)) noexcept {
+    progress_speed_ = speed;
+    progress_from_ = from;
+    progress_since_ = now_;
+    progress_started_ = false;
+    progress_axis_ = data_.world_M_tool.apply_direction(Vector3<Scalar>::UnitZ());
+  }
+  Scalar progress_now() const noexcept { return (line_.data().world_M_tool.translation() - stage_origin_).dot(progress_axis_); }
+  // The extra push (N, >= 0, along the tool axis) when the tool lags the reference by more than
+  // progress_band.
+  Scalar progress_push() noexcept {
+    // (Not on the reference's first tick: the line law's kinematics may be from an earlier stage.)
+    const bool started = progress_started_;
+    progress_started_ = true;
+    if (!(opt_.progress_stiffness > Scalar(0)) || !(progress_speed_ > Scalar(0)) || !started) return Scalar(0);
+    const Scalar ref = progress_from_ + progress_speed_ * Scalar(now_ - progress_since_);
+    const Scalar excess = ref - progress_now() - opt_.progress_band;
+    if (!(excess > Scalar(0))) return Scalar(0);
+    ++report_.progress_ticks;
+    return std::min(opt_.progress_max_push, opt_.progress_stiffness * excess);
+  }
   void start_line_stage(const hw::RobotState<Scalar, Dof>& s, const hw::TorqueCommand<Scalar, Dof>& c, Stage st) {
     robot::update_kinematics(chain_, data_, s.q);
     line_.reset(c.tau);
@@ -223,6 +253,7 @@ class CleaningContext {
     stage_origin_ = data_.world_M_tool.translation();
     below_since_ = -1;
     holding_ = false;
+    start_progress(st == Stage::approach ? opt_.approach_speed : Scalar(0));
     if (st == Stage::retract && (opt_.retract_turn_time <= Scalar(0) || in_place_)) {
       // Out along the tool axis (off the surface), then straight up with the orientation
       // held: the pad ends `retract_distance` above where it left, over a bowl's rim, and the
@@ -307,6 +338,10 @@ class CleaningContext {
   std::vector<std::uint8_t> wiped_;             ///< per model point: under the pad in contact since the last picture
   Neighbors<Scalar> wipe_nb_;
   Scalar lifted_{0};                            ///< m the last in-place lift went out
+  Scalar progress_speed_{0}, progress_from_{0};  ///< progress_push's reference (m/s, m)
+  Vector3<Scalar> progress_axis_ = Vector3<Scalar>::UnitZ();  ///< world: the tool axis when the reference started
+  double progress_since_ = 0;                   ///< robot time the reference left progress_from_
+  bool progress_started_ = false;               ///< progress_push has run since start_progress
   int remeasure_points_ = 0;                    ///< re-measurement points reached (pictures or predictions)
   Neighbors<Scalar> next_nb_;
   double rise_start_ = 0;

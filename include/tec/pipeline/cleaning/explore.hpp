@@ -22,7 +22,7 @@ class ExploreStage : public Base {
         Base::line_step, Base::line_velocity_, Base::model_, Base::model_centroid_, Base::next_nb_, Base::now_,
         Base::object_pose_, Base::opt_, Base::ramp_from_, Base::ramp_start_, Base::remeasure_points_,
         Base::remeasure_start_, Base::report_, Base::resume_line_, Base::spin_reference_, Base::stage_origin_,
-        Base::start_line_stage, Base::start_time_, Base::steps_since_measure_, Base::target_,
+        Base::start_line_stage, Base::start_progress, Base::start_time_, Base::steps_since_measure_, Base::target_,
         Base::ticks_since_step_, Base::wipe_max_points, Base::wipe_nb_, Base::wiped_, Base::xi_;
 
   // ---- line stages ----
@@ -93,6 +93,7 @@ class ExploreStage : public Base {
         stage_origin_ = data_.world_M_tool.translation();
         line_from_ = line_now_;
         xi_ = cga::Twist<Scalar>();
+        start_progress(opt_.approach_speed);
         enter(Stage::approach, "contact_lost");
         return;
       }

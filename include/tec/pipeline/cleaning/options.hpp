@@ -84,6 +84,22 @@ struct CleaningOptions {
   Scalar force_ramp_time{0.3};             ///< s from first contact to the full force
   Scalar approach_speed{0.02};             ///< m/s along the tool axis
   Scalar max_approach_distance{0.12};      ///< m without contact → failed
+  /// Progress along the tool axis in the approach (from the hover, after a contact loss, and the
+  /// in-place descent), where the force loop is off. The line law has no stiffness along its line:
+  /// the stage's push goes through the damping (f_z = D_z · v), and a force the law does not
+  /// model holds the tool. The posture torque leaks into that free direction through the static
+  /// null-space projector when the wrist is far from its rest pose: on the bowl under camera
+  /// noise (25 Dec 2026) it stopped an in-place descent 2 cm short and let it creep at 2 mm/s
+  /// instead of 20 ("no contact and no progress after 14 s"; it also pulled the lifted tool 3 cm
+  /// back down before the picture, which this does not act on); with the posture stiffness off
+  /// the same descent made contact. So the approach also follows a reference that moves at its
+  /// speed: when the tool lags it by more than `progress_band`, `progress_stiffness` times the
+  /// excess is added to the push (at most `progress_max_push`; only forwards). The band is above the lag of a free push
+  /// (v · m / D_z: 8 mm at the descent's 0.2 m/s), so where nothing holds the tool it never acts.
+  /// 0 stiffness: off.
+  Scalar progress_band{0.012};             ///< m
+  Scalar progress_stiffness{300};          ///< N/m
+  Scalar progress_max_push{6};             ///< N
   Scalar contact_threshold{1.0};           ///< N: contact made
   Scalar contact_lost_threshold{0.3};      ///< N ...
   Scalar contact_lost_time{0.05};          ///< ... for this long (s): contact lost

@@ -93,6 +93,7 @@ struct CleaningReport {
   int predicted_updates = 0;  ///< re-measurements taken from the contact path alone (no picture)
   int tares = 0, tares_refused = 0;  ///< `tare_in_air`: tares taken and refused
   int registrations = 0, registrations_applied = 0;  ///< `register_view`: views registered, corrections applied
+  std::uint64_t progress_ticks = 0;   ///< ticks in which the progress push acted (`progress_stiffness`)
   double registered_shift = 0;        ///< m: the model centroid's total move by the applied corrections
   Eigen::Matrix<Scalar, 6, 1> tare = Eigen::Matrix<Scalar, 6, 1>::Zero();  ///< the wrench subtracted now ([τ; f], tool frame)
 };
