@@ -338,15 +338,10 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
   /// the nearest allowed point is pulled back to that distance, and the velocity's outward
   /// part is reflected, as the surface leash does at an open edge. The potential, the
   /// coverage and the target keep every point (the footprint still covers beyond the
-  /// domain). With `sink` (the default) the gradient fit reads u = 0 at a neighbour outside
-  /// the domain: u diffuses across points the agent may not use (a steep band, the border of
-  /// a hole in the cloud), and read there ∇u leads out through the edge, where the leash
-  /// holds the agent in place (the bowl under camera noise: docs/closed-loop.md). With the
-  /// sink ∇u turns back in at the edge, and the look-ahead, which never goes against ∇u,
-  /// turns with it. An empty `allowed` (or one with no allowed point) lifts the restriction.
+  /// domain). An empty `allowed` (or one with no allowed point) lifts the restriction.
   /// Allocates here, not in `step()`. Throws InvalidArgument for a wrong size or a leash
   /// that is not finite and positive.
-  void set_domain(const std::vector<std::uint8_t>& allowed, Scalar leash, bool sink = true) {
+  void set_domain(const std::vector<std::uint8_t>& allowed, Scalar leash) {
     if (!allowed.empty() && static_cast<Index>(allowed.size()) != size())
       throw InvalidArgument("Explorer::set_domain: " + std::to_string(allowed.size()) + " flags for " + std::to_string(size()) + " points");
     if (!(leash > Scalar(0)) || !std::isfinite(static_cast<double>(leash)))
@@ -355,9 +350,7 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
     for (const auto f : allowed) n += f != 0;
     domain_.reset();
     domain_size_ = 0;
-    domain_mask_.clear();
     if (n == 0) return;
-    if (sink) domain_mask_ = allowed;  // empty: the fit reads u everywhere
     Positions P(3, n);
     Index j = 0;
     for (Index i = 0; i < size(); ++i)
@@ -517,7 +510,6 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
   std::vector<Vector3<Scalar>> ahead_x_;  // lookahead: the points in reach with demand
   std::vector<Scalar> ahead_s_;
   std::unique_ptr<KdTree<Scalar>> domain_;  // set_domain's allowed points (null: everywhere)
-  std::vector<std::uint8_t> domain_mask_;  // set_domain's flags with its sink (empty: u read everywhere)
   Neighbors<Scalar> domain_nb_;
   Scalar domain_leash_{0};
   Index domain_size_ = 0, domain_pulls_ = 0;
@@ -707,8 +699,7 @@ void Explorer<Scalar_, F>::step(ExplorerPhaseTimes* times) noexcept {
   for (Index a = 0; a < n_agents(); ++a) {
     const std::size_t k = static_cast<std::size_t>(a);
     const auto& idx = fit_nb_[k].indices;
-    for (std::size_t j = 0; j < idx.size(); ++j)
-      heights_[static_cast<Index>(j)] = !domain_mask_.empty() && domain_mask_[static_cast<std::size_t>(idx[j])] == 0 ? Scalar(0) : potential(idx[j]);
+    for (std::size_t j = 0; j < idx.size(); ++j) heights_[static_cast<Index>(j)] = potential(idx[j]);
     rows_ += static_cast<Index>(idx.size());
     const auto g = cubic_gradient(frames_[k], X, idx, heights_, footprint_);
     lap(times ? times->gradient : dummy_);
