@@ -105,15 +105,10 @@ class CleaningTask : public cleaning::Stages<Dof, Sensor, Camera, Rule> {
         Stages::tick_joint_move, Stages::tick_retract, Stages::worker_, Stages::wrench_, Stages::zero_;
 
  public:
-  using Scalar = typename Sensor::Scalar;
-  using Vector = Eigen::Matrix<Scalar, Dof, 1>;
-  using Options = CleaningOptions<Scalar, Dof>;
-  using Chain = robot::SerialChain<Scalar, Dof>;
-  using Isometry = Eigen::Transform<Scalar, 3, Eigen::Isometry>;
-  using Line = cga::Line<Scalar>;
-  using Motor = cga::Motor<Scalar>;
-  using Vector6 = cga::Vector6<Scalar>;
-  using ExplorerType = Explorer<Scalar, detail::ShapedFootprint<Scalar>>;
+  // The context's types (context.hpp), named here because a dependent base's names are not found unqualified.
+  using typename Stages::Scalar, typename Stages::Vector, typename Stages::Options, typename Stages::Chain,
+        typename Stages::Isometry, typename Stages::Line, typename Stages::Motor, typename Stages::Vector6,
+        typename Stages::ExplorerType;
 
   /// `chain` with the tool offset (flange → tool point); `sensor` and `camera` are referenced
   /// and must outlive the task. Throws InvalidArgument for a missing/invalid picture pose or
