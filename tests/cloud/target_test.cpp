@@ -506,11 +506,14 @@ TEST_CASE("deconvolve_target: on a stroke narrower than the disk the centre weig
   CHECK((raw.target - raw.weights).cwiseAbs().maxCoeff() < 1e-15);
 
   // Bad input names the problem.
+  using Catch::Contains;
   CHECK_THROWS_AS(tec::deconvolve_target(tree, Eigen::VectorXd(Eigen::VectorXd::Ones(3)), {.radius = r}),
                   tec::InvalidArgument);
-  CHECK_THROWS_AS(tec::deconvolve_target(tree, p, {.radius = 0}), tec::InvalidArgument);
-  CHECK_THROWS_AS(tec::deconvolve_target(tree, p, {.radius = r, .mix = 1.5}), tec::InvalidArgument);
-  CHECK_THROWS_AS(tec::deconvolve_target(tree, p, {.radius = r, .spread_radius = -1}), tec::InvalidArgument);
-  CHECK_THROWS_AS(tec::deconvolve_target(tree, p, {.radius = r, .iterations = 0}), tec::InvalidArgument);
+  CHECK_THROWS_WITH(tec::deconvolve_target(tree, Eigen::VectorXd(Eigen::VectorXd::Ones(3)), {.radius = r}),
+                    Contains("3 target weights for 2501 points"));
+  CHECK_THROWS_WITH(tec::deconvolve_target(tree, p, {.radius = 0}), Contains("deconvolve_target: radius"));
+  CHECK_THROWS_WITH(tec::deconvolve_target(tree, p, {.radius = r, .mix = 1.5}), Contains("mix"));
+  CHECK_THROWS_WITH(tec::deconvolve_target(tree, p, {.radius = r, .spread_radius = -1}), Contains("spread_radius"));
+  CHECK_THROWS_WITH(tec::deconvolve_target(tree, p, {.radius = r, .iterations = 0}), Contains("iterations"));
   CHECK_THROWS_AS(tec::deconvolve_target(tree, Eigen::VectorXd(Eigen::VectorXd::Zero(p.size())), {.radius = r}), tec::Error);
 }
