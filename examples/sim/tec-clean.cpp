@@ -282,7 +282,9 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.count<int>("--pictures-every", a.pictures_every, "with --predict-wipe: a picture at every n-th re-measurement only, "
                                                        "the prediction alone at the others (no robot time)", 1, 1000);
   cli.real("--progress-stiffness", a.progress_stiffness, "push added along the tool axis per metre the approach (or the "
-           "in-place descent) lags its reference beyond 12 mm (CleaningOptions::progress_stiffness; 0 = off)", "N/m", 0, 1e5);
+           "in-place descent) lags its reference beyond " +
+           std::to_string(int(std::lround(1e3 * tec::pipeline::CleaningOptions<double, 7>{}.progress_band))) +
+           " mm (CleaningOptions::progress_stiffness; 0 = off)", "N/m", 0, 1e5);
   cli.real("--lift-speed", a.lift_speed, "in-place re-measurement: speed out and back", "m/s", 0, 0.5, true);
   cli.real("--agent-speed", a.agent_speed, "agent speed on the surface (bowl 0.02)", "m/s", 0, 1, true)->default_str("0.03");
   cli.real("--agent-radius", a.agent_radius, "footprint radius r_a", "m", 0, 0.2, true);
