@@ -82,7 +82,10 @@ const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
 struct Perturbations {
   double sensor_noise = 0, sensor_dropout = 0, sensor_drift = 0;  // N, per sample, N/s (f_z)
   bool retare = false;                                            // CleaningOptions::tare_in_air
-  bool register_view = false;                                     // CleaningOptions::register_view
+  bool register_view = tec::pipeline::CleaningOptions<double, 7>{}.register_view;  // CleaningOptions::register_view
+  double register_min_normal = tec::pipeline::CleaningOptions<double, 7>{}.register_min_normal;  // m
+  double register_min_gain = tec::pipeline::CleaningOptions<double, 7>{}.register_min_gain;
+  double register_max_weak = tec::pipeline::CleaningOptions<double, 7>{}.register_max_weak;
   double camera_noise = tec::sim::CleaningWorldOptions{}.camera.depth_sigma;  // m (σ0)
   double camera_dropout = tec::sim::CleaningWorldOptions{}.camera.dropout;
   double camera_holes = 0;
@@ -101,7 +104,16 @@ void perturbation_options(tec::tools::Cli& cli, Perturbations& p) {
            "N/s", -1, 1);
   cli.flag("--retare", p.retare, "tare the F/T sensor in free air before every picture (CleaningOptions::tare_in_air)");
   cli.flag("--register", p.register_view, "register every re-measurement's view to the model (ICP) before matching its dirt, "
-                                          "so an object moved without a tracker is found again (CleaningOptions::register_view)");
+                                          "so an object moved without a tracker is found again; a correction is applied only "
+                                          "when it is a move, not the camera's noise (CleaningOptions::register_view). Default: "
+                                          "on; --no-register turns it off");
+  cli.flag("--no-register", p.register_view, "no registration of the re-measurements' views (see --register)", false);
+  cli.real("--register-min-normal", p.register_min_normal, "a registration is applied only if it moves the seen surface along its "
+           "normals by at least this (RMS; CleaningOptions::register_min_normal)", "m", 0, 1);
+  cli.real("--register-min-gain", p.register_min_gain, "... and removes at least this share of the start pose's residual "
+           "(CleaningOptions::register_min_gain)", "", 0, 1);
+  cli.real("--register-max-weak", p.register_max_weak, "... and at most this share of it lies along directions the view "
+           "hardly constrains (CleaningOptions::register_max_weak)", "", 0, 1);
   cli.real("--camera-noise", p.camera_noise, "depth noise sigma0 of the camera (sigma = sigma0 + 0.002 z^2)", "m", 0, 0.05);
   cli.real("--camera-dropout", p.camera_dropout, "probability that a camera pixel is lost", "", 0, 1);
   cli.custom("--camera-holes", [&p](const std::string& t) {
@@ -489,6 +501,9 @@ int main(int argc, char** argv) try {
   opt.pictures_every = args.pictures_every;
   opt.tare_in_air = args.perturb.retare;
   opt.register_view = args.perturb.register_view;
+  opt.register_min_normal = args.perturb.register_min_normal;
+  opt.register_min_gain = args.perturb.register_min_gain;
+  opt.register_max_weak = args.perturb.register_max_weak;
   opt.agent_speed = args.agent_speed;
   opt.agent_radius = args.agent_radius;
   opt.model.n_eigen = args.n_eigen;
@@ -696,6 +711,13 @@ int main(int argc, char** argv) try {
     for (const auto& [t, n] : rep.target_history) m.row(t, n);
     tec::bench::Csv ev(out / "events.csv", {"time", "stage", "event"});
     for (const auto& x : rep.events) ev.row(x.time, tec::pipeline::to_string(x.stage), x.what);
+    if (!rep.registration_log.empty()) {
+      tec::bench::Csv rg(out / "registrations.csv", {"time", "ok", "applied", "pairs", "rms_start_mm", "rms_end_mm", "rms_mm", "normal_rms_mm",
+                                                     "normal_max_mm", "shift_mm", "turn_deg", "condition", "weak_share"});
+      for (const auto& x : rep.registration_log)
+        rg.row(x.time, int(x.ok), int(x.applied), x.pairs, 1e3 * x.rms_start, 1e3 * x.rms_end, 1e3 * x.rms, 1e3 * x.normal_rms,
+               1e3 * x.normal_max, 1e3 * x.shift, x.turn * 180 / M_PI, x.condition, x.weak_share);
+    }
   }
   if (task.model()) {
     tec::PointCloudd model = task.model()->cloud();

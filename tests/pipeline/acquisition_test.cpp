@@ -266,3 +266,58 @@ TEST_CASE("acquire_surface with pad_radius: a standing wall loses its foot where
   po.pad_radius = -0.01;
   CHECK_THROWS_WITH(pipeline::acquire_surface(plate_frame, plate_cam, po, rules::pure_red()), Catch::Contains("pad_radius"));
 }
+
+TEST_CASE("registration_is_move: a bowl seen twice through noise is refused, the bowl moved by 1 cm is applied with its shift") {
+  // The bowl is rotationally symmetric: a turn about its axis slides the surface along itself,
+  // which the camera cannot see, so the ICP's turn about it is set by the noise. The old test
+  // (centroid shift >= 2 mm or turn >= 1°) applied such turns on the still bowl.
+  BowlParams<double> p;
+  const PointCloudd bowl = bowl_cloud(p, 0.002);
+  const Eigen::Vector3d eye(0.12, 0.02, 0.40);
+  const Iso cam = look_from(eye, Eigen::Vector3d(0, 0, 0.03));
+  pipeline::AcquisitionOptions<double> o;
+  o.workspace = Eigen::AlignedBox3d(Eigen::Vector3d(-0.25, -0.25, -0.05), Eigen::Vector3d(0.25, 0.25, 0.15));
+  const auto view_of = [&](const Iso& pose, std::uint64_t seed, const Eigen::Vector3d& from) {
+    PointCloudd b = bowl;
+    for (Index i = 0; i < b.size(); ++i) {
+      b.positions.col(i) = pose * Eigen::Vector3d(b.positions.col(i));
+      b.normals.col(i) = pose.linear() * Eigen::Vector3d(b.normals.col(i));
+    }
+    PartialViewOptions<double> v;
+    v.noise_sigma = 0.001;
+    v.seed = seed;
+    return partial_view(b, from, v);
+  };
+  const auto s = pipeline::acquire_surface(frame_of(view_of(Iso::Identity(), 1, eye), cam), cam, o, rules::pure_red());
+  const KdTreed tree(s.cloud);
+  const double max_rms = 0.003, min_normal = 0.001, min_gain = 0.25, max_weak = 0.8;  // CleaningOptions' defaults
+  // Still, seen again through other noise from 3 cm aside (an in-place picture's other eye).
+  for (const auto& [seed, from] : {std::pair{2ULL, eye}, std::pair{3ULL, Eigen::Vector3d(eye + Eigen::Vector3d(-0.03, 0.02, 0.01))}}) {
+    const Iso c2 = look_from(from, Eigen::Vector3d(0, 0, 0.03));
+    const auto r = pipeline::register_view(tree, s.cloud.normals, Iso::Identity(), frame_of(view_of(Iso::Identity(), seed, from), c2), c2, o);
+    INFO("still seed " << seed << ": ok " << r.ok << " pairs " << r.pairs << " rms " << r.rms << " start " << r.rms_start << " end "
+         << r.rms_end << " normal " << r.normal_rms << " max " << r.normal_max << " shift " << r.shift << " turn "
+         << r.turn * 180 / M_PI << " cond " << r.condition << " weak " << r.weak_share);
+    REQUIRE(r.ok);
+    CHECK(r.rms < max_rms);
+    CHECK(r.turn > 1.0 * M_PI / 180);  // the old test applied this (a turn >= 1°) ...
+    CHECK(r.normal_rms < 0.0003);        // ... which moves the seen surface by a fraction of a millimetre
+    CHECK(r.weak_share > 0.9);           // and lies along what the view hardly constrains
+    CHECK_FALSE(pipeline::registration_is_move(r, max_rms, min_normal, min_gain, max_weak));
+  }
+  // Moved by 1 cm along x and turned by 5° about its axis (the turn is not seen, the slide is).
+  Iso moved = Iso::Identity();
+  moved.translate(Eigen::Vector3d(0.01, 0, 0));
+  moved.rotate(Eigen::AngleAxisd(5 * M_PI / 180, Eigen::Vector3d::UnitZ()));
+  const auto r = pipeline::register_view(tree, s.cloud.normals, Iso::Identity(), frame_of(view_of(moved, 4, eye), cam), cam, o);
+  INFO("moved: ok " << r.ok << " pairs " << r.pairs << " rms " << r.rms << " start " << r.rms_start << " end " << r.rms_end << " normal "
+       << r.normal_rms << " max " << r.normal_max << " shift " << r.shift << " turn " << r.turn * 180 / M_PI << " cond " << r.condition
+       << " weak " << r.weak_share << " axis at " << (r.world_T_object * Eigen::Vector3d::Zero()).transpose());
+  REQUIRE(r.ok);
+  CHECK(pipeline::registration_is_move(r, max_rms, min_normal, min_gain, max_weak));
+  CHECK(r.normal_rms > 0.003);
+  CHECK(r.rms_end < 0.5 * r.rms_start);
+  // The bowl's axis found within 1.5 mm of where it went (its turn about it is free).
+  const Eigen::Vector3d axis_at = r.world_T_object * Eigen::Vector3d(0, 0, 0.03);
+  CHECK((axis_at - moved * Eigen::Vector3d(0, 0, 0.03)).norm() < 0.0015);
+  CHECK((r.world_T_object.linear() * Eigen::Vector3d::UnitZ()).dot(Eigen::Vector3d::UnitZ()) > std::cos(1.0 * M_PI / 180));

@@ -391,6 +391,36 @@ TEST_CASE("The object moved by 1 cm while the arm takes a picture, no tracker: t
   check_safe(r);
 }
 
+TEST_CASE("A still object with register_view on (the default): every view is registered, none is applied") {
+  sim::CleaningWorld world(small_plate());
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  REQUIRE(opt.register_view);  // the default
+  opt.remeasure_at = pipeline::RemeasureAt::in_place;
+  opt.remeasure_steps = 15;
+  opt.time_limit = 40;
+  Task task(chain, world.sensor(), world.camera(), opt);
+  const Run r = run(world, task, chain, 45);
+  const auto& rep = task.report();
+  INFO(pipeline::to_string(rep.outcome) << ": " << rep.message << "; registrations " << rep.registrations << " (applied "
+                                        << rep.registrations_applied << ")");
+  REQUIRE(rep.registrations >= 2);
+  REQUIRE(rep.registration_log.size() == std::size_t(rep.registrations));
+  bool old_test_applies = false;  // centroid shift >= 2 mm or turn >= 1° (the acceptance before 25 Dec)
+  for (const auto& g : rep.registration_log) {
+    INFO("t " << g.time << ": rms " << g.rms << " start " << g.rms_start << " end " << g.rms_end << ", normal " << g.normal_rms << " max "
+              << g.normal_max << ", shift " << g.shift << ", turn " << g.turn * 180 / M_PI << " deg, weak " << g.weak_share);
+    CHECK_FALSE(g.applied);
+    if (g.ok) CHECK(g.normal_rms < opt.register_min_normal);
+    old_test_applies = old_test_applies || (g.ok && (g.shift >= 0.002 || g.turn >= 0.0175));
+  }
+  CHECK(rep.registrations_applied == 0);
+  CHECK(task.object_pose().matrix() == Eigen::Isometry3d::Identity().matrix());
+  WARN("the old acceptance would have applied one: " << old_test_applies);
+  CHECK(rep.outcome != pipeline::Outcome::failed);
+  check_safe(r);
+}
+
 TEST_CASE("Contact lost and regained: the plate drops 4 cm away under the tool, the task approaches again and goes on") {
   sim::CleaningWorld world(small_plate());
   const auto chain = robot::panda<double>(world.robot().flange_M_tool());

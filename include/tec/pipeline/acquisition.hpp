@@ -237,12 +237,28 @@ struct RegistrationOptions {
   Scalar min_constraint{1e-3};
 };
 
+/// What a registration found, and the figures that tell a move of the object from the noise
+/// of a partial view (CleaningOptions' acceptance test, docs/closed-loop.md "Robustness").
 template <RealScalar Scalar>
 struct Registration {
   Eigen::Transform<Scalar, 3, Eigen::Isometry> world_T_object = Eigen::Transform<Scalar, 3, Eigen::Isometry>::Identity();
   Index pairs = 0;
   Scalar rms{0};     ///< m: point-to-plane residual of the pairs at the end
   bool ok = false;   ///< enough pairs, finite result
+  /// m: point-to-plane residual at the start pose and at the end pose, both with pairs within
+  /// `max_distance` (the same gate, so the two compare): how much the correction explains.
+  Scalar rms_start{0}, rms_end{0};
+  Index pairs_start = 0, pairs_end = 0;
+  /// m: how far the correction moves the model's surface along its own normals, over the
+  /// model points of the final pairs (RMS and largest): what the camera can see of it. A slide
+  /// of a symmetric surface along itself (a bowl's turn about its axis) moves it by ~0.
+  Scalar normal_rms{0}, normal_max{0};
+  Scalar shift{0};   ///< m: the correction's move of the final pairs' model centroid
+  Scalar turn{0};    ///< rad: the correction's rotation angle
+  /// Conditioning of the final Gauss-Newton matrix (rotations scaled by the patch's radius):
+  /// its smallest eigenvalue over its largest, and the share of the correction's (scaled)
+  /// twist that lies along directions weaker than 1e-2 of the strongest.
+  Scalar condition{0}, weak_share{0};
 };
 
 /// A later frame aligned to the model (see the file docs). `model_normals` are the model
@@ -271,6 +287,27 @@ template <RealScalar Scalar>
   Iso T = world_T_object;
   Neighbors<Scalar> nb;
   std::vector<Vector3<Scalar>> q, n, m;
+  // The residual at pose P with pairs within the first gate (for rms_start / rms_end).
+  const auto wide_residual = [&](const Iso& P, Index& count) {
+    const Iso P_inv = P.inverse();
+    Scalar s2 = 0;
+    count = 0;
+    for (const auto& p : pts) {
+      const Vector3<Scalar> ql = P_inv * p;
+      model_tree.knn(ql, 1, nb);
+      if (nb.indices.empty() || nb.sq_distances[0] > r.max_distance * r.max_distance) continue;
+      const Vector3<Scalar> nn = model_normals.col(nb.indices[0]);
+      if (!nn.allFinite() || nn.squaredNorm() < Scalar(0.25)) continue;
+      const Scalar e = nn.normalized().dot(ql - model_tree.positions().col(nb.indices[0]));
+      s2 += e * e;
+      ++count;
+    }
+    return count > 0 ? std::sqrt(s2 / Scalar(count)) : Scalar(0);
+  };
+  out.rms_start = wide_residual(T, out.pairs_start);
+  Eigen::Matrix<Scalar, 6, 6> A_last = Eigen::Matrix<Scalar, 6, 6>::Zero();
+  Vector3<Scalar> c_last = Vector3<Scalar>::Zero();
+  Scalar radius_last{1};
   for (int it = 0; it < r.iterations; ++it) {
     const Scalar frac = r.iterations > 1 ? Scalar(it) / Scalar(r.iterations - 1) : Scalar(1);
     const Scalar dmax = r.max_distance + (r.final_distance - r.max_distance) * frac;
@@ -311,6 +348,7 @@ template <RealScalar Scalar>
     Eigen::Matrix<Scalar, 6, 1> scale;
     scale << Scalar(1) / radius, Scalar(1) / radius, Scalar(1) / radius, Scalar(1), Scalar(1), Scalar(1);
     const Eigen::Matrix<Scalar, 6, 6> As = scale.asDiagonal() * A * scale.asDiagonal();
+    A_last = As, c_last = c, radius_last = radius;
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<Scalar, 6, 6>> eig(As);
     const auto& lam = eig.eigenvalues();
     const Eigen::Matrix<Scalar, 6, 1> bs = scale.asDiagonal() * b;
@@ -329,7 +367,57 @@ template <RealScalar Scalar>
   }
   out.world_T_object = T;
   out.ok = T.matrix().allFinite();
+  if (!out.ok) return out;
+  out.rms_end = wide_residual(T, out.pairs_end);
+  // The correction in the object frame: a model point m moves from world_T_object m to T m.
+  const Iso D = world_T_object.inverse() * T;
+  out.turn = Eigen::AngleAxis<Scalar>(D.linear()).angle();
+  Scalar s2 = 0;
+  Vector3<Scalar> mc = Vector3<Scalar>::Zero();
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    const Scalar d = std::abs(n[i].dot(D * m[i] - m[i]));
+    s2 += d * d;
+    out.normal_max = std::max(out.normal_max, d);
+    mc += m[i];
+  }
+  if (!m.empty()) {
+    out.normal_rms = std::sqrt(s2 / Scalar(m.size()));
+    mc /= Scalar(m.size());
+    out.shift = (D * mc - mc).norm();
+  }
+  // The camera points moved by D⁻¹ (about the last pairs' centroid): its twist, scaled as the
+  // Gauss-Newton matrix, split over that matrix's eigenvectors.
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<Scalar, 6, 6>> eig(A_last);
+  const auto& lam = eig.eigenvalues();
+  if (lam(5) > Scalar(0)) {
+    out.condition = std::max(lam(0), Scalar(0)) / lam(5);
+    const Iso C = D.inverse();
+    const Eigen::AngleAxis<Scalar> aa(C.linear());
+    Eigen::Matrix<Scalar, 6, 1> y;
+    y.template head<3>() = aa.angle() * aa.axis() * radius_last;
+    y.template tail<3>() = C.translation() - c_last + C.linear() * c_last;
+    const Scalar yy = y.squaredNorm();
+    Scalar weak = 0;
+    for (int k = 0; k < 6; ++k)
+      if (lam(k) < Scalar(1e-2) * lam(5)) weak += Scalar(std::pow(eig.eigenvectors().col(k).dot(y), 2));
+    out.weak_share = yy > Scalar(0) ? std::sqrt(weak / yy) : Scalar(0);
+  }
   return out;
+}
+
+/// Whether a registration found a move of the object and not the noise of a partial view
+/// (CleaningOptions::register_view applies only these). It must fit: residual at most
+/// `max_rms`. It must move the surface the camera sees along its normals by at least
+/// `min_normal` (RMS over the final pairs): a symmetric surface slid along itself, the turn
+/// about a bowl's axis, moves it by ~0 whatever its angle. It must remove at least `min_gain`
+/// of the start pose's residual (the same pairing gate at both poses). And at most `max_weak`
+/// of it may lie along directions the view hardly constrains (`weak_share`): there the fit
+/// follows the noise and the parts of the view the model lacks.
+template <RealScalar Scalar>
+[[nodiscard]] bool registration_is_move(const Registration<Scalar>& r, Scalar max_rms, Scalar min_normal, Scalar min_gain,
+                                        Scalar max_weak) noexcept {
+  return r.ok && r.rms <= max_rms && r.normal_rms >= min_normal && r.rms_end <= (Scalar(1) - min_gain) * r.rms_start &&
+         r.weak_share <= max_weak;
 }
 
 }  // namespace tec::pipeline

@@ -106,15 +106,22 @@ class CaptureStage : public Base {
   void register_frame() {
     const auto reg = register_view(model_->tree(), model_->cloud().normals, object_pose_, frame_, frame_pose_, following_crop(), opt_.registration);
     ++report_.registrations;
-    if (!reg.ok || !(reg.rms <= opt_.register_max_rms)) {
+    RegistrationRecord rec;
+    rec.time = now_, rec.pairs = long(reg.pairs), rec.rms_start = double(reg.rms_start), rec.rms_end = double(reg.rms_end),
+    rec.rms = double(reg.rms), rec.normal_rms = double(reg.normal_rms), rec.normal_max = double(reg.normal_max),
+    rec.shift = double(reg.shift), rec.turn = double(reg.turn), rec.condition = double(reg.condition),
+    rec.weak_share = double(reg.weak_share), rec.ok = reg.ok;
+    const bool fits = reg.ok && reg.rms <= opt_.register_max_rms;
+    rec.applied = registration_is_move(reg, opt_.register_max_rms, opt_.register_min_normal, opt_.register_min_gain, opt_.register_max_weak);
+    report_.registration_log.push_back(rec);
+    if (!fits) {
       event("registration_refused", double(reg.rms));
       return;
     }
+    if (!rec.applied) return;
     const Isometry correction = reg.world_T_object * object_pose_.inverse();  // world frame
     const Vector3<Scalar> c = object_pose_ * Vector3<Scalar>(model_->cloud().positions.rowwise().mean());
-    const Scalar shift = (correction * c - c).norm();
-    const Scalar turn = Eigen::AngleAxis<Scalar>(correction.linear()).angle();
-    if (shift < opt_.register_min_shift && turn < opt_.register_min_turn) return;
+    const Scalar shift = (correction * c - c).norm();  // of the whole model's centroid
     object_pose_ = reg.world_T_object;
     explorer_->set_object_pose(object_pose_);
     resume_line_ = Motor::from_isometry(correction).apply(resume_line_);

@@ -251,16 +251,22 @@ struct CleaningOptions {
   Scalar tare_max_change{2};               ///< N
   /// Register every re-measurement's view to the model (`register_view`, point-to-plane ICP
   /// from the current object pose) before its dirt is matched, so an object moved without a
-  /// tracker is found again (off by default: the runs in docs/closed-loop.md are without it).
-  /// A registration is applied when its RMS residual is at most `register_max_rms` and it
-  /// moves the model's centroid by at least `register_min_shift` or turns it by at least
-  /// `register_min_turn` (smaller corrections are the camera's noise: the pose stays). The
-  /// in-place descent's line moves with it.
-  bool register_view = false;
+  /// tracker is found again. The in-place descent's line moves with an applied correction.
+  /// A correction is applied only when it is a move, not the noise of a partial view
+  /// (`registration_is_move`): residual at most `register_max_rms`; the seen surface moved
+  /// along its normals by at least `register_min_normal` (RMS over the pairs); at least
+  /// `register_min_gain` of the start pose's residual removed; at most `register_max_weak`
+  /// of it along directions the view hardly constrains. Measured (docs/closed-loop.md,
+  /// "Robustness"): on still objects the ICP turns the bowl and the plate by 1-3° about their
+  /// axes (0.02-0.15 mm along the normals) and the upright cup by 7-11° (0.66-0.82 mm, 97-99 %
+  /// weak); a 1 cm move: bowl 4.4 mm, 85 % of the residual, 33 % weak; plate 1.7 mm, 55 %, 16 %.
+  /// On by default: no correction is applied on the still default runs (bit for bit as without).
+  bool register_view = true;
   RegistrationOptions<Scalar> registration{};
   Scalar register_max_rms{0.003};          ///< m
-  Scalar register_min_shift{0.002};        ///< m
-  Scalar register_min_turn{0.0175};        ///< rad (1°)
+  Scalar register_min_normal{0.001};       ///< m: RMS move of the seen surface along its normals
+  Scalar register_min_gain{0.25};          ///< share of the start pose's residual removed
+  Scalar register_max_weak{0.8};           ///< largest share of the correction along weak directions
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
   Preprocessing preprocessing = Preprocessing::synchronous;
   AcquisitionOptions<Scalar> acquisition{};

@@ -73,6 +73,17 @@ struct Event {
 };
 
 /// What the run did.
+/// One `register_view` of a re-measurement: its figures and whether it was applied.
+struct RegistrationRecord {
+  double time = 0;
+  long pairs = 0;
+  double rms_start = 0, rms_end = 0, rms = 0;  ///< m (Registration's)
+  double normal_rms = 0, normal_max = 0;       ///< m
+  double shift = 0, turn = 0;                  ///< m, rad
+  double condition = 0, weak_share = 0;
+  bool ok = false, applied = false;
+};
+
 template <RealScalar Scalar>
 struct CleaningReport {
   Outcome outcome = Outcome::running;
@@ -93,6 +104,7 @@ struct CleaningReport {
   int predicted_updates = 0;  ///< re-measurements taken from the contact path alone (no picture)
   int tares = 0, tares_refused = 0;  ///< `tare_in_air`: tares taken and refused
   int registrations = 0, registrations_applied = 0;  ///< `register_view`: views registered, corrections applied
+  std::vector<RegistrationRecord> registration_log;  ///< every registration (`register_view`)
   std::uint64_t progress_ticks = 0;   ///< ticks in which the progress push acted (`progress_stiffness`)
   double registered_shift = 0;        ///< m: the model centroid's total move by the applied corrections
   Eigen::Matrix<Scalar, 6, 1> tare = Eigen::Matrix<Scalar, 6, 1>::Zero();  ///< the wrench subtracted now ([τ; f], tool frame)
