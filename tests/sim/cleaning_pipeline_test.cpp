@@ -17,6 +17,7 @@
 #include <vector>
 #include <functional>
 #include <limits>
+#include <sstream>
 
 using namespace tec;
 using Task = pipeline::CleaningTask<7, sim::MujocoWrenchSensor, sim::RayCastCamera<double>>;
@@ -377,6 +378,12 @@ TEST_CASE("The object moved by 1 cm while the arm takes a picture, no tracker: t
   const Eigen::Isometry3d found = task.object_pose();
   INFO(pipeline::to_string(rep.outcome) << ": " << rep.message << "; registrations " << rep.registrations << " (applied "
                                         << rep.registrations_applied << "), centre moved to " << (found * start.translation() - start.translation()).transpose());
+  std::ostringstream figures;
+  for (const auto& g : rep.registration_log)
+    figures << "t " << g.time << ": ok " << g.ok << " applied " << g.applied << ", rms " << g.rms << " start " << g.rms_start << " end "
+            << g.rms_end << ", normal " << g.normal_rms << " max " << g.normal_max << ", shift " << g.shift << ", turn "
+            << g.turn * 180 / M_PI << " deg, weak " << g.weak_share << "\n";
+  INFO(figures.str());
   REQUIRE(moved);
   CHECK(pose_before_picture.translation().norm() < 1e-12);  // nothing told the task before
   CHECK(rep.registrations >= 1);
@@ -406,17 +413,14 @@ TEST_CASE("A still object with register_view on (the default): every view is reg
                                         << rep.registrations_applied << ")");
   REQUIRE(rep.registrations >= 2);
   REQUIRE(rep.registration_log.size() == std::size_t(rep.registrations));
-  bool old_test_applies = false;  // centroid shift >= 2 mm or turn >= 1° (the acceptance before 25 Dec)
   for (const auto& g : rep.registration_log) {
     INFO("t " << g.time << ": rms " << g.rms << " start " << g.rms_start << " end " << g.rms_end << ", normal " << g.normal_rms << " max "
               << g.normal_max << ", shift " << g.shift << ", turn " << g.turn * 180 / M_PI << " deg, weak " << g.weak_share);
     CHECK_FALSE(g.applied);
     if (g.ok) CHECK(g.normal_rms < opt.register_min_normal);
-    old_test_applies = old_test_applies || (g.ok && (g.shift >= 0.002 || g.turn >= 0.0175));
   }
   CHECK(rep.registrations_applied == 0);
   CHECK(task.object_pose().matrix() == Eigen::Isometry3d::Identity().matrix());
-  WARN("the old acceptance would have applied one: " << old_test_applies);
   CHECK(rep.outcome != pipeline::Outcome::failed);
   check_safe(r);
 }

@@ -32,7 +32,10 @@
 /// pairs' centroid and a translation, solved in the eigenbasis of its normal matrix, `iterations` times or until a step is below 0.1 mm
 /// and 0.01°. Returns the corrected world_T_object, the pairs and the RMS residual. Directions
 /// the view does not constrain (a flat patch's slide, a plate's turn about its axis) are left
-/// out of each step (`min_constraint`): they stay where they were.
+/// out of each step (`min_constraint`): they stay where they were. It also reports what tells
+/// a move from noise: the residual at the start and end poses (same gate), how far the
+/// correction moves the seen surface along its normals, and how much of it lies along weakly
+/// constrained directions; `registration_is_move` decides from them.
 ///
 /// \code
 /// auto surface = tec::pipeline::acquire_surface(frame, world_T_camera, options, tec::rules::pure_red());
