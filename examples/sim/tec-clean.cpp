@@ -85,7 +85,6 @@ struct Perturbations {
   bool register_view = tec::pipeline::CleaningOptions<double, 7>{}.register_view;  // CleaningOptions::register_view
   double register_min_normal = tec::pipeline::CleaningOptions<double, 7>{}.register_min_normal;  // m
   double register_min_gain = tec::pipeline::CleaningOptions<double, 7>{}.register_min_gain;
-  double register_max_weak = tec::pipeline::CleaningOptions<double, 7>{}.register_max_weak;
   double camera_noise = tec::sim::CleaningWorldOptions{}.camera.depth_sigma;  // m (σ0)
   double camera_dropout = tec::sim::CleaningWorldOptions{}.camera.dropout;
   double camera_holes = 0;
@@ -112,8 +111,6 @@ void perturbation_options(tec::tools::Cli& cli, Perturbations& p) {
            "normals by at least this (RMS; CleaningOptions::register_min_normal)", "m", 0, 1);
   cli.real("--register-min-gain", p.register_min_gain, "... and removes at least this share of the start pose's residual "
            "(CleaningOptions::register_min_gain)", "", 0, 1);
-  cli.real("--register-max-weak", p.register_max_weak, "... and at most this share of it lies along directions the view "
-           "hardly constrains (CleaningOptions::register_max_weak)", "", 0, 1);
   cli.real("--camera-noise", p.camera_noise, "depth noise sigma0 of the camera (sigma = sigma0 + 0.002 z^2)", "m", 0, 0.05);
   cli.real("--camera-dropout", p.camera_dropout, "probability that a camera pixel is lost", "", 0, 1);
   cli.custom("--camera-holes", [&p](const std::string& t) {
@@ -503,7 +500,6 @@ int main(int argc, char** argv) try {
   opt.register_view = args.perturb.register_view;
   opt.register_min_normal = args.perturb.register_min_normal;
   opt.register_min_gain = args.perturb.register_min_gain;
-  opt.register_max_weak = args.perturb.register_max_weak;
   opt.agent_speed = args.agent_speed;
   opt.agent_radius = args.agent_radius;
   opt.model.n_eigen = args.n_eigen;

@@ -290,7 +290,7 @@ TEST_CASE("registration_is_move: a bowl seen twice through noise is refused, the
   };
   const auto s = pipeline::acquire_surface(frame_of(view_of(Iso::Identity(), 1, eye), cam), cam, o, rules::pure_red());
   const KdTreed tree(s.cloud);
-  const double max_rms = 0.003, min_normal = 0.001, min_gain = 0.25, max_weak = 0.8;  // CleaningOptions' defaults
+  const double max_rms = 0.003, min_normal = 0.0012, min_gain = 0.25;  // CleaningOptions' defaults
   // Still, seen again through other noise from 3 cm aside (an in-place picture's other eye).
   for (const auto& [seed, from] : {std::pair{2ULL, eye}, std::pair{3ULL, Eigen::Vector3d(eye + Eigen::Vector3d(-0.03, 0.02, 0.01))}}) {
     const Iso c2 = look_from(from, Eigen::Vector3d(0, 0, 0.03));
@@ -303,7 +303,7 @@ TEST_CASE("registration_is_move: a bowl seen twice through noise is refused, the
     CHECK(r.turn > 1.0 * M_PI / 180);  // the old test applied this (a turn >= 1°) ...
     CHECK(r.normal_rms < 0.0003);        // ... which moves the seen surface by a fraction of a millimetre
     CHECK(r.weak_share > 0.9);           // and lies along what the view hardly constrains
-    CHECK_FALSE(pipeline::registration_is_move(r, max_rms, min_normal, min_gain, max_weak));
+    CHECK_FALSE(pipeline::registration_is_move(r, max_rms, min_normal, min_gain));
   }
   // Moved by 1 cm along x and turned by 5° about its axis (the turn is not seen, the slide is).
   Iso moved = Iso::Identity();
@@ -314,7 +314,7 @@ TEST_CASE("registration_is_move: a bowl seen twice through noise is refused, the
        << r.normal_rms << " max " << r.normal_max << " shift " << r.shift << " turn " << r.turn * 180 / M_PI << " cond " << r.condition
        << " weak " << r.weak_share << " axis at " << (r.world_T_object * Eigen::Vector3d::Zero()).transpose());
   REQUIRE(r.ok);
-  CHECK(pipeline::registration_is_move(r, max_rms, min_normal, min_gain, max_weak));
+  CHECK(pipeline::registration_is_move(r, max_rms, min_normal, min_gain));
   CHECK(r.normal_rms > 0.003);
   CHECK(r.rms_end < 0.5 * r.rms_start);
   // The bowl's axis found within 1.5 mm of where it went (its turn about it is free).

@@ -413,14 +413,12 @@ template <RealScalar Scalar>
 /// `max_rms`. It must move the surface the camera sees along its normals by at least
 /// `min_normal` (RMS over the final pairs): a symmetric surface slid along itself, the turn
 /// about a bowl's axis, moves it by ~0 whatever its angle. It must remove at least `min_gain`
-/// of the start pose's residual (the same pairing gate at both poses). And at most `max_weak`
-/// of it may lie along directions the view hardly constrains (`weak_share`): there the fit
-/// follows the noise and the parts of the view the model lacks.
+/// of the start pose's residual (the same pairing gate at both poses): a still upright cup's
+/// view moved 1.2-2.3 mm along the normals by corrections that explained nothing (0-4 %).
+/// `weak_share` is not used: a plate's 1 cm slide is held by its rim alone, 98 % weak.
 template <RealScalar Scalar>
-[[nodiscard]] bool registration_is_move(const Registration<Scalar>& r, Scalar max_rms, Scalar min_normal, Scalar min_gain,
-                                        Scalar max_weak) noexcept {
-  return r.ok && r.rms <= max_rms && r.normal_rms >= min_normal && r.rms_end <= (Scalar(1) - min_gain) * r.rms_start &&
-         r.weak_share <= max_weak;
+[[nodiscard]] bool registration_is_move(const Registration<Scalar>& r, Scalar max_rms, Scalar min_normal, Scalar min_gain) noexcept {
+  return r.ok && r.rms <= max_rms && r.normal_rms >= min_normal && r.rms_end <= (Scalar(1) - min_gain) * r.rms_start;
 }
 
 }  // namespace tec::pipeline

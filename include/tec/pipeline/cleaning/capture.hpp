@@ -112,7 +112,7 @@ class CaptureStage : public Base {
     rec.shift = double(reg.shift), rec.turn = double(reg.turn), rec.condition = double(reg.condition),
     rec.weak_share = double(reg.weak_share), rec.ok = reg.ok;
     const bool fits = reg.ok && reg.rms <= opt_.register_max_rms;
-    rec.applied = registration_is_move(reg, opt_.register_max_rms, opt_.register_min_normal, opt_.register_min_gain, opt_.register_max_weak);
+    rec.applied = registration_is_move(reg, opt_.register_max_rms, opt_.register_min_normal, opt_.register_min_gain);
     report_.registration_log.push_back(rec);
     if (!fits) {
       event("registration_refused", double(reg.rms));

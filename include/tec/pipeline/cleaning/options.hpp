@@ -255,18 +255,18 @@ struct CleaningOptions {
   /// A correction is applied only when it is a move, not the noise of a partial view
   /// (`registration_is_move`): residual at most `register_max_rms`; the seen surface moved
   /// along its normals by at least `register_min_normal` (RMS over the pairs); at least
-  /// `register_min_gain` of the start pose's residual removed; at most `register_max_weak`
-  /// of it along directions the view hardly constrains. Measured (docs/closed-loop.md,
-  /// "Robustness"): on still objects the ICP turns the bowl and the plate by 1-3° about their
-  /// axes (0.02-0.15 mm along the normals) and the upright cup by 7-11° (0.66-0.82 mm, 97-99 %
-  /// weak); a 1 cm move: bowl 4.4 mm, 85 % of the residual, 33 % weak; plate 1.7 mm, 55 %, 16 %.
+  /// `register_min_gain` of the start pose's residual removed. Measured on 63 registrations of
+  /// still objects (docs/closed-loop.md, "Robustness", 25 Dec 2026): the ICP turns the bowl and
+  /// the plate by up to 4° about their axes, yet moves the seen surface by 0.02-0.21 mm; the
+  /// upright cup's either move it by at most 0.82 mm (explaining up to 44 % of the residual) or
+  /// by 1.2-2.3 mm explaining at most 4 %. A 1 cm move: bowl 4.43 mm and 85 %, plate 1.73 mm
+  /// and 55 %.
   /// On by default: no correction is applied on the still default runs (bit for bit as without).
   bool register_view = true;
   RegistrationOptions<Scalar> registration{};
   Scalar register_max_rms{0.003};          ///< m
-  Scalar register_min_normal{0.001};       ///< m: RMS move of the seen surface along its normals
+  Scalar register_min_normal{0.0012};      ///< m: RMS move of the seen surface along its normals
   Scalar register_min_gain{0.25};          ///< share of the start pose's residual removed
-  Scalar register_max_weak{0.8};           ///< largest share of the correction along weak directions
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
   Preprocessing preprocessing = Preprocessing::synchronous;
   AcquisitionOptions<Scalar> acquisition{};
