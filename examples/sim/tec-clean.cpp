@@ -244,8 +244,9 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
       "The run: the wrist camera sees the dirt, the surface is acquired and pre-processed (L, M, Phi), the arm presses\n"
       "its sponge and explores with the line-tracking impedance law, re-measures the dirt every --remeasure-steps\n"
       "exploration steps, and stops when it is clean or at --time-limit. Outputs in --out: control.csv, truth.csv,\n"
-      "exploration.csv, measurements.csv, events.csv, normals.csv, joints.csv, dirt_before/during_*/after.ply,\n"
-      "model_final_target.ply, force/dirt/tracking/epsilon/path .png/.svg, summary.json (docs/cli.md).\n"
+      "exploration.csv, measurements.csv, events.csv, registrations.csv (the ICP of every re-measurement), normals.csv,\n"
+      "joints.csv, dirt_before/during_*/after.ply, model_final_target.ply, force/dirt/tracking/epsilon/path .png/.svg,\n"
+      "summary.json (docs/cli.md).\n"
       "On SIGINT/SIGTERM the arm holds its pose for 0.3 s (simulated), the run finishes and every output is written.");
   cli.group("Task");
   cli.text("--object", a.object, "what to clean", {"plate", "bowl", "cup"}, "NAME");

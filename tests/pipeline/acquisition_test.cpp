@@ -321,3 +321,4 @@ TEST_CASE("registration_is_move: a bowl seen twice through noise is refused, the
   const Eigen::Vector3d axis_at = r.world_T_object * Eigen::Vector3d(0, 0, 0.03);
   CHECK((axis_at - moved * Eigen::Vector3d(0, 0, 0.03)).norm() < 0.0015);
   CHECK((r.world_T_object.linear() * Eigen::Vector3d::UnitZ()).dot(Eigen::Vector3d::UnitZ()) > std::cos(1.0 * M_PI / 180));
+}
