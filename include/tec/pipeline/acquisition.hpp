@@ -259,8 +259,8 @@ struct Registration {
   Scalar shift{0};   ///< m: the correction's move of the final pairs' model centroid
   Scalar turn{0};    ///< rad: the correction's rotation angle
   /// Conditioning of the final Gauss-Newton matrix (rotations scaled by the patch's radius):
-  /// its smallest eigenvalue over its largest, and the share of the correction's (scaled)
-  /// twist that lies along directions weaker than 1e-2 of the strongest.
+  /// its smallest eigenvalue over its largest, and the part of the correction's (scaled)
+  /// twist along directions weaker than 1e-2 of the strongest, as a fraction of its norm.
   Scalar condition{0}, weak_share{0};
 };
 
