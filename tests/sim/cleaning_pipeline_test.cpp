@@ -17,6 +17,7 @@
 #include <vector>
 #include <functional>
 #include <limits>
+#include <sstream>
 
 using namespace tec;
 using Task = pipeline::CleaningTask<7, sim::MujocoWrenchSensor, sim::RayCastCamera<double>>;
@@ -377,6 +378,12 @@ TEST_CASE("The object moved by 1 cm while the arm takes a picture, no tracker: t
   const Eigen::Isometry3d found = task.object_pose();
   INFO(pipeline::to_string(rep.outcome) << ": " << rep.message << "; registrations " << rep.registrations << " (applied "
                                         << rep.registrations_applied << "), centre moved to " << (found * start.translation() - start.translation()).transpose());
+  std::ostringstream figures;
+  for (const auto& g : rep.registration_log)
+    figures << "t " << g.time << ": ok " << g.ok << " applied " << g.applied << ", rms " << g.rms << " start " << g.rms_start << " end "
+            << g.rms_end << ", normal " << g.normal_rms << " max " << g.normal_max << ", shift " << g.shift << ", turn "
+            << g.turn * 180 / M_PI << " deg, weak " << g.weak_share << "\n";
+  INFO(figures.str());
   REQUIRE(moved);
   CHECK(pose_before_picture.translation().norm() < 1e-12);  // nothing told the task before
   CHECK(rep.registrations >= 1);
@@ -387,6 +394,33 @@ TEST_CASE("The object moved by 1 cm while the arm takes a picture, no tracker: t
   CHECK((found * centre - (centre + shift)).norm() < 0.0025);
   CHECK(Eigen::AngleAxisd(found.linear()).angle() < 0.035);
   CHECK(rep.contacts >= 2);  // it went back down and pressed again
+  CHECK(rep.outcome != pipeline::Outcome::failed);
+  check_safe(r);
+}
+
+TEST_CASE("A still object with register_view on (the default): every view is registered, none is applied") {
+  sim::CleaningWorld world(small_plate());
+  const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+  auto opt = quick_options(world, chain);
+  REQUIRE(opt.register_view);  // the default
+  opt.remeasure_at = pipeline::RemeasureAt::in_place;
+  opt.remeasure_steps = 15;
+  opt.time_limit = 40;
+  Task task(chain, world.sensor(), world.camera(), opt);
+  const Run r = run(world, task, chain, 45);
+  const auto& rep = task.report();
+  INFO(pipeline::to_string(rep.outcome) << ": " << rep.message << "; registrations " << rep.registrations << " (applied "
+                                        << rep.registrations_applied << ")");
+  REQUIRE(rep.registrations >= 2);
+  REQUIRE(rep.registration_log.size() == std::size_t(rep.registrations));
+  for (const auto& g : rep.registration_log) {
+    INFO("t " << g.time << ": rms " << g.rms << " start " << g.rms_start << " end " << g.rms_end << ", normal " << g.normal_rms << " max "
+              << g.normal_max << ", shift " << g.shift << ", turn " << g.turn * 180 / M_PI << " deg, weak " << g.weak_share);
+    CHECK_FALSE(g.applied);
+    if (g.ok) CHECK(g.normal_rms < opt.register_min_normal);
+  }
+  CHECK(rep.registrations_applied == 0);
+  CHECK(task.object_pose().matrix() == Eigen::Isometry3d::Identity().matrix());
   CHECK(rep.outcome != pipeline::Outcome::failed);
   check_safe(r);
 }

@@ -251,16 +251,22 @@ struct CleaningOptions {
   Scalar tare_max_change{2};               ///< N
   /// Register every re-measurement's view to the model (`register_view`, point-to-plane ICP
   /// from the current object pose) before its dirt is matched, so an object moved without a
-  /// tracker is found again (off by default: the runs in docs/closed-loop.md are without it).
-  /// A registration is applied when its RMS residual is at most `register_max_rms` and it
-  /// moves the model's centroid by at least `register_min_shift` or turns it by at least
-  /// `register_min_turn` (smaller corrections are the camera's noise: the pose stays). The
-  /// in-place descent's line moves with it.
-  bool register_view = false;
+  /// tracker is found again. The in-place descent's line moves with an applied correction.
+  /// A correction is applied only when it is a move, not the noise of a partial view
+  /// (`registration_is_move`): residual at most `register_max_rms`; the seen surface moved
+  /// along its normals by at least `register_min_normal` (RMS over the pairs); at least
+  /// `register_min_gain` of the start pose's residual removed. Measured on 63 registrations of
+  /// still objects (docs/closed-loop.md, "Robustness", 25 Dec 2026): the ICP turns the bowl and
+  /// the plate by up to 4° about their axes, yet moves the seen surface by 0.02-0.21 mm; the
+  /// upright cup's either move it by at most 0.82 mm (explaining up to 44 % of the residual) or
+  /// by 1.2-2.3 mm explaining at most 4 %. A 1 cm move: bowl 4.43 mm and 85 %, plate 1.73 mm
+  /// and 55 %.
+  /// On by default: no correction is applied on the still default runs (bit for bit as without).
+  bool register_view = true;
   RegistrationOptions<Scalar> registration{};
   Scalar register_max_rms{0.003};          ///< m
-  Scalar register_min_shift{0.002};        ///< m
-  Scalar register_min_turn{0.0175};        ///< rad (1°)
+  Scalar register_min_normal{0.0012};      ///< m: RMS move of the seen surface along its normals
+  Scalar register_min_gain{0.25};          ///< share of the start pose's residual removed
   double time_limit = 300;                 ///< s of robot time; then retract, re-measure, done
   Preprocessing preprocessing = Preprocessing::synchronous;
   AcquisitionOptions<Scalar> acquisition{};
