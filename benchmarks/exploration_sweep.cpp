@@ -30,6 +30,8 @@
 //                   [--sharpness S] [--vmax MM] [--amax MM] [--h-scale F] [--accumulating]
 //                   [--screening N] [--leash MM] [--first-order] [--lookahead N]
 //                   [--target-deconvolution F [--deconvolution-spread F] [--deconvolution-mix MU]]
+//                   [--oracle-tour T0 [--oracle-replan K] [--oracle-rho MM] [--oracle-dwell N] [--oracle-mix MU]]
+//                   (tec::OracleTour, the receding oracle tour from tick T0; docs/exploration.md)
 //     experiment (replaces tec's explorer): [--tour RHO_MM [--tour-dwell N] [--tour-mix MU]
 //                   [--tour-touch T1] [--tour-touch-bias B] [--tour-horizon H] [--tour-after T0]]
 //     (docs/exploration.md, "The plate at 15 mm": the deconvolved target and the oracle tour)
@@ -240,7 +242,12 @@ int main(int argc, char** argv) {
            "F", 0, 10)
       ->default_str("the explorer's");
   cli.real("--deconvolution-mix", st.tec.deconvolve_mix, "share of p mixed into q", "MU", 0, 1);
-  double tour_mm = 0;
+  double tour_mm = 0, oracle_rho_mm = 3;
+  cli.count("--oracle-tour", st.tec.oracle_tour, "tec::OracleTour: from tick T0 follow the receding oracle's centres (-1 = off)", -1, 100000);
+  cli.count("--oracle-replan", st.tec.oracle_replan, "with --oracle-tour: re-solve every K ticks (0 = once)", 0, 100000);
+  cli.count("--oracle-dwell", st.tec.oracle_dwell, "with --oracle-tour: release a goal after N ticks within rho (0 = when paid)", 0, 100000);
+  cli.real("--oracle-mix", st.tec.oracle_mix, "with --oracle-tour: share of the budget on the residual demand", "MU", 0, 1);
+  cli.real("--oracle-rho", oracle_rho_mm, "with --oracle-tour: a centre's neighbourhood", "mm", 0, 1000, true);
   cli.count("--tour-dwell", st.tec.tour_dwell, "with --tour: release a goal after N ticks within RHO of it (0 = when its budget is spent)", 0, 100000);
   cli.count("--tour-horizon", st.tec.tour_horizon, "with --tour: at tick t only the share (t + H) / T of a budget is due (0 = all)", 0, 100000);
   cli.count("--tour-after", st.tec.tour_after, "with --tour: tec's explorer runs the first T0 ticks, the tour the rest", 0, 100000);
@@ -256,7 +263,8 @@ int main(int argc, char** argv) {
   const std::vector<const char*> scan_only = {"--nk", "--alpha", "--tec-only", "--ref-only", "--laplacian", "--gaussian",
                                    "--raw-gradient", "--first-order", "--accumulating", "--screening", "--leash",
                                    "--lookahead", "--target-deconvolution", "--deconvolution-spread",
-                                   "--deconvolution-mix", "--tour", "--tour-dwell", "--tour-mix", "--tour-horizon", "--tour-after", "--tour-touch", "--tour-touch-bias"};
+                                   "--deconvolution-mix", "--tour", "--tour-dwell", "--tour-mix", "--tour-horizon", "--tour-after", "--tour-touch", "--tour-touch-bias",
+                                   "--oracle-tour", "--oracle-replan", "--oracle-dwell", "--oracle-mix", "--oracle-rho"};
   const std::vector<const char*> study_only = {"--quick", "--headline", "--agents"};
   for (const char* o : scan_mode ? study_only : scan_only)
     if (cli.given(o))
@@ -275,6 +283,7 @@ int main(int argc, char** argv) {
     st.nK = nk;
     st.run_tec = !ref_only;
     st.tec.tour = 1e-3 * tour_mm;
+    st.tec.oracle_rho = 1e-3 * oracle_rho_mm;
     st.run_ref = !tec_only;
     st.tec.laplacian = laplacian == "compat" ? tec::LaplacianMode::compat : tec::LaplacianMode::accurate;
     st.tec.transport = !no_transport;

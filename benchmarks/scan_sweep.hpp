@@ -19,14 +19,17 @@
 
 #include <tec/cloud/cloud.hpp>
 #include <tec/ergodic/ergodic.hpp>
+#include <tec/ergodic/oracle_tour.hpp>
 #include <tec/spectral/spectral.hpp>
 
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -58,6 +61,11 @@ struct TecSwitches {
   int tour_touch = 0;               // --tour-touch T1: until T1 (or all target touched) goals are disks with untouched target
   double tour_touch_bias = 0;       // --tour-touch-bias B: phase-1 score x (1 + B x the ticks owed within rho)
   int tour_horizon = 0;             // --tour-horizon H: at tick t only the share (t + H) / T of each budget is due (0 = all from the start)
+  int oracle_tour = -1;             // --oracle-tour T0: tec::OracleTour from tick T0 (the library's receding tour; -1 = off)
+  int oracle_replan = 50;           // --oracle-replan K: re-solve every K ticks (0 = once)
+  double oracle_rho = 3e-3;         // --oracle-rho MM
+  int oracle_dwell = 2;             // --oracle-dwell N
+  double oracle_mix = 0.1;          // --oracle-mix MU
 };
 
 struct Settings {
@@ -102,6 +110,9 @@ inline std::string describe(const TecSwitches& s) {
                   1e3 * s.tour, 1e3 * s.v_max, 1e3 * s.a_max);
     return buf;
   }
+  if (s.oracle_tour >= 0)
+    std::snprintf(dec, sizeof dec, ", receding oracle tour from tick %d (re-plan every %d, rho %.1f mm, dwell %d, mix %g)", s.oracle_tour,
+                  s.oracle_replan, 1e3 * s.oracle_rho, s.oracle_dwell, s.oracle_mix);
   if (s.deconvolve > 0)
     std::snprintf(dec, sizeof dec, ", deconvolved target (explorer disk %g r_a, spread %g r_a, mix %g)", s.deconvolve,
                   s.deconvolve_spread >= 0 ? s.deconvolve_spread : s.deconvolve, s.deconvolve_mix);
@@ -170,6 +181,8 @@ struct Run {
   std::vector<Index> untouched_count;
   int flights = 0, flight_ticks = 0, stall_tick = -1;
   double max_off = 0, us_per_tick = 0;
+  double us_record = 0, replan_s = 0;  // --oracle-tour: the tour's record per tick (us), its re-plans in all (s)
+  int replans = 0;
 };
 
 // flights and stalls from a finished run (definitions at the top of this file)
@@ -207,12 +220,37 @@ inline Run run_tec(const Scan& s, double radius, const Settings& st, int start) 
                     s.cloud.positions.col(s.starts[static_cast<std::size_t>(start)]),
                     [&](auto& ex) {
                       const auto t0 = tec::bench::Clock::now();
-                      double t_step = 0;
+                      double t_step = 0, t_record = 0;
+                      std::optional<tec::OracleTour<double>> tour;
+                      if (st.tec.oracle_tour >= 0)
+                        tour.emplace(s.tree, s.p,
+                                     tec::OracleTourOptions<double>{.radius = radius, .ticks = st.steps, .start_tick = st.tec.oracle_tour,
+                                                                    .replan_every = st.tec.oracle_replan, .rho = st.tec.oracle_rho,
+                                                                    .dwell = st.tec.oracle_dwell, .mix = st.tec.oracle_mix,
+                                                                    .reach = std::getenv("TEC_TOUR_REACH") ? 1e-3 * std::atof(std::getenv("TEC_TOUR_REACH")) : st.tec.v_max + 0.5 * st.tec.a_max,
+                                                                    .distance_power = std::getenv("TEC_TOUR_POW") ? std::atof(std::getenv("TEC_TOUR_POW")) : 1.0});
                       for (int t = 0; t < st.steps; ++t) {
+                        if (tour && tour->replan_due()) {
+                          const auto rep = tour->replan();  // between ticks, timed apart from the step
+                          r.replan_s += rep.seconds;
+                          if (std::getenv("TEC_TOUR_LOG"))
+                            std::fprintf(stderr, "replan start %d tick %ld: %d it, %.3f s, eps now %.4f, oracle bound at T %.4f\n", start,
+                                         static_cast<long>(rep.tick), rep.iterations, rep.seconds, rep.epsilon_now, rep.epsilon);
+                          ++r.replans;
+                          if (tour->has_goal()) ex.set_goal(0, tour->goal());
+                          else ex.clear_goal(0);
+                        }
                         const auto a = tec::bench::Clock::now();
                         ex.step();
                         t_step += tec::bench::seconds_since(a);
                         const auto& o = ex.output(0);
+                        if (tour) {
+                          const auto b = tec::bench::Clock::now();
+                          tour->record(o.position);
+                          if (tour->has_goal()) ex.set_goal(0, tour->goal());
+                          else ex.clear_goal(0);
+                          t_record += tec::bench::seconds_since(b);
+                        }
                         r.off.push_back(ev.add(o.position));
                         r.untouched.push_back(ev.untouched());
                         r.untouched_count.push_back(ev.untouched_count());
@@ -223,6 +261,7 @@ inline Run run_tec(const Scan& s, double radius, const Settings& st, int start) 
                       }
                       (void)t0;
                       r.us_per_tick = 1e6 * t_step / st.steps;
+                      r.us_record = 1e6 * t_record / st.steps;
                     });
   classify(r);
   return r;
@@ -518,7 +557,8 @@ inline int run(const std::filesystem::path& dir, bool with_set, const std::vecto
   struct Agg {
     std::map<int, double> um, us, em, es;
     int stalls = 0, flying = 0, flights = 0, flight_ticks = 0;
-    double max_off = 0, us_tick = 0;
+    double max_off = 0, us_tick = 0, us_record = 0, replan_s = 0;
+    int replans = 0;
     bool present = false;
   };
   std::map<std::string, Agg> agg;
@@ -548,6 +588,9 @@ inline int run(const std::filesystem::path& dir, bool with_set, const std::vecto
           a.flight_ticks += r.flight_ticks;
           a.max_off = std::max(a.max_off, r.max_off);
           us_ticks.push_back(r.us_per_tick);
+          a.us_record += r.us_record / double(rs.size());
+          a.replan_s += r.replan_s / double(rs.size());
+          a.replans += r.replans;
         }
         a.us_tick = mean(us_ticks);
         for (const int t : checkpoints) {
@@ -600,9 +643,12 @@ inline int run(const std::filesystem::path& dir, bool with_set, const std::vecto
       }
       auto events = [&](const Agg* g) -> std::string {
         if (!g) return "-";
-        char buf[128];
-        std::snprintf(buf, sizeof buf, "stalls %d/%d, flights %d (%d starts, %d ticks, max %.0f mm off), %.0f us/tick", g->stalls,
+        char buf[256];
+        int len = std::snprintf(buf, sizeof buf, "stalls %d/%d, flights %d (%d starts, %d ticks, max %.0f mm off), %.0f us/tick", g->stalls,
                       st.starts, g->flights, g->flying, g->flight_ticks, 1e3 * g->max_off, g->us_tick);
+        if (g->replans > 0 && len > 0 && len < int(sizeof buf))
+          std::snprintf(buf + len, sizeof buf - std::size_t(len), " (+ tour record %.1f us/tick, %d re-plans %.2f s per start)",
+                        g->us_record, g->replans / st.starts, g->replan_s);
         return buf;
       };
       std::printf("%-9s %5s events  tec: %s;  ref: %s\n", sp->name.c_str(), mm(rad).c_str(), events(a).c_str(), events(b).c_str());

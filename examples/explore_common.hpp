@@ -75,7 +75,7 @@ struct NoTick {
 
 /// Runs `steps` ticks with a progress display on stderr named `stage` (none when empty);
 /// calls `on_tick(ex, t)` before the first tick (t = 0) and after each (t = 1..steps), outside
-/// the timed part. Stops early, with `interrupted` set, once tools::stop_requested() (a tool's
+/// the timed part (it gets the explorer itself, so it may steer it between ticks). Stops early, with `interrupted` set, once tools::stop_requested() (a tool's
 /// SIGINT/SIGTERM).
 template <class Ex, class OnTick = NoTick>
 RunRecord run(Ex& ex, long steps, const std::string& stage = "exploring", OnTick&& on_tick = {}) {
@@ -87,7 +87,7 @@ RunRecord run(Ex& ex, long steps, const std::string& stage = "exploring", OnTick
   r.epsilon.push_back(ex.metric());
   r.untouched.push_back(ex.untouched());
   tools::Progress progress(stage, double(steps), "ticks", !stage.empty());
-  on_tick(std::as_const(ex), 0L);
+  on_tick(ex, 0L);
   double hook = 0;  // seconds in on_tick: not the exploration's time
   const auto t0 = std::chrono::steady_clock::now();
   for (long t = 1; t <= steps; ++t) {
@@ -104,7 +104,7 @@ RunRecord run(Ex& ex, long steps, const std::string& stage = "exploring", OnTick
     r.untouched.push_back(ex.untouched());
     r.ticks = t;
     const auto h0 = std::chrono::steady_clock::now();
-    on_tick(std::as_const(ex), t);
+    on_tick(ex, t);  // may steer the explorer (set_goal) between ticks
     hook += std::chrono::duration<double>(std::chrono::steady_clock::now() - h0).count();
     if (t % 10 == 0 || t == steps) {
       char detail[80];

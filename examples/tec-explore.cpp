@@ -65,7 +65,9 @@ const char* output_help =
     "  runs.csv           (--starts/--seeds) seed,start_index,tick,epsilon,untouched_fraction at the\n"
     "                     ticks 100, 200, 300, 500 (those <= N) and N\n"
     "  summary.csv        (--starts/--seeds) tick,runs,epsilon_mean,epsilon_std,untouched_mean,\n"
-    "                     untouched_std at those ticks (std: sample standard deviation, n - 1)\n"
+    "                     untouched_std at those ticks (std: sample standard deviation, n - 1),\n"
+    "                     epsilon_protocol_mean,epsilon_protocol_std: epsilon scored as the scan study\n"
+    "                     does (a flat disk of r_a at each applied position, +1 per tick, against p)\n"
     "  summary.json       the run's record: inputs, options, versions, timings, the figures above\n"
     "                     (docs/cli.md); status completed or interrupted\n"
     "Progress goes to stderr: a bar on a terminal, a line per tenth of the run otherwise.\n";
@@ -201,6 +203,7 @@ struct RunSummary {
   unsigned long long seed = 0;
   tec::Index start = 0;
   std::vector<double> epsilon, untouched;  // per report tick
+  std::vector<double> epsilon_protocol;    // per tick 0..N: the protocol's disk score
 };
 
 }  // namespace
@@ -217,6 +220,7 @@ int main(int argc, char** argv) try {
   bool disk = true, first_order = false, unit = true, raw = false, transport = true, accumulating = false;
   double screening = 10, leash = 0.004;
   long lookahead = 16;  // the tools' default since 24 Dec 2026 (docs/exploration.md); the library's is 0
+  long oracle_tour = -1, oracle_replan = 50;  // --oracle-tour T0 (tec::OracleTour; -1 = off), --oracle-replan K
   bool disk_flag = false, gaussian_flag = false, quiet = false;
   constexpr double huge = 1e6;
   constexpr auto seed_max = std::numeric_limits<unsigned long long>::max();
@@ -285,6 +289,11 @@ int main(int argc, char** argv) try {
              "Laplacian and eigenbasis; each writes into DIR/seed_<s>/, and DIR/runs.csv and DIR/summary.csv gather them",
              "A,B,...");
   cli.count<long>("--steps", steps, "ticks to simulate", 1, 10000000, "ticks");
+  cli.count<long>("--oracle-tour", oracle_tour,
+                  "receding oracle tour (tec::OracleTour, docs/exploration.md): from tick T0 on follow the centres of the "
+                  "oracle's disk time-sharing, re-solved for the remaining ticks given the coverage so far (-1 = off; "
+                  "a departure from the paper's drive; one agent)", -1, 10000000, "ticks");
+  cli.count<long>("--oracle-replan", oracle_replan, "with --oracle-tour: re-solve every K ticks (0 = once, at T0)", 0, 10000000, "ticks");
   cli.flag("--quiet", quiet, "no progress display");
   if (const int code = cli.parse(argc, argv); code >= 0) return code;
 
@@ -297,6 +306,10 @@ int main(int argc, char** argv) try {
   unit = !raw;
   if (nj < nn) fail("--nj " + std::to_string(nj) + " must be at least --nn " + std::to_string(nn));
   if (start_index && start_point) fail("--start-index and --start both set agent 0's start: give one");
+  if (oracle_tour >= 0 && agents != 1) fail("--oracle-tour steers one agent: --agents must be 1, not " + std::to_string(agents));
+  if (oracle_tour >= steps)
+    fail("--oracle-tour " + std::to_string(oracle_tour) + " must be below --steps " + std::to_string(steps) + " (the tour starts at tick T0)");
+  if (cli.given("--oracle-replan") && oracle_tour < 0) fail("--oracle-replan applies with --oracle-tour only");
   if (n_starts > 0 && !seeds.empty()) fail("--starts and --seeds both choose the runs: give one");
   const bool study = n_starts > 0 || !seeds.empty();
   if (study && (start_index || start_point))
@@ -498,11 +511,42 @@ int main(int argc, char** argv) try {
       tec::Explorer<double, decltype(footprint)> ex(tree, heat, p, footprint, opt, starts, normals);
       const std::string stage = quiet ? "" : study ? "seed " + std::to_string(s) : "exploring";
       tec::examples::FieldFrames frames;  // heat, coverage and source every 10 ticks for view.html
-      const auto rec = tec::examples::run(ex, steps, stage, frames);
+      // The protocol's score (docs/exploration.md, "Real scans"): a flat disk of r_a at each applied
+      // position, +1 per tick, against p, whatever the explorer's footprint; the oracle tour records it
+      // itself, so one OracleTour serves as the scorer too (started never when the tour is off).
+      tec::OracleTour<double> scorer(tree, p, tec::OracleTourOptions<double>{
+          .radius = radius, .ticks = std::max<long>(steps, 1) + 1, .start_tick = oracle_tour >= 0 ? oracle_tour : steps,
+          .replan_every = oracle_replan, .reach = vmax + 0.5 * amax});
+      std::vector<double> eps_protocol{1.0};
+      double replan_s = 0, record_s = 0;
+      long replans = 0;
+      auto on_tick = [&](auto& e, long t) {
+        frames(std::as_const(e), t);
+        if (t > 0) {
+          const auto b = std::chrono::steady_clock::now();
+          scorer.record(e.output(0).position);
+          record_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - b).count();
+          eps_protocol.push_back(scorer.epsilon());
+        }
+        if (oracle_tour < 0) return;
+        if (scorer.replan_due() && t < steps) {  // between ticks, timed apart from the step
+          replan_s += scorer.replan().seconds;
+          ++replans;
+        }
+        if (scorer.has_goal()) e.set_goal(0, scorer.goal());
+        else e.clear_goal(0);
+      };
+      const auto rec = tec::examples::run(ex, steps, stage, on_tick);
       const double us_per_tick = rec.ticks > 0 ? 1e6 * rec.seconds / double(rec.ticks) : 0.0;
       std::printf("  %s: %ld ticks, %.1f us per tick; epsilon %.4f -> %.4f; untouched fraction %.4f -> %.4f\n",
                   rec.interrupted ? "interrupted" : "done", rec.ticks, us_per_tick, rec.epsilon.front(),
                   rec.epsilon.back(), rec.untouched.front(), rec.untouched.back());
+      std::printf("  epsilon as the protocol scores it (flat disk of r_a at each applied position, +1 per tick): %.4f\n",
+                  eps_protocol.back());
+      if (oracle_tour >= 0)
+        std::printf("  oracle tour from tick %ld: %ld re-plan(s), %.2f s in all (outside the ticks); its record %.1f us per tick\n",
+                    oracle_tour, replans, replan_s, rec.ticks > 0 ? 1e6 * record_s / double(rec.ticks) : 0.0);
+      summary.epsilon_protocol = eps_protocol;
       tec::tools::Json at = tec::tools::Json::array();
       for (const long t : report_ticks) {
         if (t > rec.ticks) break;
@@ -517,6 +561,7 @@ int main(int argc, char** argv) try {
                            {"explore_seconds", rec.seconds},
                            {"us_per_tick", us_per_tick},
                            {"epsilon_final", rec.epsilon.back()},
+                           {"epsilon_protocol_final", eps_protocol.back()},
                            {"untouched_final", rec.untouched.back()},
                            {"at_ticks", at}});
       for (const auto& f : tec::examples::write_outputs(dir, cloud.positions, ex, rec)) {
@@ -570,18 +615,20 @@ int main(int argc, char** argv) try {
     if (!csv) throw std::runtime_error("cannot write " + (out_dir / "runs.csv").string());
   }
   std::ofstream csv(out_dir / "summary.csv");
-  csv << "tick,runs,epsilon_mean,epsilon_std,untouched_mean,untouched_std\n";
+  csv << "tick,runs,epsilon_mean,epsilon_std,untouched_mean,untouched_std,epsilon_protocol_mean,epsilon_protocol_std\n";
   std::printf("summary over %zu runs (mean +- sample std):\n", runs.size());
   for (std::size_t k = 0; k < report_ticks.size() && !runs.empty(); ++k) {
-    std::vector<double> e, u;
+    std::vector<double> e, u, ep;
     for (const auto& r : runs) {
       e.push_back(r.epsilon[k]);
       u.push_back(r.untouched[k]);
+      ep.push_back(r.epsilon_protocol[std::size_t(std::min<long>(report_ticks[k], long(r.epsilon_protocol.size()) - 1))]);
     }
     csv << report_ticks[k] << ',' << runs.size() << ',' << mean(e) << ',' << sample_std(e) << ',' << mean(u) << ','
-        << sample_std(u) << '\n';
-    std::printf("  tick %5ld: epsilon %.4f +- %.4f, untouched fraction %.4f +- %.4f\n", report_ticks[k], mean(e),
-                sample_std(e), mean(u), sample_std(u));
+        << sample_std(u) << ',' << mean(ep) << ',' << sample_std(ep) << '\n';
+    std::printf("  tick %5ld: epsilon %.4f +- %.4f (protocol's disk score %.4f +- %.4f), untouched fraction %.4f +- %.4f\n",
+                report_ticks[k], mean(e), sample_std(e), mean(ep), sample_std(ep), mean(u), sample_std(u));
+    record.goal("epsilon (protocol's disk score) mean at tick " + std::to_string(report_ticks[k]), mean(ep), "");
     const std::string at = " at tick " + std::to_string(report_ticks[k]);
     record.goal("epsilon mean" + at, mean(e), "");
     record.goal("epsilon sample std" + at, sample_std(e), "");

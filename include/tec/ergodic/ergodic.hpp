@@ -2,7 +2,8 @@
 /// \file
 /// Surface exploration (paper §III-A, §IV-A): footprints, coverage, the normalised source and
 /// its incremental spectral coefficients, the agent's tangent space, the potential's
-/// gradient, agents, the metric, and the Explorer composing them.
+/// gradient, agents, the metric, the Explorer composing them, and the receding oracle tour
+/// that may steer it (OracleTour).
 
 #include <tec/ergodic/agent.hpp>
 #include <tec/ergodic/concepts.hpp>
@@ -11,6 +12,7 @@
 #include <tec/ergodic/footprint.hpp>
 #include <tec/ergodic/gradient.hpp>
 #include <tec/ergodic/metric.hpp>
+#include <tec/ergodic/oracle_tour.hpp>
 #include <tec/ergodic/source.hpp>
 #include <tec/ergodic/tangent.hpp>
 

@@ -333,6 +333,25 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
     agents_[static_cast<std::size_t>(a)].position = x;
     return true;
   }
+  /// Goal pursuit (a departure from Eq. 6, off unless set; used by tec::OracleTour,
+  /// <tec/ergodic/oracle_tour.hpp>): while agent a has a goal, its drive is the dead-beat
+  /// acceleration toward it, a = 2 (g − x'_a − v dt) / dt² with the normal part removed and
+  /// clipped to a_max, instead of ∇u or the look-ahead; the leash, the projection, the
+  /// coverage and the potential stay as they are. Refused (false) for a bad agent index or a
+  /// non-finite goal. Allocation-free.
+  bool set_goal(Index a, const Vector3<Scalar>& goal) noexcept {
+    if (a < 0 || a >= n_agents() || !goal.allFinite()) return false;
+    goals_[static_cast<std::size_t>(a)] = goal;
+    has_goal_[static_cast<std::size_t>(a)] = 1;
+    return true;
+  }
+  /// Drops agent a's goal: the gradient (or look-ahead) drive leads again.
+  void clear_goal(Index a) noexcept {
+    if (a >= 0 && a < n_agents()) has_goal_[static_cast<std::size_t>(a)] = 0;
+  }
+  [[nodiscard]] bool has_goal(Index a) const noexcept {
+    return a >= 0 && a < n_agents() && has_goal_[static_cast<std::size_t>(a)] != 0;
+  }
   /// Restricts where the agents go to the points with `allowed[i] != 0` (object frame; e.g.
   /// the points a robot can serve): after the tangent fit, an x'_a farther than `leash` from
   /// the nearest allowed point is pulled back to that distance, and the velocity's outward
@@ -505,6 +524,8 @@ class Explorer : private detail::ExplorerHeat<Scalar_> {
   std::vector<TangentFrame<Scalar>> frames_;
   std::vector<Vector3<Scalar>> hints_, prev_normal_;
   std::vector<Vector3<Scalar>> last_finite_;  // each agent's last finite x'_a (a start at first)
+  std::vector<Vector3<Scalar>> goals_;  // set_goal: each agent's goal (when has_goal_)
+  std::vector<std::uint8_t> has_goal_;
   std::vector<Neighbors<Scalar>> fit_nb_;
   Neighbors<Scalar> cover_nb_, ahead_nb_;
   std::vector<Vector3<Scalar>> ahead_x_;  // lookahead: the points in reach with demand
@@ -551,6 +572,8 @@ Explorer<Scalar_, F>::Explorer(const KdTree<Scalar>& tree, const SpectralHeatInt
   prev_normal_.resize(static_cast<std::size_t>(na), Vector3<Scalar>::Zero());
   fit_nb_.resize(static_cast<std::size_t>(na));
   last_finite_.assign(starts.begin(), starts.end());
+  goals_.assign(static_cast<std::size_t>(starts.size()), Vector3<Scalar>::Zero());
+  has_goal_.assign(static_cast<std::size_t>(starts.size()), 0);
   const Vector3<Scalar> centroid = tree.positions().rowwise().mean();
   for (Index a = 0; a < na; ++a) {
     auto& ag = agents_[static_cast<std::size_t>(a)];
@@ -730,7 +753,17 @@ void Explorer<Scalar_, F>::step(ExplorerPhaseTimes* times) noexcept {
       m.position = ag.position;
       m.velocity = ag.velocity;
       m.limits = opt_.limits;
-      if (opt_.lookahead > 0) {
+      if (has_goal_[k] != 0) {
+        // Dead-beat toward the goal in the tangent plane (clipped by the agent to a_max).
+        const Scalar dt = opt_.limits.dt;
+        Vector3<Scalar> a = (Scalar(2) / (dt * dt)) * (goals_[k] - frames_[k].origin - ag.velocity * dt);
+        a -= a.dot(frames_[k].normal) * frames_[k].normal;
+        const Scalar out_push = a.dot(pulled);
+        if (out_push > Scalar(0)) a -= out_push * pulled;
+        drive = a;
+        m.limits.drive = GradientDrive::raw;
+        m.limits.gain = Scalar(1);
+      } else if (opt_.lookahead > 0) {
         // The chosen acceleration itself: a raw drive of gain 1 applies it as it is.
         drive = lookahead_acceleration(frames_[k], ag.velocity, drive, pulled);
         m.limits.drive = GradientDrive::raw;
@@ -743,6 +776,12 @@ void Explorer<Scalar_, F>::step(ExplorerPhaseTimes* times) noexcept {
       FirstOrderAgent<Scalar> m;
       m.position = ag.position;
       m.limits = opt_.limits;
+      if (has_goal_[k] != 0) {  // straight at the goal, clipped to v_max
+        drive = (goals_[k] - frames_[k].origin) / opt_.limits.dt;
+        drive -= drive.dot(frames_[k].normal) * frames_[k].normal;
+        m.limits.drive = GradientDrive::raw;
+        m.limits.gain = Scalar(1);
+      }
       m.step(drive);
       ag.position = m.position;
       ag.velocity = m.velocity;
