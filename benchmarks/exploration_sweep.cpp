@@ -34,7 +34,8 @@
 //                   (tec::OracleTour, the receding oracle tour from tick T0; docs/exploration.md)
 //     experiment (replaces tec's explorer): [--tour RHO_MM [--tour-dwell N] [--tour-mix MU]
 //                   [--tour-touch T1] [--tour-touch-bias B] [--tour-horizon H] [--tour-after T0]]
-//     (docs/exploration.md, "The plate at 15 mm": the deconvolved target and the oracle tour)
+//     (docs/exploration.md, "The plate at 15 mm": the deconvolved target and the oracle tour;
+//     TEC_TOUR_LOG=1 prints each --oracle-tour re-plan, its bound and time, on stderr)
 //     tec's defaults here are the library's (Eq. 4's screened potential, kappa = 10 dt, the unit
 //     drive, the 4 mm surface leash) with the disk footprint and the 16-direction look-ahead
 //     drive, as tec-explore's (ExplorerOptions, docs/exploration.md); --lookahead 0 turns it off.

@@ -227,13 +227,12 @@ inline Run run_tec(const Scan& s, double radius, const Settings& st, int start) 
                                      tec::OracleTourOptions<double>{.radius = radius, .ticks = st.steps, .start_tick = st.tec.oracle_tour,
                                                                     .replan_every = st.tec.oracle_replan, .rho = st.tec.oracle_rho,
                                                                     .dwell = st.tec.oracle_dwell, .mix = st.tec.oracle_mix,
-                                                                    .reach = std::getenv("TEC_TOUR_REACH") ? 1e-3 * std::atof(std::getenv("TEC_TOUR_REACH")) : st.tec.v_max + 0.5 * st.tec.a_max,
-                                                                    .distance_power = std::getenv("TEC_TOUR_POW") ? std::atof(std::getenv("TEC_TOUR_POW")) : 1.0});
+                                                                    .reach = st.tec.v_max + 0.5 * st.tec.a_max});
                       for (int t = 0; t < st.steps; ++t) {
                         if (tour && tour->replan_due()) {
                           const auto rep = tour->replan();  // between ticks, timed apart from the step
                           r.replan_s += rep.seconds;
-                          if (std::getenv("TEC_TOUR_LOG"))
+                          if (std::getenv("TEC_TOUR_LOG"))  // each re-plan's bound on stderr (docs/exploration.md)
                             std::fprintf(stderr, "replan start %d tick %ld: %d it, %.3f s, eps now %.4f, oracle bound at T %.4f\n", start,
                                          static_cast<long>(rep.tick), rep.iterations, rep.seconds, rep.epsilon_now, rep.epsilon);
                           ++r.replans;

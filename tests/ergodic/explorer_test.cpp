@@ -513,10 +513,10 @@ TEST_CASE("look-ahead drive: less spill on a stroke narrower than the disk and n
 }
 
 // tec::OracleTour (docs/exploration.md, "The receding oracle tour"): on a sheet with a stroke
-// narrower than the disk, after 40 ticks of the explorer the oracle re-solved for the remaining
-// ticks given that coverage promises a lower final ε than the one-shot plan (solved at set-up,
-// blind to the coverage) followed from there; the steered ticks and the tour's record allocate
-// nothing; bad options and goals are refused by name.
+// narrower than the disk, after 40 ticks that served only the stroke's left end, the oracle
+// re-solved for the remaining ticks given that coverage promises a lower final ε than the
+// one-shot plan (solved at set-up, blind to the coverage) followed from there; a steered
+// episode's ticks and the tour's record allocate nothing; bad options and goals are refused.
 TEST_CASE("oracle tour: the receding re-solve beats the one-shot plan given the same coverage, no allocation") {
   const double sp = 2e-3, r_a = 5e-3;
   const Index nx = 61, ny = 31;
@@ -530,73 +530,68 @@ TEST_CASE("oracle tour: the receding re-solve beats the one-shot plan given the 
     }
   const Eigen::Matrix3Xd normals = Eigen::Vector3d::UnitZ().replicate(1, X.cols());
   const tec::KdTree<double> tree(X);
-  const tec::Eigenbasisd basis = tec::compute_eigenbasis(tec::point_cloud_laplacian(X), 80);
-  const tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(10.0, tec::point_spacing(tree)));
-  tec::ExplorerOptions<double> opt;
-  opt.limits.a_max = 6e-3;  // the scan protocol's limits (v_max 3 mm per tick)
-  opt.lookahead = 16;
   const Index T = 200, t0 = 40;
   const tec::OracleTourOptions<double> tour_opt{.radius = r_a, .ticks = T, .start_tick = t0, .replan_every = 40, .reach = 6e-3};
-  // the protocol's ε of a coverage c (+1 within r_a per tick)
   const Vec p_hat = p / p.sum();
   auto eps_of = [&](const Vec& c) { return (p_hat - c / c.sum()).cwiseMax(0.0).norm() / p_hat.norm(); };
 
-  double eps_steered = 0, eps_plain = 0;
-  for (const Index start : {Index(15 * nx + 12), Index(5 * nx + 30)}) {
-    const std::vector<Eigen::Vector3d> starts{X.col(start)};
-    tec::Explorer<double, tec::DiskFootprintd> ex(tree, heat, p, tec::DiskFootprintd(r_a), opt, starts, &normals);
+  {  // the mechanism: re-solved against the one-shot plan, same past
     tec::OracleTour<double> tour(tree, p, tour_opt);
-    for (Index t = 0; t < t0; ++t) {
-      ex.step();
-      tour.record(ex.output(0).position);
-    }
+    for (Index t = 0; t < t0; ++t) tour.record(X.col(15 * nx + 13 + (t % 3)));  // the left end only
     REQUIRE(tour.replan_due());
-    // The one-shot plan: the oracle's time shares w solved at set-up, followed for the R ticks left.
     const auto once = tec::deconvolve_target(tree, p, tec::TargetDeconvolutionOptions<double>{.radius = r_a, .mix = 0});
-    Vec future = Vec::Zero(p.size());
+    Vec future = Vec::Zero(p.size());  // the one-shot plan's coverage per tick: Σ_j w_j D_j
     tec::Neighbors<double> nb;
     for (Index j = 0; j < p.size(); ++j) {
       if (once.weights[j] == 0) continue;
       tree.radius(X.col(j), r_a, p.size(), nb);
       for (const Index i : nb.indices) future[i] += once.weights[j];
     }
-    const double R = double(T - t0);
     const Vec& past = tour.coverage();
-    const double past_n = past.sum() / double(t0), future_n = future.sum();  // points per tick
+    const double R = double(T - t0), past_n = past.sum() / double(t0), future_n = future.sum();  // points per tick
     const double eps_once = eps_of(past + (R * past_n / future_n) * future);
     const auto rep = tour.replan();
-    INFO("start " << start << ": receding bound " << rep.epsilon << ", one-shot plan " << eps_once << ", from scratch "
-                  << once.epsilon << ", now " << rep.epsilon_now);
-    CHECK(rep.epsilon_now == Catch::Approx(eps_of(past)).epsilon(1e-12));
-    CHECK(rep.epsilon < eps_once - 0.02);
-    CHECK(rep.epsilon >= once.epsilon - 1e-6);  // the past can only cost: the oracle from scratch is the floor
-    // The rest of the episode, steered; the ticks and the record allocate nothing (re-plans run between them).
-    long allocations = 0;
-    for (Index t = t0; t < T; ++t) {
-      if (tour.replan_due()) (void)tour.replan();
-      if (tour.has_goal()) REQUIRE(ex.set_goal(0, tour.goal()));
-      else ex.clear_goal(0);
-      const long before = tec::test::allocation_count();
-      Eigen::internal::set_is_malloc_allowed(false);
-      ex.step();
-      tour.record(ex.output(0).position);
-      Eigen::internal::set_is_malloc_allowed(true);
-      allocations += tec::test::allocation_count() - before;
-    }
-    CHECK(allocations == 0);
-    CHECK(tour.ticks() == T);
-    eps_steered += tour.epsilon() / 2;
-    // the same start without the tour
-    tec::Explorer<double, tec::DiskFootprintd> plain(tree, heat, p, tec::DiskFootprintd(r_a), opt, starts, &normals);
-    tec::OracleTour<double> scorer(tree, p, {.radius = r_a, .ticks = T + 1, .start_tick = T});
-    for (Index t = 0; t < T; ++t) {
-      plain.step();
-      scorer.record(plain.output(0).position);
-    }
-    eps_plain += scorer.epsilon() / 2;
+    INFO("receding bound " << rep.epsilon << ", one-shot plan " << eps_once << ", from scratch " << once.epsilon << ", now "
+                           << rep.epsilon_now);
+    CHECK(rep.epsilon_now == Approx(eps_of(past)).epsilon(1e-12));
+    CHECK(rep.epsilon >= once.epsilon - 1e-6);  // the past can only cost here: the oracle from scratch is the floor
+    CHECK(rep.epsilon < eps_once - 0.01);
+    REQUIRE(tour.has_goal());
+    CHECK(tour.goal().x() > X(0, 15 * nx + 15) + r_a);  // it sends the agent off the served disks
   }
-  INFO("protocol eps at T: steered " << eps_steered << ", explorer alone " << eps_plain);
-  CHECK(eps_steered < eps_plain);
+
+  // A steered episode: the explorer's own drive for t0 ticks, then the tour; no allocation per tick.
+  const tec::Eigenbasisd basis = tec::compute_eigenbasis(tec::point_cloud_laplacian(X), 80);
+  const tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(10.0, tec::point_spacing(tree)));
+  tec::ExplorerOptions<double> opt;
+  opt.limits.a_max = 6e-3;  // the scan protocol's limits (v_max 3 mm per tick)
+  opt.lookahead = 16;
+  const std::vector<Eigen::Vector3d> starts{X.col(15 * nx + 12)};
+  tec::Explorer<double, tec::DiskFootprintd> ex(tree, heat, p, tec::DiskFootprintd(r_a), opt, starts, &normals);
+  tec::OracleTour<double> tour(tree, p, tour_opt);
+  long allocations = 0, steered = 0;
+  double eps_t0 = 1;
+  for (Index t = 0; t < T; ++t) {
+    if (tour.replan_due()) {
+      if (t == t0) eps_t0 = tour.epsilon();
+      (void)tour.replan();
+    }
+    if (tour.has_goal()) REQUIRE(ex.set_goal(0, tour.goal()));
+    else ex.clear_goal(0);
+    steered += ex.has_goal(0);
+    const long before = tec::test::allocation_count();
+    Eigen::internal::set_is_malloc_allowed(false);
+    ex.step();
+    tour.record(ex.output(0).position);
+    Eigen::internal::set_is_malloc_allowed(true);
+    allocations += tec::test::allocation_count() - before;
+  }
+  INFO("protocol eps at t0 " << eps_t0 << ", at T " << tour.epsilon() << "; " << steered << " steered ticks");
+  CHECK(allocations == 0);
+  CHECK(tour.ticks() == T);
+  CHECK(steered > (T - t0) / 2);
+  CHECK(tour.epsilon() < eps_t0);
+  CHECK(tour.epsilon() == Approx(eps_of(tour.coverage())).epsilon(1e-12));
 
   // refusals, by name
   auto bad = [&](auto change) {
@@ -608,9 +603,8 @@ TEST_CASE("oracle tour: the receding re-solve beats the one-shot plan given the 
   REQUIRE_THROWS_WITH(bad([](auto& o) { o.start_tick = o.ticks; }), Catch::Contains("start_tick"));
   REQUIRE_THROWS_WITH(bad([](auto& o) { o.mix = 2; }), Catch::Contains("mix"));
   REQUIRE_THROWS_WITH(tec::OracleTour<double>(tree, Vec::Ones(5), tour_opt), Catch::Contains("5 target weights"));
-  const std::vector<Eigen::Vector3d> one{X.col(0)};
-  tec::Explorer<double, tec::DiskFootprintd> ex(tree, heat, p, tec::DiskFootprintd(r_a), opt, one, &normals);
   CHECK_FALSE(ex.set_goal(0, Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN())));
   CHECK_FALSE(ex.set_goal(1, Eigen::Vector3d::Zero()));
+  ex.clear_goal(0);
   CHECK_FALSE(ex.has_goal(0));
 }

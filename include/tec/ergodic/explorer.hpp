@@ -26,7 +26,8 @@
 /// one (`potential`), the surface leash (`surface_leash = 0` is off), the unit-gradient drive
 /// (`limits.drive = GradientDrive::raw` is Eq. 6 as printed), and, off by default, the
 /// look-ahead drive (`lookahead`: the acceleration whose next footprint holds the most
-/// residual demand, never against ∇u). The footprint is the caller's:
+/// residual demand, never against ∇u), and goal pursuit (`set_goal`: the dead-beat drive toward
+/// a goal a caller gives between ticks, e.g. tec::OracleTour's). The footprint is the caller's:
 /// the class default is the paper's Gaussian (Eq. 30); for a flat pad on a real scan
 /// `DiskFootprint` was better (the Gaussian with the unit drive let 7 of 10 bunny-scan
 /// starts stall, the disk none), and tec-explore uses it by default.

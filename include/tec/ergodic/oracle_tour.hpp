@@ -69,7 +69,6 @@ struct OracleTourOptions {
   Index dwell = 2;                ///< release a goal after this many ticks within rho of it (0 = when paid)
   Scalar mix = Scalar(0.1);       ///< μ: share of the budget given to the residual demand
   Scalar reach = Scalar(6e-3);    ///< travel per tick in the goal's score (v_max dt + ½ a_max dt²)
-  Scalar distance_power = Scalar(1);  ///< the goal's score: owed / (1 + distance / reach)^power
   int iterations = 1500;          ///< iterations of the first solve
   int replan_iterations = 300;    ///< iterations of a warm-started re-solve
   Scalar tolerance = Scalar(1e-10);  ///< stop when G falls by less than tolerance · G over 50 iterations
@@ -331,8 +330,7 @@ class OracleTour {
       if (static_cast<long>(k) == previous) continue;
       const Scalar l = left(static_cast<std::size_t>(k));
       if (!(l > Scalar(0))) continue;
-      const Scalar d = Scalar(1) + (X.col(centre_[static_cast<std::size_t>(k)]) - x).norm() / opt_.reach;
-      const Scalar sc = l / (opt_.distance_power == Scalar(1) ? d : std::pow(d, opt_.distance_power));
+      const Scalar sc = l / (Scalar(1) + (X.col(centre_[static_cast<std::size_t>(k)]) - x).norm() / opt_.reach);
       if (sc > best) best = sc, goal_ = static_cast<long>(k);
     }
     if (goal_ < 0 && previous >= 0 && left(static_cast<std::size_t>(previous)) > Scalar(0)) goal_ = previous;
