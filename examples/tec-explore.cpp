@@ -517,6 +517,15 @@ int main(int argc, char** argv) try {
       tec::OracleTour<double> scorer(tree, p, tec::OracleTourOptions<double>{
           .radius = radius, .ticks = std::max<long>(steps, 1) + 1, .start_tick = oracle_tour >= 0 ? oracle_tour : steps,
           .replan_every = oracle_replan, .reach = vmax + 0.5 * amax});
+      if (oracle_tour < 0 && s == seeds.front() && scorer.median_target_share() < 0.5) {
+        char note[320];
+        std::snprintf(note, sizeof note,
+                      "a disk of r_a centred on a target point holds a median %.0f %% target: the target is narrower than the "
+                      "disk, where --oracle-tour %ld (0.4 x the ticks) gave a lower epsilon (docs/exploration.md, parameter guide)",
+                      100 * scorer.median_target_share(), static_cast<long>(0.4 * double(steps)));
+        std::fprintf(stderr, "note: %s\n", note);
+        record["inputs"]["warnings"].push_back(std::string(note));
+      }
       std::vector<double> eps_protocol{1.0};
       double replan_s = 0, record_s = 0;
       long replans = 0;

@@ -11,6 +11,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -558,6 +559,18 @@ TEST_CASE("oracle tour: the receding re-solve beats the one-shot plan given the 
     CHECK(rep.epsilon < eps_once - 0.01);
     REQUIRE(tour.has_goal());
     CHECK(tour.goal().x() > X(0, 15 * nx + 15) + r_a);  // it sends the agent off the served disks
+    // the guide's rule: the median target share of a disk centred on a target point, by brute force
+    std::vector<double> share;
+    for (Index j = 0; j < p.size(); ++j) {
+      if (p[j] == 0) continue;
+      double in = 0, all = 0;
+      for (Index i = 0; i < p.size(); ++i)
+        if ((X.col(i) - X.col(j)).norm() <= r_a) all += 1, in += p[i] > 0;
+      share.push_back(in / all);
+    }
+    std::nth_element(share.begin(), share.begin() + static_cast<std::ptrdiff_t>(share.size() / 2), share.end());
+    CHECK(tour.median_target_share() == Approx(share[share.size() / 2]).epsilon(1e-12));
+    CHECK(tour.median_target_share() < 0.65);  // a 6 mm stroke under a 10 mm disk: 13 of 21 points (0.619)
   }
 
   // A steered episode: the explorer's own drive for t0 ticks, then the tour; no allocation per tick.

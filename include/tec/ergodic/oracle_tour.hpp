@@ -52,6 +52,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <string>
 #include <vector>
@@ -135,6 +136,19 @@ class OracleTour {
       near_start_.push_back(static_cast<Index>(near_.size()));
     }
     const std::size_t m = centre_.size();
+    {  // the median target share of a disk centred on a target point (the guide's rule)
+      std::vector<Scalar> share;
+      for (std::size_t k = 0; k < m; ++k) {
+        if (!(p_hat_[centre_[k]] > Scalar(0))) continue;
+        Index hits = 0;
+        for (Index e = disk_start_[k]; e < disk_start_[k + 1]; ++e) hits += p_hat_[disk_[static_cast<std::size_t>(e)]] > Scalar(0);
+        share.push_back(Scalar(hits) / Scalar(disk_start_[k + 1] - disk_start_[k]));
+      }
+      if (!share.empty()) {
+        std::nth_element(share.begin(), share.begin() + static_cast<std::ptrdiff_t>(share.size() / 2), share.end());
+        median_share_ = share[share.size() / 2];
+      }
+    }
     inv_n_.resize(m);
     for (std::size_t k = 0; k < m; ++k) inv_n_[k] = Scalar(1) / Scalar(disk_start_[k + 1] - disk_start_[k]);
     row_ = Vector::Zero(n);
@@ -158,6 +172,10 @@ class OracleTour {
   [[nodiscard]] const OracleTourOptions<Scalar>& options() const noexcept { return opt_; }
   [[nodiscard]] Index centres() const noexcept { return static_cast<Index>(centre_.size()); }
   [[nodiscard]] Index ticks() const noexcept { return ticks_; }
+  /// The median share of target points in an r_a disk centred on a target point. Below 0.5 the
+  /// target is narrower than the disk, where the tour helped (docs/exploration.md, the parameter
+  /// guide: 0.41 on the plate at 15 mm, 0.57-0.67 at 7.5 mm).
+  [[nodiscard]] Scalar median_target_share() const noexcept { return median_share_; }
   /// The disk coverage recorded so far (+1 within r_a of each applied position).
   [[nodiscard]] const Vector& coverage() const noexcept { return coverage_; }
   /// ε = ‖max(p̂ − ĉ, 0)‖ / ‖p̂‖ of `coverage()` (1 before the first tick). O(nP).
@@ -348,7 +366,7 @@ class OracleTour {
   std::vector<Index> active_;  // centres owed something at the last plan
   Neighbors<Scalar> rec_nb_, nn_;
   Vector3<Scalar> last_x_ = Vector3<Scalar>::Constant(std::numeric_limits<Scalar>::quiet_NaN());
-  Scalar total_ = Scalar(0);
+  Scalar total_ = Scalar(0), median_share_ = Scalar(1);
   Index ticks_ = 0, last_plan_ = 0;
   long goal_ = -1;
   Index at_goal_ = 0;
