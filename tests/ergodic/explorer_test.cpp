@@ -11,6 +11,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -510,4 +511,113 @@ TEST_CASE("look-ahead drive: less spill on a stroke narrower than the disk and n
   const double plain = spill(0, false), ahead = spill(16, true);
   INFO("spill, unit drive " << plain << ", look-ahead " << ahead);
   CHECK(ahead < plain - 0.03);  // measured 0.486 against 0.539 (2026-12-24)
+}
+
+// tec::OracleTour (docs/exploration.md, "The receding oracle tour"): on a sheet with a stroke
+// narrower than the disk, after 40 ticks that served only the stroke's left end, the oracle
+// re-solved for the remaining ticks given that coverage promises a lower final ε than the
+// one-shot plan (solved at set-up, blind to the coverage) followed from there; a steered
+// episode's ticks and the tour's record allocate nothing; bad options and goals are refused.
+TEST_CASE("oracle tour: the receding re-solve beats the one-shot plan given the same coverage, no allocation") {
+  const double sp = 2e-3, r_a = 5e-3;
+  const Index nx = 61, ny = 31;
+  Eigen::Matrix3Xd X(3, nx * ny);
+  Vec p = Vec::Zero(nx * ny);
+  for (Index iy = 0; iy < ny; ++iy)
+    for (Index ix = 0; ix < nx; ++ix) {
+      const Index i = iy * nx + ix;
+      X.col(i) = Eigen::Vector3d(sp * double(ix), sp * double(iy), 0.0);
+      if (ix >= 10 && ix <= 50 && std::abs(iy - 15) <= 1) p[i] = 1.0;  // 3 rows: 6 mm wide, 80 mm long
+    }
+  const Eigen::Matrix3Xd normals = Eigen::Vector3d::UnitZ().replicate(1, X.cols());
+  const tec::KdTree<double> tree(X);
+  const Index T = 200, t0 = 40;
+  const tec::OracleTourOptions<double> tour_opt{.radius = r_a, .ticks = T, .start_tick = t0, .replan_every = 40, .reach = 6e-3};
+  const Vec p_hat = p / p.sum();
+  auto eps_of = [&](const Vec& c) { return (p_hat - c / c.sum()).cwiseMax(0.0).norm() / p_hat.norm(); };
+
+  {  // the mechanism: re-solved against the one-shot plan, same past
+    tec::OracleTour<double> tour(tree, p, tour_opt);
+    for (Index t = 0; t < t0; ++t) tour.record(X.col(15 * nx + 13 + (t % 3)));  // the left end only
+    REQUIRE(tour.replan_due());
+    const auto once = tec::deconvolve_target(tree, p, tec::TargetDeconvolutionOptions<double>{.radius = r_a, .mix = 0});
+    Vec future = Vec::Zero(p.size());  // the one-shot plan's coverage per tick: Σ_j w_j D_j
+    tec::Neighbors<double> nb;
+    for (Index j = 0; j < p.size(); ++j) {
+      if (once.weights[j] == 0) continue;
+      tree.radius(X.col(j), r_a, p.size(), nb);
+      for (const Index i : nb.indices) future[i] += once.weights[j];
+    }
+    const Vec& past = tour.coverage();
+    const double R = double(T - t0), past_n = past.sum() / double(t0), future_n = future.sum();  // points per tick
+    const double eps_once = eps_of(past + (R * past_n / future_n) * future);
+    const auto rep = tour.replan();
+    INFO("receding bound " << rep.epsilon << ", one-shot plan " << eps_once << ", from scratch " << once.epsilon << ", now "
+                           << rep.epsilon_now);
+    CHECK(rep.epsilon_now == Approx(eps_of(past)).epsilon(1e-12));
+    CHECK(rep.epsilon >= once.epsilon - 1e-6);  // the past can only cost here: the oracle from scratch is the floor
+    CHECK(rep.epsilon < eps_once - 0.01);
+    REQUIRE(tour.has_goal());
+    CHECK(tour.goal().x() > X(0, 15 * nx + 15) + r_a);  // it sends the agent off the served disks
+    // the guide's rule: the median target share of a disk centred on a target point, by brute force
+    std::vector<double> share;
+    for (Index j = 0; j < p.size(); ++j) {
+      if (p[j] == 0) continue;
+      double in = 0, all = 0;
+      for (Index i = 0; i < p.size(); ++i)
+        if ((X.col(i) - X.col(j)).norm() <= r_a) all += 1, in += p[i] > 0;
+      share.push_back(in / all);
+    }
+    std::nth_element(share.begin(), share.begin() + static_cast<std::ptrdiff_t>(share.size() / 2), share.end());
+    CHECK(tour.median_target_share() == Approx(share[share.size() / 2]).epsilon(1e-12));
+    CHECK(tour.median_target_share() < 0.65);  // a 6 mm stroke under a 10 mm disk: 13 of 21 points (0.619)
+  }
+
+  // A steered episode: the explorer's own drive for t0 ticks, then the tour; no allocation per tick.
+  const tec::Eigenbasisd basis = tec::compute_eigenbasis(tec::point_cloud_laplacian(X), 80);
+  const tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(10.0, tec::point_spacing(tree)));
+  tec::ExplorerOptions<double> opt;
+  opt.limits.a_max = 6e-3;  // the scan protocol's limits (v_max 3 mm per tick)
+  opt.lookahead = 16;
+  const std::vector<Eigen::Vector3d> starts{X.col(15 * nx + 12)};
+  tec::Explorer<double, tec::DiskFootprintd> ex(tree, heat, p, tec::DiskFootprintd(r_a), opt, starts, &normals);
+  tec::OracleTour<double> tour(tree, p, tour_opt);
+  long allocations = 0, steered = 0;
+  double eps_t0 = 1;
+  for (Index t = 0; t < T; ++t) {
+    if (tour.replan_due()) {
+      if (t == t0) eps_t0 = tour.epsilon();
+      (void)tour.replan();
+    }
+    if (tour.has_goal()) REQUIRE(ex.set_goal(0, tour.goal()));
+    else ex.clear_goal(0);
+    steered += ex.has_goal(0);
+    const long before = tec::test::allocation_count();
+    Eigen::internal::set_is_malloc_allowed(false);
+    ex.step();
+    tour.record(ex.output(0).position);
+    Eigen::internal::set_is_malloc_allowed(true);
+    allocations += tec::test::allocation_count() - before;
+  }
+  INFO("protocol eps at t0 " << eps_t0 << ", at T " << tour.epsilon() << "; " << steered << " steered ticks");
+  CHECK(allocations == 0);
+  CHECK(tour.ticks() == T);
+  CHECK(steered > (T - t0) / 2);
+  CHECK(tour.epsilon() < eps_t0);
+  CHECK(tour.epsilon() == Approx(eps_of(tour.coverage())).epsilon(1e-12));
+
+  // refusals, by name
+  auto bad = [&](auto change) {
+    auto o = tour_opt;
+    change(o);
+    return tec::OracleTour<double>(tree, p, o);
+  };
+  REQUIRE_THROWS_WITH(bad([](auto& o) { o.radius = 0; }), Catch::Contains("radius"));
+  REQUIRE_THROWS_WITH(bad([](auto& o) { o.start_tick = o.ticks; }), Catch::Contains("start_tick"));
+  REQUIRE_THROWS_WITH(bad([](auto& o) { o.mix = 2; }), Catch::Contains("mix"));
+  REQUIRE_THROWS_WITH(tec::OracleTour<double>(tree, Vec::Ones(5), tour_opt), Catch::Contains("5 target weights"));
+  CHECK_FALSE(ex.set_goal(0, Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN())));
+  CHECK_FALSE(ex.set_goal(1, Eigen::Vector3d::Zero()));
+  ex.clear_goal(0);
+  CHECK_FALSE(ex.has_goal(0));
 }
