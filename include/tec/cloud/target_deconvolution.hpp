@@ -101,6 +101,121 @@ void project_to_simplex(std::vector<Scalar>& z, std::vector<Scalar>& sorted) {
   for (Scalar& v : z) v = std::max(v - theta, Scalar(0));
 }
 
+// The oracle's candidate centres: the points whose `radius` disk holds target (a disk without
+// target only adds spill), each disk's points in CSR (centre k's are members[start[k] ..
+// start[k+1])), 1/n_k, and the row sums Σ_{k ∋ i} 1/n_k that bound the gradient's Lipschitz
+// constant. Shared by deconvolve_target and OracleTour.
+template <RealScalar Scalar>
+struct TargetDisks {
+  std::vector<Index> centre, start{0}, members;
+  std::vector<Scalar> inv_n;
+  TargetVector<Scalar> row;
+  [[nodiscard]] std::size_t size() const noexcept { return centre.size(); }
+};
+
+template <RealScalar Scalar>
+[[nodiscard]] TargetDisks<Scalar> target_disks(const KdTree<Scalar>& tree, const TargetVector<Scalar>& p_hat, Scalar radius) {
+  const Index n = tree.size();
+  TargetDisks<Scalar> d;
+  Neighbors<Scalar> nb;
+  for (Index j = 0; j < n; ++j) {
+    tree.radius(tree.positions().col(j), radius, n, nb);
+    bool holds = false;
+    for (const Index i : nb.indices) holds = holds || p_hat[i] > Scalar(0);
+    if (!holds) continue;
+    d.centre.push_back(j);
+    d.members.insert(d.members.end(), nb.indices.begin(), nb.indices.end());
+    d.start.push_back(static_cast<Index>(d.members.size()));
+  }
+  const std::size_t m = d.size();
+  d.inv_n.resize(m);
+  for (std::size_t k = 0; k < m; ++k) d.inv_n[k] = Scalar(1) / Scalar(d.start[k + 1] - d.start[k]);
+  d.row = TargetVector<Scalar>::Zero(n);
+  for (std::size_t k = 0; k < m; ++k)
+    for (Index e = d.start[k]; e < d.start[k + 1]; ++e) d.row[d.members[static_cast<std::size_t>(e)]] += d.inv_n[k];
+  return d;
+}
+
+// The solve's start: disks in proportion to the target they hold, on the simplex.
+template <RealScalar Scalar>
+[[nodiscard]] std::vector<Scalar> held_target_shares(const TargetDisks<Scalar>& d, const TargetVector<Scalar>& p_hat) {
+  std::vector<Scalar> z(d.size(), Scalar(0)), sorted;
+  for (std::size_t k = 0; k < d.size(); ++k)
+    for (Index e = d.start[k]; e < d.start[k + 1]; ++e) z[k] += p_hat[d.members[static_cast<std::size_t>(e)]];
+  project_to_simplex(z, sorted);
+  return z;
+}
+
+template <RealScalar Scalar>
+struct DiskShareSolve {
+  int iterations = 0;          ///< iterations run
+  Scalar objective = Scalar(0);  ///< G at the returned z
+};
+
+// min over the simplex of G(z) = Σ_i max(p̂_i − c_i(z), 0)², c(z) = base + β Σ_k z_k D_k / n_k
+// (convex; ∇G is Lipschitz with 2β²·max_i row_i, hence the step): accelerated projected
+// gradient with adaptive restart. z is the start (on the simplex) and, on return, the result.
+// Stops after `iterations` or when G falls by less than tolerance·G over 50 iterations.
+template <RealScalar Scalar>
+DiskShareSolve<Scalar> solve_disk_shares(const TargetDisks<Scalar>& d, const TargetVector<Scalar>& p_hat,
+                                         const TargetVector<Scalar>& base, Scalar beta, std::vector<Scalar>& z,
+                                         int iterations, Scalar tolerance) {
+  const Index n = p_hat.size();
+  const std::size_t m = d.size();
+  const Scalar step = Scalar(1) / (Scalar(2) * beta * beta * std::max(d.row.maxCoeff(), Scalar(1e-300)));
+  TargetVector<Scalar> c(n);
+  auto cover = [&](const std::vector<Scalar>& v) {  // c = base + β A v
+    c = base;
+    for (std::size_t k = 0; k < m; ++k) {
+      if (v[k] == Scalar(0)) continue;
+      const Scalar a = beta * v[k] * d.inv_n[k];
+      for (Index e = d.start[k]; e < d.start[k + 1]; ++e) c[d.members[static_cast<std::size_t>(e)]] += a;
+    }
+  };
+  auto objective = [&](const std::vector<Scalar>& v) {
+    cover(v);
+    Scalar g(0);
+    for (Index i = 0; i < n; ++i) {
+      const Scalar r = std::max(p_hat[i] - c[i], Scalar(0));
+      g += r * r;
+    }
+    return g;
+  };
+  std::vector<Scalar> y = z, z_prev = z, grad(m), sorted;
+  Scalar t(1), g_now = objective(z), g_check = g_now;
+  int it = 0;
+  for (; it < iterations; ++it) {
+    cover(y);  // gradient at y: ∂G/∂z_k = −2β/n_k Σ_{i ∈ k} max(p̂_i − c_i, 0)
+    for (Index i = 0; i < n; ++i) c[i] = std::max(p_hat[i] - c[i], Scalar(0));
+    for (std::size_t k = 0; k < m; ++k) {
+      Scalar s(0);
+      for (Index e = d.start[k]; e < d.start[k + 1]; ++e) s += c[d.members[static_cast<std::size_t>(e)]];
+      grad[k] = Scalar(-2) * beta * d.inv_n[k] * s;
+    }
+    z_prev = z;
+    for (std::size_t k = 0; k < m; ++k) z[k] = y[k] - step * grad[k];
+    project_to_simplex(z, sorted);
+    const Scalar g_new = objective(z);
+    const Scalar t_next = (Scalar(1) + std::sqrt(Scalar(1) + Scalar(4) * t * t)) / Scalar(2);
+    if (g_new > g_now) {  // adaptive restart: drop the momentum
+      t = Scalar(1);
+      y = z;
+    } else {
+      for (std::size_t k = 0; k < m; ++k) y[k] = z[k] + (t - Scalar(1)) / t_next * (z[k] - z_prev[k]);
+      t = t_next;
+    }
+    g_now = g_new;
+    if ((it + 1) % 50 == 0) {
+      if (g_check - g_now <= tolerance * g_check) {
+        ++it;
+        break;
+      }
+      g_check = g_now;
+    }
+  }
+  return {it, g_now};
+}
+
 }  // namespace detail
 
 /// Solves the oracle's time-sharing over disk centres for the target p (see the file's
@@ -126,96 +241,26 @@ template <RealScalar Scalar, class Derived>
     throw InvalidArgument("deconvolve_target: iterations " + std::to_string(options.iterations) + " is not >= 1");
   const TargetVector<Scalar> p_hat = normalize_target(TargetVector<Scalar>(p));  // checks entries, Σ > 0
 
-  // The disks of the candidate centres, CSR: centre k's points are members[start[k] .. start[k+1]).
   TargetDeconvolution<Scalar> out;
-  std::vector<Index> centre, start{0}, members;
-  Neighbors<Scalar> nb;
-  for (Index j = 0; j < n; ++j) {
-    tree.radius(tree.positions().col(j), options.radius, n, nb);
-    bool holds = false;
-    for (const Index i : nb.indices) holds = holds || p_hat[i] > Scalar(0);
-    if (!holds) continue;  // a disk without target only adds spill
-    centre.push_back(j);
-    members.insert(members.end(), nb.indices.begin(), nb.indices.end());
-    start.push_back(static_cast<Index>(members.size()));
-  }
-  const std::size_t m = centre.size();
+  const detail::TargetDisks<Scalar> disks = detail::target_disks(tree, p_hat, options.radius);
+  const std::size_t m = disks.size();
   out.centres = static_cast<Index>(m);
-  std::vector<Scalar> inv_n(m);
-  for (std::size_t k = 0; k < m; ++k) inv_n[k] = Scalar(1) / Scalar(start[k + 1] - start[k]);
-  auto coverage = [&](const std::vector<Scalar>& z, TargetVector<Scalar>& c) {  // c = A z
-    c.setZero(n);
-    for (std::size_t k = 0; k < m; ++k) {
-      if (z[k] == Scalar(0)) continue;
-      const Scalar a = z[k] * inv_n[k];
-      for (Index e = start[k]; e < start[k + 1]; ++e) c[members[static_cast<std::size_t>(e)]] += a;
-    }
-  };
-  // L = 2 ‖A‖₁ ‖A‖_∞: columns of A sum to 1, its rows to Σ_{k ∋ i} 1/n_k.
-  TargetVector<Scalar> row = TargetVector<Scalar>::Zero(n);
-  for (std::size_t k = 0; k < m; ++k)
-    for (Index e = start[k]; e < start[k + 1]; ++e) row[members[static_cast<std::size_t>(e)]] += inv_n[k];
-  const Scalar step = Scalar(1) / (Scalar(2) * std::max(row.maxCoeff(), Scalar(1e-300)));
-
-  // Start: disks in proportion to the target they hold.
-  std::vector<Scalar> z(m), y, z_prev, grad(m), sorted;
-  for (std::size_t k = 0; k < m; ++k) {
-    Scalar s(0);
-    for (Index e = start[k]; e < start[k + 1]; ++e) s += p_hat[members[static_cast<std::size_t>(e)]];
-    z[k] = s;
-  }
-  detail::project_to_simplex(z, sorted);
-  y = z;
-  z_prev = z;
-  TargetVector<Scalar> c(n);
-  auto objective = [&](const std::vector<Scalar>& v) {
-    coverage(v, c);
-    Scalar g(0);
-    for (Index i = 0; i < n; ++i) {
-      const Scalar r = std::max(p_hat[i] - c[i], Scalar(0));
-      g += r * r;
-    }
-    return g;
-  };
-  Scalar t(1), g_now = objective(z), g_check = g_now;
-  int it = 0;
-  for (; it < options.iterations; ++it) {
-    coverage(y, c);  // gradient at y: ∂G/∂z_k = −2/n_k Σ_{i ∈ k} max(p̂_i − c_i, 0)
-    for (Index i = 0; i < n; ++i) c[i] = std::max(p_hat[i] - c[i], Scalar(0));
-    for (std::size_t k = 0; k < m; ++k) {
-      Scalar s(0);
-      for (Index e = start[k]; e < start[k + 1]; ++e) s += c[members[static_cast<std::size_t>(e)]];
-      grad[k] = Scalar(-2) * inv_n[k] * s;
-    }
-    z_prev = z;
-    for (std::size_t k = 0; k < m; ++k) z[k] = y[k] - step * grad[k];
-    detail::project_to_simplex(z, sorted);
-    const Scalar g_new = objective(z);
-    const Scalar t_next = (Scalar(1) + std::sqrt(Scalar(1) + Scalar(4) * t * t)) / Scalar(2);
-    if (g_new > g_now) {  // adaptive restart: drop the momentum
-      t = Scalar(1);
-      y = z;
-    } else {
-      for (std::size_t k = 0; k < m; ++k) y[k] = z[k] + (t - Scalar(1)) / t_next * (z[k] - z_prev[k]);
-      t = t_next;
-    }
-    g_now = g_new;
-    if ((it + 1) % 50 == 0) {
-      if (g_check - g_now <= options.tolerance * g_check) {
-        ++it;
-        break;
-      }
-      g_check = g_now;
-    }
-  }
-  out.iterations = it;
+  std::vector<Scalar> z = detail::held_target_shares(disks, p_hat);
+  const TargetVector<Scalar> none = TargetVector<Scalar>::Zero(n);
+  out.iterations = detail::solve_disk_shares(disks, p_hat, none, Scalar(1), z, options.iterations, options.tolerance).iterations;
 
   // Time shares w_j ∝ z_j / n_j; ε of the oracle's coverage and of disks ∝ p̂.
   out.weights.setZero(n);
-  for (std::size_t k = 0; k < m; ++k) out.weights[centre[k]] = z[k] * inv_n[k];
+  TargetVector<Scalar> c = TargetVector<Scalar>::Zero(n);  // the oracle's coverage A z
+  for (std::size_t k = 0; k < m; ++k) {
+    if (z[k] == Scalar(0)) continue;
+    const Scalar a = z[k] * disks.inv_n[k];
+    out.weights[disks.centre[k]] = a;
+    for (Index e = disks.start[k]; e < disks.start[k + 1]; ++e) c[disks.members[static_cast<std::size_t>(e)]] += a;
+  }
   out.weights /= out.weights.sum();
-  coverage(z, c);
   out.epsilon = detail::deconvolution_eps(p_hat, c);
+  Neighbors<Scalar> nb;
   {
     TargetVector<Scalar> cp = TargetVector<Scalar>::Zero(n);
     for (Index j = 0; j < n; ++j) {

@@ -119,46 +119,29 @@ class OracleTour {
     if (p.size() != n)
       throw InvalidArgument("OracleTour: " + std::to_string(p.size()) + " target weights for " + std::to_string(n) + " points");
     p_hat_ = normalize_target(TargetVector<Scalar>(p));
+    disks_ = detail::target_disks(tree, p_hat_, opt_.radius);
     Neighbors<Scalar> nb;
-    nb.reserve(n);
-    disk_start_.push_back(0);
     near_start_.push_back(0);
-    for (Index j = 0; j < n; ++j) {
-      tree.radius(tree.positions().col(j), opt_.radius, n, nb);
-      bool holds = false;
-      for (const Index i : nb.indices) holds = holds || p_hat_[i] > Scalar(0);
-      if (!holds) continue;
-      centre_.push_back(j);
-      disk_.insert(disk_.end(), nb.indices.begin(), nb.indices.end());
-      disk_start_.push_back(static_cast<Index>(disk_.size()));
+    for (const Index j : disks_.centre) {
       tree.radius(tree.positions().col(j), opt_.rho, n, nb);
       near_.insert(near_.end(), nb.indices.begin(), nb.indices.end());
       near_start_.push_back(static_cast<Index>(near_.size()));
     }
-    const std::size_t m = centre_.size();
+    const std::size_t m = disks_.size();
     {  // the median target share of a disk centred on a target point (the guide's rule)
       std::vector<Scalar> share;
       for (std::size_t k = 0; k < m; ++k) {
-        if (!(p_hat_[centre_[k]] > Scalar(0))) continue;
+        if (!(p_hat_[disks_.centre[k]] > Scalar(0))) continue;
         Index hits = 0;
-        for (Index e = disk_start_[k]; e < disk_start_[k + 1]; ++e) hits += p_hat_[disk_[static_cast<std::size_t>(e)]] > Scalar(0);
-        share.push_back(Scalar(hits) / Scalar(disk_start_[k + 1] - disk_start_[k]));
+        for (Index e = disks_.start[k]; e < disks_.start[k + 1]; ++e) hits += p_hat_[disks_.members[static_cast<std::size_t>(e)]] > Scalar(0);
+        share.push_back(Scalar(hits) / Scalar(disks_.start[k + 1] - disks_.start[k]));
       }
       if (!share.empty()) {
         std::nth_element(share.begin(), share.begin() + static_cast<std::ptrdiff_t>(share.size() / 2), share.end());
         median_share_ = share[share.size() / 2];
       }
     }
-    inv_n_.resize(m);
-    for (std::size_t k = 0; k < m; ++k) inv_n_[k] = Scalar(1) / Scalar(disk_start_[k + 1] - disk_start_[k]);
-    row_ = Vector::Zero(n);
-    for (std::size_t k = 0; k < m; ++k)
-      for (Index e = disk_start_[k]; e < disk_start_[k + 1]; ++e) row_[disk_[static_cast<std::size_t>(e)]] += inv_n_[k];
-    z_.assign(m, Scalar(0));
-    for (std::size_t k = 0; k < m; ++k)  // first solve starts from disks ∝ the target they hold
-      for (Index e = disk_start_[k]; e < disk_start_[k + 1]; ++e) z_[k] += p_hat_[disk_[static_cast<std::size_t>(e)]];
-    std::vector<Scalar> sorted;
-    detail::project_to_simplex(z_, sorted);
+    z_ = detail::held_target_shares(disks_, p_hat_);
     coverage_ = Vector::Zero(n);
     owed_ = Vector::Zero(n);
     spent_ = Vector::Zero(n);
@@ -170,7 +153,7 @@ class OracleTour {
   OracleTour(const KdTree<Scalar>&& tree, const Vector& p, const OracleTourOptions<Scalar>& options) = delete;
 
   [[nodiscard]] const OracleTourOptions<Scalar>& options() const noexcept { return opt_; }
-  [[nodiscard]] Index centres() const noexcept { return static_cast<Index>(centre_.size()); }
+  [[nodiscard]] Index centres() const noexcept { return static_cast<Index>(disks_.centre.size()); }
   [[nodiscard]] Index ticks() const noexcept { return ticks_; }
   /// The median share of target points in an r_a disk centred on a target point. Below 0.5 the
   /// target is narrower than the disk, where the tour helped (docs/exploration.md, the parameter
@@ -197,14 +180,14 @@ class OracleTour {
   [[nodiscard]] bool has_goal() const noexcept { return goal_ >= 0; }
   /// The current goal (a cloud point, object frame); valid while `has_goal()`.
   [[nodiscard]] Vector3<Scalar> goal() const noexcept {
-    return has_goal() ? Vector3<Scalar>(tree_->positions().col(centre_[static_cast<std::size_t>(goal_)])) : Vector3<Scalar>::Zero();
+    return has_goal() ? Vector3<Scalar>(tree_->positions().col(disks_.centre[static_cast<std::size_t>(goal_)])) : Vector3<Scalar>::Zero();
   }
   /// The oracle's current time shares w (per point, Σ = 1 once planned).
   [[nodiscard]] Vector weights() const {
     Vector w = Vector::Zero(p_hat_.size());
     Scalar s(0);
-    for (std::size_t k = 0; k < centre_.size(); ++k) s += z_[k] * inv_n_[k];
-    for (std::size_t k = 0; k < centre_.size(); ++k) w[centre_[k]] = s > Scalar(0) ? z_[k] * inv_n_[k] / s : Scalar(0);
+    for (std::size_t k = 0; k < disks_.centre.size(); ++k) s += z_[k] * disks_.inv_n[k];
+    for (std::size_t k = 0; k < disks_.centre.size(); ++k) w[disks_.centre[k]] = s > Scalar(0) ? z_[k] * disks_.inv_n[k] / s : Scalar(0);
     return w;
   }
 
@@ -228,7 +211,7 @@ class OracleTour {
     for (const Index i : rec_nb_.indices) pos += std::max(owed_[i] - spent_[i], Scalar(0));
     if (pos > Scalar(0))
       for (const Index i : rec_nb_.indices) spent_[i] += std::max(owed_[i] - spent_[i], Scalar(0)) * std::min(Scalar(1), Scalar(1) / pos);
-    if (goal_ >= 0 && (X.col(at) - X.col(centre_[static_cast<std::size_t>(goal_)])).norm() <= opt_.rho) ++at_goal_;
+    if (goal_ >= 0 && (X.col(at) - X.col(disks_.centre[static_cast<std::size_t>(goal_)])).norm() <= opt_.rho) ++at_goal_;
     if (goal_ < 0 || left(static_cast<std::size_t>(goal_)) <= Scalar(1e-9) || (opt_.dwell > 0 && at_goal_ >= opt_.dwell))
       choose_goal(X.col(at));
   }
@@ -241,71 +224,21 @@ class OracleTour {
     rep.tick = ticks_;
     rep.epsilon_now = static_cast<double>(epsilon());
     const Index n = tree_->size();
-    const std::size_t m = centre_.size();
+    const std::size_t m = disks_.centre.size();
     const Scalar t = static_cast<Scalar>(ticks_), R = static_cast<Scalar>(opt_.ticks - ticks_);
     const Scalar beta = R / (t + R);
     Vector base = Vector::Zero(n);  // the past, in ticks, over t + R
     if (total_ > Scalar(0)) base = coverage_ * (t / total_ / (t + R));
-    const Scalar step = Scalar(1) / (Scalar(2) * beta * beta * std::max(row_.maxCoeff(), Scalar(1e-300)));
-    Vector c(n);
-    auto cover = [&](const std::vector<Scalar>& v) {  // c = base + β A v
-      c = base;
-      for (std::size_t k = 0; k < m; ++k) {
-        if (v[k] == Scalar(0)) continue;
-        const Scalar a = beta * v[k] * inv_n_[k];
-        for (Index e = disk_start_[k]; e < disk_start_[k + 1]; ++e) c[disk_[static_cast<std::size_t>(e)]] += a;
-      }
-    };
-    auto objective = [&](const std::vector<Scalar>& v) {
-      cover(v);
-      Scalar g(0);
-      for (Index i = 0; i < n; ++i) {
-        const Scalar r = std::max(p_hat_[i] - c[i], Scalar(0));
-        g += r * r;
-      }
-      return g;
-    };
-    std::vector<Scalar> y = z_, z_prev = z_, grad(m), sorted;
     const int iters = planned_ ? opt_.replan_iterations : opt_.iterations;
-    Scalar tk(1), g_now = objective(z_), g_check = g_now;
-    int it = 0;
-    for (; it < iters; ++it) {
-      cover(y);
-      for (Index i = 0; i < n; ++i) c[i] = std::max(p_hat_[i] - c[i], Scalar(0));
-      for (std::size_t k = 0; k < m; ++k) {
-        Scalar s(0);
-        for (Index e = disk_start_[k]; e < disk_start_[k + 1]; ++e) s += c[disk_[static_cast<std::size_t>(e)]];
-        grad[k] = Scalar(-2) * beta * inv_n_[k] * s;
-      }
-      z_prev = z_;
-      for (std::size_t k = 0; k < m; ++k) z_[k] = y[k] - step * grad[k];
-      detail::project_to_simplex(z_, sorted);
-      const Scalar g_new = objective(z_);
-      const Scalar t_next = (Scalar(1) + std::sqrt(Scalar(1) + Scalar(4) * tk * tk)) / Scalar(2);
-      if (g_new > g_now) {
-        tk = Scalar(1);
-        y = z_;
-      } else {
-        for (std::size_t k = 0; k < m; ++k) y[k] = z_[k] + (tk - Scalar(1)) / t_next * (z_[k] - z_prev[k]);
-        tk = t_next;
-      }
-      g_now = g_new;
-      if ((it + 1) % 50 == 0) {
-        if (g_check - g_now <= opt_.tolerance * g_check) {
-          ++it;
-          break;
-        }
-        g_check = g_now;
-      }
-    }
-    rep.iterations = it;
-    rep.epsilon = static_cast<double>(std::sqrt(objective(z_)) / p_hat_.norm());
+    const detail::DiskShareSolve<Scalar> solve = detail::solve_disk_shares(disks_, p_hat_, base, beta, z_, iters, opt_.tolerance);
+    rep.iterations = solve.iterations;
+    rep.epsilon = static_cast<double>(std::sqrt(solve.objective) / p_hat_.norm());
     // Budgets for the remaining R ticks: (1 − μ) the oracle's time shares + μ the residual demand.
     Scalar ws(0);
-    for (std::size_t k = 0; k < m; ++k) ws += z_[k] * inv_n_[k];
+    for (std::size_t k = 0; k < m; ++k) ws += z_[k] * disks_.inv_n[k];
     owed_.setZero();
     if (ws > Scalar(0))
-      for (std::size_t k = 0; k < m; ++k) owed_[centre_[k]] = (Scalar(1) - opt_.mix) * R * z_[k] * inv_n_[k] / ws;
+      for (std::size_t k = 0; k < m; ++k) owed_[disks_.centre[k]] = (Scalar(1) - opt_.mix) * R * z_[k] * disks_.inv_n[k] / ws;
     if (opt_.mix > Scalar(0)) {
       Vector r(n);
       for (Index i = 0; i < n; ++i) r[i] = std::max(p_hat_[i] - (total_ > Scalar(0) ? coverage_[i] / total_ : Scalar(0)), Scalar(0));
@@ -348,7 +281,7 @@ class OracleTour {
       if (static_cast<long>(k) == previous) continue;
       const Scalar l = left(static_cast<std::size_t>(k));
       if (!(l > Scalar(0))) continue;
-      const Scalar sc = l / (Scalar(1) + (X.col(centre_[static_cast<std::size_t>(k)]) - x).norm() / opt_.reach);
+      const Scalar sc = l / (Scalar(1) + (X.col(disks_.centre[static_cast<std::size_t>(k)]) - x).norm() / opt_.reach);
       if (sc > best) best = sc, goal_ = static_cast<long>(k);
     }
     if (goal_ < 0 && previous >= 0 && left(static_cast<std::size_t>(previous)) > Scalar(0)) goal_ = previous;
@@ -360,9 +293,10 @@ class OracleTour {
   const KdTree<Scalar>* tree_;
   OracleTourOptions<Scalar> opt_;
   TargetVector<Scalar> p_hat_;
-  std::vector<Index> centre_, disk_start_, disk_, near_start_, near_;  // CSR: disks (r_a) and neighbourhoods (rho)
-  std::vector<Scalar> inv_n_, z_;
-  Vector row_, coverage_, owed_, spent_;
+  detail::TargetDisks<Scalar> disks_;                // the candidate centres' r_a disks
+  std::vector<Index> near_start_, near_;             // CSR: each centre's rho neighbourhood
+  std::vector<Scalar> z_;                            // the oracle's shares over the centres
+  Vector coverage_, owed_, spent_;
   std::vector<Index> active_;  // centres owed something at the last plan
   Neighbors<Scalar> rec_nb_, nn_;
   Vector3<Scalar> last_x_ = Vector3<Scalar>::Constant(std::numeric_limits<Scalar>::quiet_NaN());
