@@ -216,6 +216,7 @@ struct Args {
   std::string footprint = tec::pipeline::CleaningOptions<double, 7>{}.footprint == tec::pipeline::FootprintShape::disk ? "disk" : "gaussian";
   double leash = tec::pipeline::CleaningOptions<double, 7>{}.explorer.surface_leash;
   int lookahead = static_cast<int>(tec::pipeline::CleaningOptions<double, 7>{}.explorer.lookahead);
+  bool no_domain_diffusion = false;
   double domain_margin_deg = tec::pipeline::CleaningOptions<double, 7>{}.domain_tilt_margin * 180 / M_PI;
   Perturbations perturb;
 };
@@ -296,6 +297,8 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.count<int>("--lookahead", a.lookahead, "look-ahead drive: tangent directions tried per step (0 = off)", 0, 64);
   cli.real("--domain-margin", a.domain_margin_deg, "with --max-tilt: the agent stays on the model points whose line normal tilts "
            "at most the cap plus this (negative = anywhere)", "deg", -1, 90);
+  cli.flag("--no-domain-diffusion", a.no_domain_diffusion, "with the domain: the potential diffuses over the whole model, not the "
+           "domain's points only (CleaningOptions::domain_diffusion off)");
   cli.count<int>("--fit-neighbours", a.n_fit, "neighbours of the explorer's tangent fit nN (the paper: 20)", 3, 64);
   cli.real("--follow-distance", a.follow, "re-seed the agent at the tool when it is this far off the line (0 = never: on a "
                                           "slope the re-seeded line follows a sliding pad, a runaway to the force ceiling)", "m", 0, 1);
@@ -473,6 +476,7 @@ int main(int argc, char** argv) try {
   if (args.follow > 0) opt.follow_distance = args.follow;
   opt.explorer.n_fit = args.n_fit;
   opt.domain_tilt_margin = args.domain_margin_deg * M_PI / 180;
+  opt.domain_diffusion = !args.no_domain_diffusion;
   opt.explorer.potential = args.potential == "screened" ? tec::PotentialModel::screened : tec::PotentialModel::accumulating;
   opt.explorer.limits.drive = args.drive == "unit" ? tec::GradientDrive::unit : tec::GradientDrive::raw;
   opt.explorer.surface_leash = args.leash;
@@ -535,7 +539,8 @@ int main(int argc, char** argv) try {
     return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
   };
   tec::bench::Csv normals_csv(out / "normals.csv", {"time", "stage", "tool_vs_exact_deg", "contact_normal_vs_exact_deg", "line_vs_exact_deg",
-                                                    "contact_off_exact_mm", "min_limit_margin_rad", "joint"});
+                                                    "contact_off_exact_mm", "min_limit_margin_rad", "joint", "exact_tilt_deg",
+                                                    "line_vs_capped_exact_deg"});
   std::vector<double> tool_exact_explore, contact_exact_explore, line_exact_explore;
   tec::bench::Csv joints_csv(out / "joints.csv", {"time", "stage", "q1", "q2", "q3", "q4", "q5", "q6", "q7"});
   tec::tools::Progress progress("simulating", args.time_limit, "s (simulated)", !args.quiet);
@@ -597,6 +602,7 @@ int main(int argc, char** argv) try {
     if (exploring && contact_since < 0) contact_since = t.time;
     if (!exploring) contact_since = -1;
     double tool_exact = std::nan(""), contact_exact = std::nan(""), line_exact = std::nan(""), contact_off = std::nan("");
+    double exact_tilt = std::nan(""), line_capped = std::nan("");
     if (exploring && exact.normals.cols() == exact.size()) {
       const Eigen::Vector3d z = robot.world_T_tool().linear().col(2);
       if (t.contact) {
@@ -605,7 +611,16 @@ int main(int argc, char** argv) try {
         contact_exact = angle_deg(t.normal, ne);
         contact_off = 1e3 * ne.dot(t.point - world.scene().object_pose() * Eigen::Vector3d(exact.positions.col(exact_nb.indices[0])));
       }
-      line_exact = angle_deg(task.target_line().direction(), exact_normal(robot.world_T_tool().translation()));
+      const Eigen::Vector3d ne = exact_normal(robot.world_T_tool().translation());
+      line_exact = angle_deg(task.target_line().direction(), ne);
+      // The exact normal's tilt from vertical, and the line against the exact normal capped as
+      // the line is (max_line_tilt): what is left is the line normal's own error.
+      exact_tilt = angle_deg(ne, Eigen::Vector3d::UnitZ());
+      Eigen::Vector3d nc = ne;
+      const Eigen::Vector3d h(ne.x(), ne.y(), 0);
+      if (opt.max_line_tilt > 0 && exact_tilt * M_PI / 180 > opt.max_line_tilt && h.norm() > 1e-9)
+        nc = std::cos(opt.max_line_tilt) * Eigen::Vector3d::UnitZ() + std::sin(opt.max_line_tilt) * h.normalized();
+      line_capped = angle_deg(task.target_line().direction(), nc);
     }
     if (exploring && t.time - contact_since >= 0.5) {
       true_force_explore.push_back(t.normal_force);
@@ -622,7 +637,7 @@ int main(int argc, char** argv) try {
         const double m = std::min(q(i) - chain.limits().q_min(i), chain.limits().q_max(i) - q(i));
         if (m < margin) margin = m, joint = i + 1;
       }
-      normals_csv.row(t.time, int(st), tool_exact, contact_exact, line_exact, contact_off, margin, joint);
+      normals_csv.row(t.time, int(st), tool_exact, contact_exact, line_exact, contact_off, margin, joint, exact_tilt, line_capped);
     }
     if (robot.steps() % 50 == 0)
       joints_csv.row(t.time, int(st), last_q(0), last_q(1), last_q(2), last_q(3), last_q(4), last_q(5), last_q(6));
@@ -858,6 +873,9 @@ int main(int argc, char** argv) try {
   if (task.explorer() && task.explorer()->domain_size() > 0)
     std::printf("  agent held on servable points          %ld of %ld model points, pulled back %ld times\n", long(task.explorer()->domain_size()),
                 long(task.explorer()->size()), long(task.explorer()->domain_pulls()));
+  if (task.model() && task.model()->domain_points() < task.model()->cloud().size())
+    std::printf("  heat diffused over the domain only     %ld of %ld model points\n", long(task.model()->domain_points()),
+                long(task.model()->cloud().size()));
   (void)tec::examples::write_clean_view(
       out, world, object_pose, view_log, "tec-clean: " + args.object + ", " + tec::pipeline::to_string(rep.outcome),
       {{"object", args.object}, {"desired force", std::to_string(args.force) + " N"}, {"nK", std::to_string(args.n_eigen)},

@@ -617,6 +617,71 @@ TEST_CASE("The explorer's domain (the points the line can serve) keeps the agent
   CHECK(ex.domain_size() == 0);
 }
 
+TEST_CASE("Heat diffused over the explorer's domain only leads the agent round a band it may not use, past a hole at the band's face") {
+  // A 120 × 60 mm sheet at 3 mm. The domain is the sheet but a wall at x = 54-66 mm for
+  // y ≥ 18 mm (the bowl's steep band outside the domain), with a passage below it; a 9 mm hole
+  // in the cloud lies just before the wall's face (the bowl's hole in the first picture). The
+  // dirt is beyond the wall (x ≥ 72 mm), the agent starts before it at (36, 45) mm.
+  PointCloud<double> cloud;
+  const int nx = 41, ny = 21;
+  std::vector<Eigen::Vector3d> pts;
+  std::vector<std::uint8_t> allowed;
+  std::vector<double> dirt;
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j) {
+      const double x = 0.003 * i, y = 0.003 * j;
+      if (i >= 15 && i <= 17 && j >= 12 && j <= 14) continue;  // the hole: x 45-51 mm, y 36-42 mm
+      pts.emplace_back(x, y, 0);
+      allowed.push_back(i >= 18 && i <= 22 && j >= 6 ? 0 : 1);
+      dirt.push_back(i >= 24 ? 1.0 : 0.0);
+    }
+  const Index n = Index(pts.size());
+  cloud.positions.resize(3, n);
+  cloud.normals.resize(3, n);
+  Eigen::VectorXd p(n);
+  for (Index k = 0; k < n; ++k) {
+    cloud.positions.col(k) = pts[static_cast<std::size_t>(k)];
+    cloud.normals.col(k) = Eigen::Vector3d::UnitZ();
+    p[k] = dirt[static_cast<std::size_t>(k)];
+  }
+  pipeline::SurfaceModelOptions<double> mo;
+  mo.n_eigen = 30;
+  ExplorerOptions<double> eo = pipeline::CleaningOptions<double, 7>::closed_loop_explorer_options();
+  eo.limits.dt = 1, eo.limits.v_max = 0.003, eo.limits.a_max = 0.003;
+  const std::vector<Eigen::Vector3d> start{Eigen::Vector3d(0.036, 0.045, 0)};
+  const double leash = 0.003;
+  struct Run {
+    double untouched = 1;
+    Index pulls = 0;
+  };
+  auto run = [&](bool on_domain) {
+    pipeline::SurfaceModel<double> model(cloud, mo, on_domain ? std::span<const std::uint8_t>(allowed) : std::span<const std::uint8_t>{});
+    CHECK(model.domain_points() == (on_domain ? Index(std::count(allowed.begin(), allowed.end(), std::uint8_t(1))) : n));
+    Explorer<double, DiskFootprint<double>> ex(model.tree(), model.heat(), p, DiskFootprint<double>(0.015), eo, start, &model.cloud().normals);
+    Run r;
+    // The agent, kept on the domain as the closed loop keeps it.
+    ex.set_domain(allowed, leash);
+    for (int t = 0; t < 600; ++t) ex.step();
+    r.untouched = ex.untouched();
+    r.pulls = ex.domain_pulls();
+    return r;
+  };
+  const Run whole = run(false), domain = run(true);
+  INFO("whole model: untouched " << whole.untouched << ", pulls " << whole.pulls);
+  INFO("domain only: untouched " << domain.untouched << ", pulls " << domain.pulls);
+  // Heat through the wall: ∇u leads into it, the leash holds the agent at its face, and the
+  // dirt is never reached (measured 25 Dec 2026: 98 % untouched after 600 steps, 200 pulls).
+  CHECK(whole.untouched > 0.9);
+  // Heat round it: ∇u leads through the passage, and all the dirt is covered (0 %, 29 pulls).
+  CHECK(domain.untouched < 0.05);
+  CHECK(domain.pulls < whole.pulls);
+  // Bad masks are refused by name.
+  CHECK_THROWS_WITH(pipeline::SurfaceModel<double>(cloud, mo, std::vector<std::uint8_t>(3, 1)), Catch::Contains("domain") && Catch::Contains("3 flags"));
+  std::vector<std::uint8_t> few(static_cast<std::size_t>(n), 0);
+  std::fill(few.begin(), few.begin() + 20, std::uint8_t(1));
+  CHECK_THROWS_WITH(pipeline::SurfaceModel<double>(cloud, mo, few), Catch::Contains("domain holds 20 points"));
+}
+
 TEST_CASE("Cleaning options out of range are refused by name") {
   sim::CleaningWorld world(sim::CleaningWorldOptions{});
   const auto chain = robot::panda<double>(world.robot().flange_M_tool());

@@ -68,12 +68,16 @@ class CaptureStage : public Base {
         report_.acquisition_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         target_ = surface.target;
         report_.initial_target_points = report_.target_points = surface.target_points;
-        model_ = std::make_unique<SurfaceModel<Scalar>>(std::move(surface.cloud), opt_.model);
+        // The explorer's domain (with a tilt cap), and with domain_diffusion the heat's too.
+        std::vector<std::uint8_t> domain;
+        if (domain_on()) domain = servable_points(KdTree<Scalar>(surface.cloud), surface.cloud);
+        model_ = std::make_unique<SurfaceModel<Scalar>>(std::move(surface.cloud), opt_.model,
+                                                        opt_.domain_diffusion ? std::span<const std::uint8_t>(domain) : std::span<const std::uint8_t>{});
         model_centroid_ = model_->cloud().positions.rowwise().mean();
         report_.laplacian_seconds = model_->laplacian_seconds();
         report_.eigen_seconds = model_->eigen_seconds();
         report_.model_points = model_->cloud().size();
-        make_explorer();
+        make_explorer(domain);
       } else {
         apply_prediction();
         if (opt_.register_view) register_frame();
@@ -122,7 +126,8 @@ class CaptureStage : public Base {
     report_.registered_shift += double(shift);
     event("registered", double(shift));
   }
-  void make_explorer() {
+  bool domain_on() const noexcept { return opt_.max_line_tilt > Scalar(0) && opt_.domain_tilt_margin >= Scalar(0); }
+  void make_explorer(const std::vector<std::uint8_t>& domain) {
     ExplorerOptions<Scalar> eo = opt_.explorer;
     const Scalar period = Scalar(opt_.explore_period_ticks) * Scalar(0.001);
     eo.limits.dt = Scalar(1);
@@ -149,29 +154,30 @@ class CaptureStage : public Base {
                                                std::span<const Vector3<Scalar>>(starts), &model_->cloud().normals);
     explorer_->set_object_pose(object_pose_);
     next_nb_.reserve(std::max(opt_.explorer.n_fit, opt_.line_normal_max_points));
-    if (opt_.max_line_tilt > Scalar(0) && opt_.domain_tilt_margin >= Scalar(0)) set_servable_domain();
+    if (domain_on()) explorer_->set_domain(domain, opt_.domain_leash);
     if (opt_.predict_wipe_radius > Scalar(0)) {
       wiped_.assign(static_cast<std::size_t>(model_->cloud().size()), std::uint8_t(0));
       wipe_nb_.reserve(wipe_max_points);
     }
   }
   // The explorer's domain: the points whose (smoothed) normal the capped line can follow
-  // within domain_tilt_margin (CleaningOptions::domain_tilt_margin).
-  void set_servable_domain() {
-    const auto& cloud = model_->cloud();
+  // within domain_tilt_margin (CleaningOptions::domain_tilt_margin). `tree` is over `cloud`.
+  std::vector<std::uint8_t> servable_points(const KdTree<Scalar>& tree, const PointCloud<Scalar>& cloud) const {
     std::vector<std::uint8_t> allowed(static_cast<std::size_t>(cloud.size()), std::uint8_t(0));
     const Scalar cos_max = std::cos(std::min(Scalar(std::numbers::pi), opt_.max_line_tilt + opt_.domain_tilt_margin));
+    Neighbors<Scalar> nb;
+    nb.reserve(opt_.line_normal_max_points);
     for (Index i = 0; i < cloud.size(); ++i) {
       Vector3<Scalar> n = cloud.normals.col(i);
       if (opt_.line_normal_radius > Scalar(0)) {
-        const auto sn = smoothed_normal(model_->tree(), cloud.normals, Vector3<Scalar>(cloud.positions.col(i)), opt_.line_normal_radius,
-                                        opt_.line_normal_max_points, next_nb_, n);
+        const auto sn = smoothed_normal(tree, cloud.normals, Vector3<Scalar>(cloud.positions.col(i)), opt_.line_normal_radius,
+                                        opt_.line_normal_max_points, nb, n);
         if (sn.ok) n = sn.normal;
       }
       const Vector3<Scalar> nw = (object_pose_.linear() * n).normalized();
       allowed[static_cast<std::size_t>(i)] = nw.allFinite() && nw.z() >= cos_max ? 1 : 0;
     }
-    explorer_->set_domain(allowed, opt_.domain_leash);
+    return allowed;
   }
   // Hover above the agent, tool +z into the surface, keeping the tool's x axis as it is.
   void plan_hover(const hw::RobotState<Scalar, Dof>& s, const hw::TorqueCommand<Scalar, Dof>& c) {

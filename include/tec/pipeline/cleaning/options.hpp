@@ -178,6 +178,12 @@ struct CleaningOptions {
   /// Tilts are taken at the first picture's object pose (a turn about the vertical keeps them).
   Scalar domain_tilt_margin{0.0873};
   Scalar domain_leash{0.003};              ///< m: how far past the nearest domain point the agent may go
+  /// With the domain on (above): the potential's heat diffuses over the domain's points only
+  /// (SurfaceModel's domain: L, M and Φ built on them), so ∇u leads round the steep band
+  /// outside it instead of through it. Off, the heat spreads over the whole model and, beside a
+  /// hole in the cloud at the domain's edge, led the agent over the hole into the band, where
+  /// the leash held it (the bowl under camera noise: 751 pull-backs, the time limit).
+  bool domain_diffusion = true;
   /// The line law's joint-limit zone (SafetyParams::limit_margin, rad) and its repulsion at
   /// the limit as a fraction of τ_max (limit_gain = this · τ_max). The library's own defaults,
   /// 0.1 rad and 0.3, were too weak for the bowl: the orientation task held q6 at its upper
