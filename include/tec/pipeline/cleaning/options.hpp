@@ -174,16 +174,19 @@ struct CleaningOptions {
   /// world +z: the agent is kept where the capped line stays within this of the normal, off the
   /// steeper surface where the capped line leaves the pad on an edge (the bowl's rim: the agent
   /// climbed there, a joint-speed safe stop or the force ceiling). The target, the potential and
-  /// the coverage keep every point, so dirt just beyond is still covered by the footprint.
+  /// the coverage keep every point (the potential's heat too, unless `domain_diffusion`), so
+  /// dirt just beyond is still covered by the footprint.
   /// Tilts are taken at the first picture's object pose (a turn about the vertical keeps them).
   Scalar domain_tilt_margin{0.0873};
   Scalar domain_leash{0.003};              ///< m: how far past the nearest domain point the agent may go
   /// With the domain on (above): the potential's heat diffuses over the domain's points only
   /// (SurfaceModel's domain: L, M and Φ built on them), so ∇u leads round the steep band
-  /// outside it instead of through it. Off, the heat spreads over the whole model and, beside a
-  /// hole in the cloud at the domain's edge, led the agent over the hole into the band, where
-  /// the leash held it (the bowl under camera noise: 751 pull-backs, the time limit).
-  bool domain_diffusion = true;
+  /// outside it instead of through it. Off by default: on the bowl under camera noise it
+  /// turns the time limit (94.8 %, the agent held at a hole by the band, 751 pull-backs) into a
+  /// clean run, but on the bowl's default placements the agent then rides the domain's edge:
+  /// the 30° placement ends at the force ceiling, 180° hits joint limits (docs/closed-loop.md,
+  /// "Robustness").
+  bool domain_diffusion = false;
   /// The line law's joint-limit zone (SafetyParams::limit_margin, rad) and its repulsion at
   /// the limit as a fraction of τ_max (limit_gain = this · τ_max). The library's own defaults,
   /// 0.1 rad and 0.3, were too weak for the bowl: the orientation task held q6 at its upper
