@@ -216,7 +216,7 @@ struct Args {
   std::string footprint = tec::pipeline::CleaningOptions<double, 7>{}.footprint == tec::pipeline::FootprintShape::disk ? "disk" : "gaussian";
   double leash = tec::pipeline::CleaningOptions<double, 7>{}.explorer.surface_leash;
   int lookahead = static_cast<int>(tec::pipeline::CleaningOptions<double, 7>{}.explorer.lookahead);
-  bool domain_diffusion = false;
+  bool domain_diffusion = false, normal_first_order = false;
   double domain_margin_deg = tec::pipeline::CleaningOptions<double, 7>{}.domain_tilt_margin * 180 / M_PI;
   Perturbations perturb;
 };
@@ -297,6 +297,8 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.count<int>("--lookahead", a.lookahead, "look-ahead drive: tangent directions tried per step (0 = off)", 0, 64);
   cli.real("--domain-margin", a.domain_margin_deg, "with --max-tilt: the agent stays on the model points whose line normal tilts "
            "at most the cap plus this (negative = anywhere)", "deg", -1, 90);
+  cli.flag("--normal-first-order", a.normal_first_order, "the line's smoothed normal corrected to first order for a one-sided disc "
+           "(CleaningOptions::line_normal_first_order)");
   cli.flag("--domain-diffusion", a.domain_diffusion, "with the domain: the potential diffuses over the domain's points only, not "
            "the whole model (CleaningOptions::domain_diffusion)");
   cli.count<int>("--fit-neighbours", a.n_fit, "neighbours of the explorer's tangent fit nN (the paper: 20)", 3, 64);
@@ -477,6 +479,7 @@ int main(int argc, char** argv) try {
   opt.explorer.n_fit = args.n_fit;
   opt.domain_tilt_margin = args.domain_margin_deg * M_PI / 180;
   opt.domain_diffusion = args.domain_diffusion;
+  opt.line_normal_first_order = args.normal_first_order;
   opt.explorer.potential = args.potential == "screened" ? tec::PotentialModel::screened : tec::PotentialModel::accumulating;
   opt.explorer.limits.drive = args.drive == "unit" ? tec::GradientDrive::unit : tec::GradientDrive::raw;
   opt.explorer.surface_leash = args.leash;

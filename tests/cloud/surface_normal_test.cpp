@@ -80,7 +80,7 @@ TEST_CASE("smoothed_normal removes most of the depth noise from PCA normals on a
   const tec::KdTree<double> tree(with_normals);
   tec::Neighbors<double> nb;
   nb.reserve(256);
-  std::vector<double> raw, smooth;
+  std::vector<double> raw, smooth, first;
   for (Index i = 0; i < exact.size(); ++i) {
     const Eigen::Vector3d ne = exact.normals.col(i);
     if (ne.z() < std::cos(60.0 * 3.14159265358979323846 / 180)) continue;
@@ -88,6 +88,9 @@ TEST_CASE("smoothed_normal removes most of the depth noise from PCA normals on a
     const auto sn = tec::smoothed_normal(tree, with_normals.normals, Eigen::Vector3d(noisy.positions.col(i)), 0.012, 256, nb, ne);
     REQUIRE(sn.ok);
     smooth.push_back(angle_deg<double>(sn.normal, ne));
+    const auto fo = tec::smoothed_normal(tree, with_normals.normals, Eigen::Vector3d(noisy.positions.col(i)), 0.012, 256, nb, ne, true);
+    REQUIRE(fo.ok);
+    first.push_back(angle_deg<double>(fo.normal, ne));
   }
   REQUIRE(raw.size() > 500);
   const double m_raw = median(raw), m_smooth = median(smooth);
@@ -95,6 +98,60 @@ TEST_CASE("smoothed_normal removes most of the depth noise from PCA normals on a
   CHECK(m_raw > 1.5);  // the noise is really there
   CHECK(m_smooth < 0.4 * m_raw);
   CHECK(m_smooth < 1.2);
+  // The first-order fit on the same noise (it adds the slope's noise, and removes the
+  // one-sided bias at the cloud's edge).
+  const double m_first = median(first);
+  INFO("first order " << m_first << " deg");
+  CHECK(m_first < 1.2);
+}
+
+TEST_CASE("smoothed_normal's first-order fit reads the normal at the query where a hole makes the disc one-sided") {
+  // The shipped bowl on a 3 mm grid with its exact normals and a 12 mm hole cut where the wall
+  // tilts 45° (a hole in a camera's cloud). Beside the hole the plain mean is the normal at the
+  // disc points' centroid, a few mm away on the 82 mm wall; the first-order fit is not.
+  const tec::BowlParams<double> bp{};
+  const tec::PointCloudd full = tec::bowl_cloud(bp, 0.003);
+  REQUIRE(full.has_normals());
+  Index centre = 0;
+  double best = 1e9;
+  for (Index i = 0; i < full.size(); ++i) {
+    const double tilt = std::acos(std::clamp(full.normals(2, i), -1.0, 1.0)) * 180 / 3.14159265358979323846;
+    const double score = std::abs(tilt - 45) + 1e3 * std::abs(full.positions(1, i)) + (full.positions(0, i) > 0 ? 0 : 1e3);
+    if (score < best) best = score, centre = i;
+  }
+  const Eigen::Vector3d h = full.positions.col(centre);
+  std::vector<Index> keep;
+  for (Index i = 0; i < full.size(); ++i)
+    if ((full.positions.col(i) - h).norm() > 0.006) keep.push_back(i);
+  tec::PointCloudd c;
+  c.positions.resize(3, Index(keep.size()));
+  c.normals.resize(3, Index(keep.size()));
+  for (std::size_t k = 0; k < keep.size(); ++k) {
+    c.positions.col(Index(k)) = full.positions.col(keep[k]);
+    c.normals.col(Index(k)) = full.normals.col(keep[k]);
+  }
+  const tec::KdTree<double> tree(c);
+  tec::Neighbors<double> nb;
+  nb.reserve(256);
+  std::vector<double> plain_edge, fo_edge, plain_far, fo_far;
+  for (Index i = 0; i < c.size(); ++i) {
+    const Eigen::Vector3d p = c.positions.col(i), ne = c.normals.col(i);
+    const double d = (p - h).norm();
+    if (ne.z() < std::cos(60.0 * 3.14159265358979323846 / 180) || d > 0.03) continue;
+    const auto a = tec::smoothed_normal(tree, c.normals, p, 0.012, 256, nb, ne);
+    const auto b = tec::smoothed_normal(tree, c.normals, p, 0.012, 256, nb, ne, true);
+    REQUIRE(a.ok);
+    REQUIRE(b.ok);
+    (d < 0.01 ? plain_edge : plain_far).push_back(angle_deg<double>(a.normal, ne));
+    (d < 0.01 ? fo_edge : fo_far).push_back(angle_deg<double>(b.normal, ne));
+  }
+  REQUIRE(plain_edge.size() > 10);
+  REQUIRE(plain_far.size() > 50);
+  const double me = median(plain_edge), fe = median(fo_edge), mf = median(plain_far), ff = median(fo_far);
+  INFO("within 10 mm of the hole: plain " << me << " deg, first order " << fe << " deg; 10-30 mm: plain " << mf << ", first order " << ff);
+  CHECK(me > 0.8);        // the one-sided disc's bias is really there (1.07° measured)
+  CHECK(fe < 0.25 * me);  // and the first-order fit removes most of it
+  CHECK(ff <= mf + 0.05);  // elsewhere it is no worse
 }
 
 TEST_CASE("smoothed_normal is continuous in the query point (biweight: points enter with weight 0)") {
@@ -153,6 +210,7 @@ TEST_CASE("smoothed_normal does not allocate once its neighbours are reserved") 
   double sum = 0;
   const long before = tec::test::allocation_count();
   for (int k = 0; k < 200; ++k) sum += tec::smoothed_normal(tree, c.normals, Eigen::Vector3d(1e-4 * k, 0, 0), 0.012, 256, nb, hint).normal.z();
+  for (int k = 0; k < 200; ++k) sum += tec::smoothed_normal(tree, c.normals, Eigen::Vector3d(1e-4 * k, 0, 0), 0.012, 256, nb, hint, true).normal.z();
   CHECK(tec::test::allocation_count() - before == 0);
-  CHECK(sum > 199);
+  CHECK(sum > 399);
 }

@@ -171,7 +171,7 @@ class CaptureStage : public Base {
       Vector3<Scalar> n = cloud.normals.col(i);
       if (opt_.line_normal_radius > Scalar(0)) {
         const auto sn = smoothed_normal(tree, cloud.normals, Vector3<Scalar>(cloud.positions.col(i)), opt_.line_normal_radius,
-                                        opt_.line_normal_max_points, nb, n);
+                                        opt_.line_normal_max_points, nb, n, opt_.line_normal_first_order);
         if (sn.ok) n = sn.normal;
       }
       const Vector3<Scalar> nw = (object_pose_.linear() * n).normalized();
@@ -193,7 +193,7 @@ class CaptureStage : public Base {
     }
     if (opt_.line_normal_radius > Scalar(0)) {
       const auto sn = smoothed_normal(model_->tree(), model_->cloud().normals, Vector3<Scalar>(object_pose_.inverse() * x0), opt_.line_normal_radius,
-                                      opt_.line_normal_max_points, next_nb_, Vector3<Scalar>(object_pose_.linear().transpose() * n));
+                                      opt_.line_normal_max_points, next_nb_, Vector3<Scalar>(object_pose_.linear().transpose() * n), opt_.line_normal_first_order);
       if (sn.ok) n = object_pose_.linear() * sn.normal;
     }
     if (opt_.max_line_tilt > Scalar(0)) n = limit_tilt(n, opt_.max_line_tilt);

@@ -172,7 +172,7 @@ class ExploreStage : public Base {
         const Vector3<Scalar> last = line_from_.direction();
         const Vector3<Scalar> hint = last.allFinite() && last.norm() > Scalar(0.5) ? Vector3<Scalar>(last.normalized()) : out.normal_world;
         const auto sn = smoothed_normal(model_->tree(), model_->cloud().normals, a, opt_.line_normal_radius, opt_.line_normal_max_points,
-                                        next_nb_, Vector3<Scalar>(object_pose_.linear().transpose() * hint));
+                                        next_nb_, Vector3<Scalar>(object_pose_.linear().transpose() * hint), opt_.line_normal_first_order);
         if (sn.ok) n_next = object_pose_.linear() * sn.normal;
       }
       if (opt_.max_line_tilt > Scalar(0)) n_next = limit_tilt(n_next, opt_.max_line_tilt);

@@ -123,6 +123,11 @@ struct CleaningOptions {
   /// Also the hover line's normal.
   Scalar line_normal_radius{0.012};
   Index line_normal_max_points = 256;      ///< cap on the points of that average (reserved)
+  /// That average corrected to first order (smoothed_normal's `first_order`): the normal at the
+  /// agent, not at the disc points' centroid, where a hole or the cloud's edge makes the disc
+  /// one-sided. Off by default (measured on the bowl under camera noise only: docs/closed-loop.md,
+  /// "Robustness").
+  bool line_normal_first_order = false;
   bool return_via_picture_height = true;  ///< return from a retract via the picture pose's tool position, orientation kept
   Scalar retract_clearance{0.02};          ///< m out along the tool axis before going up (retract_turn_time = 0)
   Scalar settle_time{0.2};                 ///< s of holding after a joint move, before capture
