@@ -52,10 +52,15 @@ struct ObjectSetup {
   // The picture's camera x axis (and so the tool's spin at the hover pose) turns with
   // --object-yaw; off for the round plate and bowl, whose turn changes nothing to clean.
   bool spin_with_object = false;
+  // The line's normal (CleaningOptions::line_normal_radius, line_normal_first_order).
+  double normal_radius = tec::pipeline::CleaningOptions<double, 7>{}.line_normal_radius;
+  bool normal_first_order = false;
 };
 const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
   static const ObjectSetup plate{"plate", 0.45, 0, 0.03, 30, 5, 0.5, 0, 6, 0, default_angular_ff_time, false, 0, 0, 0.42, {0.0, 0.0, 0.0}, true};
-  static const ObjectSetup bowl{"bowl", 0.45, 0, 0.02, 60, 10, 3, 45, 4, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}, false};
+  // The bowl's line normal over 18 mm, corrected to first order: under camera noise the 12 mm
+  // mean was 2.3° off on the 50-60° wall, beside the cloud's holes (docs/closed-loop.md, "Robustness").
+  static const ObjectSetup bowl{"bowl", 0.45, 0, 0.02, 60, 10, 3, 45, 4, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}, false, false, 0.018, true};
   // Lying cup (the paper's experiment): the X is on the upward wall. 0.4 m in front of the robot
   // and 7 cm high the arm is folded (q4 near its limit) and a straight tool brings the wrist
   // near q6 = pi: the bowl's 45° holder, posture and speed; 3° tiles on the 36 mm cylinder.
@@ -197,7 +202,7 @@ struct Args {
          force_filter = default_gains.pid.measurement_cutoff_hz, force_damping = default_gains.force_damping;
   double friction = 0.3, k_rot = std::nan(""), d_rot = 10, spin = 0, follow = 0, retract = 0.10;
   bool new_normal = false;
-  double normal_radius = tec::pipeline::CleaningOptions<double, 7>{}.line_normal_radius;
+  double normal_radius = std::nan("");  // the object's set-up unless given
   double retract_turn = 0, view_tilt = -1, view_azimuth = 0, view_distance = 0.42;
   double progress_stiffness = tec::pipeline::CleaningOptions<double, 7>{}.progress_stiffness;
   // NaN: the object's default, set after parsing (the bowl has its own set-up).
@@ -216,7 +221,7 @@ struct Args {
   std::string footprint = tec::pipeline::CleaningOptions<double, 7>{}.footprint == tec::pipeline::FootprintShape::disk ? "disk" : "gaussian";
   double leash = tec::pipeline::CleaningOptions<double, 7>{}.explorer.surface_leash;
   int lookahead = static_cast<int>(tec::pipeline::CleaningOptions<double, 7>{}.explorer.lookahead);
-  bool domain_diffusion = false, normal_first_order = false;
+  bool domain_diffusion = false, normal_first_order_on = false, normal_first_order_off = false, normal_first_order = false;
   double domain_margin_deg = tec::pipeline::CleaningOptions<double, 7>{}.domain_tilt_margin * 180 / M_PI;
   Perturbations perturb;
 };
@@ -297,8 +302,10 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.count<int>("--lookahead", a.lookahead, "look-ahead drive: tangent directions tried per step (0 = off)", 0, 64);
   cli.real("--domain-margin", a.domain_margin_deg, "with --max-tilt: the agent stays on the model points whose line normal tilts "
            "at most the cap plus this (negative = anywhere)", "deg", -1, 90);
-  cli.flag("--normal-first-order", a.normal_first_order, "the line's smoothed normal corrected to first order for a one-sided disc "
-           "(CleaningOptions::line_normal_first_order)");
+  cli.flag("--normal-first-order", a.normal_first_order_on, "the line's smoothed normal corrected to first order for a one-sided disc "
+           "(CleaningOptions::line_normal_first_order; the bowl's default)");
+  cli.flag("--no-normal-first-order", a.normal_first_order_off, "the line's smoothed normal the plain mean over the disc (the plate's "
+           "and the cup's default)");
   cli.flag("--domain-diffusion", a.domain_diffusion, "with the domain: the potential diffuses over the domain's points only, not "
            "the whole model (CleaningOptions::domain_diffusion)");
   cli.count<int>("--fit-neighbours", a.n_fit, "neighbours of the explorer's tangent fit nN (the paper: 20)", 3, 64);
@@ -306,7 +313,8 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
                                           "slope the re-seeded line follows a sliding pad, a runaway to the force ceiling)", "m", 0, 1);
   cli.flag("--new-normal", a.new_normal, "fit the line's normal again where the agent went (with --normal-radius 0)");
   cli.real("--normal-radius", a.normal_radius, "the line's normal: the cloud's normals averaged over this radius about the "
-                                               "agent (0 = the step's own tangent fit, as the paper)", "m", 0, 0.2);
+                                               "agent (0 = the step's own tangent fit, as the paper; default: the object's set-up, bowl 0.018, "
+                                               "others 0.012)", "m", 0, 0.2);
   cli.group("Force loop (docs/closed-loop.md)");
   cli.custom("--force-pid", [&a](const std::string& t) {
     const auto v = tec::tools::reals_in(t, "--force-pid", {"KP", "KI", "KD"}, 3, 0, 1e4);
@@ -342,6 +350,7 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   a.angular_ff = a.angular_ff_on ? 1 : a.angular_ff_off ? 0 : -1;
   if (a.limit_margin > 1) return cli.bad_input("--limit-zone (M) = " + tec::tools::show(a.limit_margin) + " is outside [0, 1] rad");
   if (a.upright_cup && a.object != "cup") return cli.bad_input("--upright-cup needs --object cup");
+  if (a.normal_first_order_on && a.normal_first_order_off) return cli.bad_input("--normal-first-order and --no-normal-first-order exclude each other");
   // The object's set-up (setup_of, docs/closed-loop.md): every value an option did not set.
   const ObjectSetup& o = setup_of(a.object, a.upright_cup);
   if (std::isnan(a.agent_speed)) a.agent_speed = o.agent_speed;
@@ -351,6 +360,8 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   if (std::isnan(a.facet_deg)) a.facet_deg = o.facet_deg;
   if (std::isnan(a.max_tilt_deg)) a.max_tilt_deg = o.max_tilt_deg;
   if (std::isnan(a.angular_ff_time)) a.angular_ff_time = o.angular_ff_time;
+  if (std::isnan(a.normal_radius)) a.normal_radius = o.normal_radius;
+  a.normal_first_order = a.normal_first_order_on || (!a.normal_first_order_off && o.normal_first_order);
   if (std::isnan(a.object_x)) a.object_x = o.x, a.object_y = o.y;
   if (a.view_tilt < 0) a.view_tilt = o.view_tilt_deg, a.view_azimuth = o.view_azimuth_deg, a.view_distance = o.view_distance;
   return -1;

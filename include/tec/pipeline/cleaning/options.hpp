@@ -125,7 +125,8 @@ struct CleaningOptions {
   Index line_normal_max_points = 256;      ///< cap on the points of that average (reserved)
   /// That average corrected to first order (smoothed_normal's `first_order`): the normal at the
   /// agent, not at the disc points' centroid, where a hole or the cloud's edge makes the disc
-  /// one-sided. Off by default (measured on the bowl under camera noise only: docs/closed-loop.md,
+  /// one-sided. Off by default; tec-clean's bowl set-up turns it on with an 18 mm disc (the bowl
+  /// under camera noise: the time limit → clean within every goal; docs/closed-loop.md,
   /// "Robustness").
   bool line_normal_first_order = false;
   bool return_via_picture_height = true;  ///< return from a retract via the picture pose's tool position, orientation kept
