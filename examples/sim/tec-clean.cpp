@@ -52,10 +52,15 @@ struct ObjectSetup {
   // The picture's camera x axis (and so the tool's spin at the hover pose) turns with
   // --object-yaw; off for the round plate and bowl, whose turn changes nothing to clean.
   bool spin_with_object = false;
+  // The line's normal (CleaningOptions::line_normal_radius, line_normal_first_order).
+  double normal_radius = tec::pipeline::CleaningOptions<double, 7>{}.line_normal_radius;
+  bool normal_first_order = false;
 };
 const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
   static const ObjectSetup plate{"plate", 0.45, 0, 0.03, 30, 5, 0.5, 0, 6, 0, default_angular_ff_time, false, 0, 0, 0.42, {0.0, 0.0, 0.0}, true};
-  static const ObjectSetup bowl{"bowl", 0.45, 0, 0.02, 60, 10, 3, 45, 4, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}, false};
+  // The bowl's line normal over 18 mm, corrected to first order: under camera noise the 12 mm
+  // mean was 2.3° off on the 50-60° wall, beside the cloud's holes (docs/closed-loop.md, "Robustness").
+  static const ObjectSetup bowl{"bowl", 0.45, 0, 0.02, 60, 10, 3, 45, 4, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}, false, false, 0.018, true};
   // Lying cup (the paper's experiment): the X is on the upward wall. 0.4 m in front of the robot
   // and 7 cm high the arm is folded (q4 near its limit) and a straight tool brings the wrist
   // near q6 = pi: the bowl's 45° holder, posture and speed; 3° tiles on the 36 mm cylinder.
@@ -206,7 +211,7 @@ struct Args {
          force_filter = default_gains.pid.measurement_cutoff_hz, force_damping = default_gains.force_damping;
   double friction = 0.3, k_rot = std::nan(""), d_rot = 10, spin = 0, follow = 0, retract = 0.10;
   bool new_normal = false;
-  double normal_radius = tec::pipeline::CleaningOptions<double, 7>{}.line_normal_radius;
+  double normal_radius = std::nan("");  // the object's set-up unless given
   double retract_turn = 0, view_tilt = -1, view_azimuth = 0, view_distance = 0.42;
   double progress_stiffness = tec::pipeline::CleaningOptions<double, 7>{}.progress_stiffness;
   // NaN: the object's default, set after parsing (the bowl has its own set-up).
@@ -225,6 +230,7 @@ struct Args {
   std::string footprint = tec::pipeline::CleaningOptions<double, 7>{}.footprint == tec::pipeline::FootprintShape::disk ? "disk" : "gaussian";
   double leash = tec::pipeline::CleaningOptions<double, 7>{}.explorer.surface_leash;
   int lookahead = static_cast<int>(tec::pipeline::CleaningOptions<double, 7>{}.explorer.lookahead);
+  bool domain_diffusion = false, normal_first_order_on = false, normal_first_order_off = false, normal_first_order = false;
   double domain_margin_deg = tec::pipeline::CleaningOptions<double, 7>{}.domain_tilt_margin * 180 / M_PI;
   Perturbations perturb;
 };
@@ -308,12 +314,19 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.count<int>("--lookahead", a.lookahead, "look-ahead drive: tangent directions tried per step (0 = off)", 0, 64);
   cli.real("--domain-margin", a.domain_margin_deg, "with --max-tilt: the agent stays on the model points whose line normal tilts "
            "at most the cap plus this (negative = anywhere)", "deg", -1, 90);
+  cli.flag("--normal-first-order", a.normal_first_order_on, "the line's smoothed normal corrected to first order for a one-sided disc "
+           "(CleaningOptions::line_normal_first_order; the bowl's default)");
+  cli.flag("--no-normal-first-order", a.normal_first_order_off, "the line's smoothed normal the plain mean over the disc (the plate's "
+           "and the cup's default)");
+  cli.flag("--domain-diffusion", a.domain_diffusion, "with the domain: the potential diffuses over the domain's points only, not "
+           "the whole model (CleaningOptions::domain_diffusion)");
   cli.count<int>("--fit-neighbours", a.n_fit, "neighbours of the explorer's tangent fit nN (the paper: 20)", 3, 64);
   cli.real("--follow-distance", a.follow, "re-seed the agent at the tool when it is this far off the line (0 = never: on a "
                                           "slope the re-seeded line follows a sliding pad, a runaway to the force ceiling)", "m", 0, 1);
   cli.flag("--new-normal", a.new_normal, "fit the line's normal again where the agent went (with --normal-radius 0)");
   cli.real("--normal-radius", a.normal_radius, "the line's normal: the cloud's normals averaged over this radius about the "
-                                               "agent (0 = the step's own tangent fit, as the paper)", "m", 0, 0.2);
+                                               "agent (0 = the step's own tangent fit, as the paper; default: the object's set-up, bowl 0.018, "
+                                               "others 0.012)", "m", 0, 0.2);
   cli.group("Force loop (docs/closed-loop.md)");
   cli.custom("--force-pid", [&a](const std::string& t) {
     const auto v = tec::tools::reals_in(t, "--force-pid", {"KP", "KI", "KD"}, 3, 0, 1e4);
@@ -349,6 +362,7 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   a.angular_ff = a.angular_ff_on ? 1 : a.angular_ff_off ? 0 : -1;
   if (a.limit_margin > 1) return cli.bad_input("--limit-zone (M) = " + tec::tools::show(a.limit_margin) + " is outside [0, 1] rad");
   if (a.upright_cup && a.object != "cup") return cli.bad_input("--upright-cup needs --object cup");
+  if (a.normal_first_order_on && a.normal_first_order_off) return cli.bad_input("--normal-first-order and --no-normal-first-order exclude each other");
   // The object's set-up (setup_of, docs/closed-loop.md): every value an option did not set.
   const ObjectSetup& o = setup_of(a.object, a.upright_cup);
   if (std::isnan(a.agent_speed)) a.agent_speed = o.agent_speed;
@@ -358,6 +372,8 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   if (std::isnan(a.facet_deg)) a.facet_deg = o.facet_deg;
   if (std::isnan(a.max_tilt_deg)) a.max_tilt_deg = o.max_tilt_deg;
   if (std::isnan(a.angular_ff_time)) a.angular_ff_time = o.angular_ff_time;
+  if (std::isnan(a.normal_radius)) a.normal_radius = o.normal_radius;
+  a.normal_first_order = a.normal_first_order_on || (!a.normal_first_order_off && o.normal_first_order);
   if (std::isnan(a.object_x)) a.object_x = o.x, a.object_y = o.y;
   if (a.view_tilt < 0) a.view_tilt = o.view_tilt_deg, a.view_azimuth = o.view_azimuth_deg, a.view_distance = o.view_distance;
   return -1;
@@ -485,6 +501,8 @@ int main(int argc, char** argv) try {
   if (args.follow > 0) opt.follow_distance = args.follow;
   opt.explorer.n_fit = args.n_fit;
   opt.domain_tilt_margin = args.domain_margin_deg * M_PI / 180;
+  opt.domain_diffusion = args.domain_diffusion;
+  opt.line_normal_first_order = args.normal_first_order;
   opt.explorer.potential = args.potential == "screened" ? tec::PotentialModel::screened : tec::PotentialModel::accumulating;
   opt.explorer.limits.drive = args.drive == "unit" ? tec::GradientDrive::unit : tec::GradientDrive::raw;
   opt.explorer.surface_leash = args.leash;
@@ -549,7 +567,8 @@ int main(int argc, char** argv) try {
     return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
   };
   tec::bench::Csv normals_csv(out / "normals.csv", {"time", "stage", "tool_vs_exact_deg", "contact_normal_vs_exact_deg", "line_vs_exact_deg",
-                                                    "contact_off_exact_mm", "min_limit_margin_rad", "joint"});
+                                                    "contact_off_exact_mm", "min_limit_margin_rad", "joint", "exact_tilt_deg",
+                                                    "line_vs_capped_exact_deg"});
   std::vector<double> tool_exact_explore, contact_exact_explore, line_exact_explore;
   tec::bench::Csv joints_csv(out / "joints.csv", {"time", "stage", "q1", "q2", "q3", "q4", "q5", "q6", "q7"});
   tec::tools::Progress progress("simulating", args.time_limit, "s (simulated)", !args.quiet);
@@ -611,6 +630,7 @@ int main(int argc, char** argv) try {
     if (exploring && contact_since < 0) contact_since = t.time;
     if (!exploring) contact_since = -1;
     double tool_exact = std::nan(""), contact_exact = std::nan(""), line_exact = std::nan(""), contact_off = std::nan("");
+    double exact_tilt = std::nan(""), line_capped = std::nan("");
     if (exploring && exact.normals.cols() == exact.size()) {
       const Eigen::Vector3d z = robot.world_T_tool().linear().col(2);
       if (t.contact) {
@@ -619,7 +639,16 @@ int main(int argc, char** argv) try {
         contact_exact = angle_deg(t.normal, ne);
         contact_off = 1e3 * ne.dot(t.point - world.scene().object_pose() * Eigen::Vector3d(exact.positions.col(exact_nb.indices[0])));
       }
-      line_exact = angle_deg(task.target_line().direction(), exact_normal(robot.world_T_tool().translation()));
+      const Eigen::Vector3d ne = exact_normal(robot.world_T_tool().translation());
+      line_exact = angle_deg(task.target_line().direction(), ne);
+      // The exact normal's tilt from vertical, and the line against the exact normal capped as
+      // the line is (max_line_tilt): what is left is the line normal's own error.
+      exact_tilt = angle_deg(ne, Eigen::Vector3d::UnitZ());
+      Eigen::Vector3d nc = ne;
+      const Eigen::Vector3d h(ne.x(), ne.y(), 0);
+      if (opt.max_line_tilt > 0 && exact_tilt * M_PI / 180 > opt.max_line_tilt && h.norm() > 1e-9)
+        nc = std::cos(opt.max_line_tilt) * Eigen::Vector3d::UnitZ() + std::sin(opt.max_line_tilt) * h.normalized();
+      line_capped = angle_deg(task.target_line().direction(), nc);
     }
     if (exploring && t.time - contact_since >= 0.5) {
       true_force_explore.push_back(t.normal_force);
@@ -636,7 +665,7 @@ int main(int argc, char** argv) try {
         const double m = std::min(q(i) - chain.limits().q_min(i), chain.limits().q_max(i) - q(i));
         if (m < margin) margin = m, joint = i + 1;
       }
-      normals_csv.row(t.time, int(st), tool_exact, contact_exact, line_exact, contact_off, margin, joint);
+      normals_csv.row(t.time, int(st), tool_exact, contact_exact, line_exact, contact_off, margin, joint, exact_tilt, line_capped);
     }
     if (robot.steps() % 50 == 0)
       joints_csv.row(t.time, int(st), last_q(0), last_q(1), last_q(2), last_q(3), last_q(4), last_q(5), last_q(6));
@@ -879,6 +908,9 @@ int main(int argc, char** argv) try {
   if (task.explorer() && task.explorer()->domain_size() > 0)
     std::printf("  agent held on servable points          %ld of %ld model points, pulled back %ld times\n", long(task.explorer()->domain_size()),
                 long(task.explorer()->size()), long(task.explorer()->domain_pulls()));
+  if (task.model() && task.model()->domain_points() < task.model()->cloud().size())
+    std::printf("  heat diffused over the domain only     %ld of %ld model points\n", long(task.model()->domain_points()),
+                long(task.model()->cloud().size()));
   (void)tec::examples::write_clean_view(
       out, world, object_pose, view_log, "tec-clean: " + args.object + ", " + tec::pipeline::to_string(rep.outcome),
       {{"object", args.object}, {"desired force", std::to_string(args.force) + " N"}, {"nK", std::to_string(args.n_eigen)},

@@ -123,6 +123,12 @@ struct CleaningOptions {
   /// Also the hover line's normal.
   Scalar line_normal_radius{0.012};
   Index line_normal_max_points = 256;      ///< cap on the points of that average (reserved)
+  /// That average corrected to first order (smoothed_normal's `first_order`): the normal at the
+  /// agent, not at the disc points' centroid, where a hole or the cloud's edge makes the disc
+  /// one-sided. Off by default; tec-clean's bowl set-up turns it on with an 18 mm disc (the bowl
+  /// under camera noise: the time limit → clean within every goal; docs/closed-loop.md,
+  /// "Robustness").
+  bool line_normal_first_order = false;
   bool return_via_picture_height = true;  ///< return from a retract via the picture pose's tool position, orientation kept
   Scalar retract_clearance{0.02};          ///< m out along the tool axis before going up (retract_turn_time = 0)
   Scalar settle_time{0.2};                 ///< s of holding after a joint move, before capture
@@ -174,10 +180,19 @@ struct CleaningOptions {
   /// world +z: the agent is kept where the capped line stays within this of the normal, off the
   /// steeper surface where the capped line leaves the pad on an edge (the bowl's rim: the agent
   /// climbed there, a joint-speed safe stop or the force ceiling). The target, the potential and
-  /// the coverage keep every point, so dirt just beyond is still covered by the footprint.
+  /// the coverage keep every point (the potential's heat too, unless `domain_diffusion`), so
+  /// dirt just beyond is still covered by the footprint.
   /// Tilts are taken at the first picture's object pose (a turn about the vertical keeps them).
   Scalar domain_tilt_margin{0.0873};
   Scalar domain_leash{0.003};              ///< m: how far past the nearest domain point the agent may go
+  /// With the domain on (above): the potential's heat diffuses over the domain's points only
+  /// (SurfaceModel's domain: L, M and Φ built on them), so ∇u leads round the steep band
+  /// outside it instead of through it. Off by default: on the bowl under camera noise it
+  /// turns the time limit (94.8 %, the agent held at a hole by the band, 751 pull-backs) into a
+  /// clean run, but on the bowl's default placements the agent then rides the domain's edge:
+  /// the 30° placement ends at the force ceiling, 180° hits joint limits (docs/closed-loop.md,
+  /// "Robustness").
+  bool domain_diffusion = false;
   /// The line law's joint-limit zone (SafetyParams::limit_margin, rad) and its repulsion at
   /// the limit as a fraction of τ_max (limit_gain = this · τ_max). The library's own defaults,
   /// 0.1 rad and 0.3, were too weak for the bowl: the orientation task held q6 at its upper
