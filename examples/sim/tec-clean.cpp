@@ -210,6 +210,7 @@ struct Args {
   double kp = default_gains.pid.kp, ki = default_gains.pid.ki, kd = default_gains.pid.kd, force_ff = default_gains.pid.desired_feedforward,
          force_filter = default_gains.pid.measurement_cutoff_hz, force_damping = default_gains.force_damping;
   double friction = 0.3, k_rot = std::nan(""), d_rot = 10, spin = 0, follow = 0, retract = 0.10;
+  double loss_lift = tec::pipeline::CleaningOptions<double, 7>{}.loss_lift_distance;
   bool new_normal = false;
   double normal_radius = std::nan("");  // the object's set-up unless given
   double retract_turn = 0, view_tilt = -1, view_azimuth = 0, view_distance = 0.42;
@@ -323,6 +324,8 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.count<int>("--fit-neighbours", a.n_fit, "neighbours of the explorer's tangent fit nN (the paper: 20)", 3, 64);
   cli.real("--follow-distance", a.follow, "re-seed the agent at the tool when it is this far off the line (0 = never: on a "
                                           "slope the re-seeded line follows a sliding pad, a runaway to the force ceiling)", "m", 0, 1);
+  cli.real("--loss-lift-distance", a.loss_lift, "a contact lost with the tool this far off its line lifts off and comes back from the "
+           "hover instead of approaching along that line (CleaningOptions::loss_lift_distance; 0 = off)", "m", 0, 1);
   cli.flag("--new-normal", a.new_normal, "fit the line's normal again where the agent went (with --normal-radius 0)");
   cli.real("--normal-radius", a.normal_radius, "the line's normal: the cloud's normals averaged over this radius about the "
                                                "agent (0 = the step's own tangent fit, as the paper; default: the object's set-up, bowl 0.018, "
@@ -499,6 +502,7 @@ int main(int argc, char** argv) try {
   opt.joint_limit_gain = args.limit_gain;
   opt.follow_robot = args.follow > 0;
   if (args.follow > 0) opt.follow_distance = args.follow;
+  opt.loss_lift_distance = args.loss_lift;
   opt.explorer.n_fit = args.n_fit;
   opt.domain_tilt_margin = args.domain_margin_deg * M_PI / 180;
   opt.domain_diffusion = args.domain_diffusion;
@@ -847,7 +851,8 @@ int main(int argc, char** argv) try {
               rep.contacts, rep.contact_losses, (unsigned long)rep.exploration_steps);
   std::printf("  re-measurements: %zu with a picture that returned to the surface, %d from the contact path alone\n",
               rep.remeasure_seconds.size(), rep.predicted_updates);
-  std::printf("  agent re-seeded at the tool %d times, fitted-normal turns not followed %d\n", rep.reseeds, rep.normal_turns_rejected);
+  std::printf("  agent re-seeded at the tool %d times, fitted-normal turns not followed %d, contact losses off the line lifted off %d\n",
+              rep.reseeds, rep.normal_turns_rejected, rep.loss_lifts);
   std::printf("  goal                                   measured        target\n");
   std::printf("  force RMS error after 0.5 s (sensor)   %6.3f N        <= %.2f N (10 %%)%s\n", rms, 0.1 * args.force,
               loss_times.empty() ? "" : ", the ticks of detected contact losses left out");
@@ -979,6 +984,7 @@ int main(int argc, char** argv) try {
                    {"predicted_updates", rep.predicted_updates},
                    {"contacts", rep.contacts},
                    {"contact_losses", rep.contact_losses},
+                   {"loss_lifts", rep.loss_lifts},
                    {"exploration_steps", rep.exploration_steps},
                    {"reseeds", rep.reseeds},
                    {"normal_turns_rejected", rep.normal_turns_rejected},

@@ -458,6 +458,96 @@ TEST_CASE("Contact lost and regained: the plate drops 4 cm away under the tool, 
   check_safe(r);
 }
 
+TEST_CASE("Contact lost with the tool far off its line: the task lifts off, the line law does not fling the tool at the line") {
+  // As on the bowl under camera noise (25 Dec 2026, docs/closed-loop.md "Robustness"): the tool
+  // held off its line (there by q5's limit, here by a sideways pull on the joints, J^T f, that
+  // the F/T sensor does not see), then the surface 10 mm away under the pad. Approaching again along
+  // that line, the line law's lateral stiffness (750 N/m) swings the tool at it; the lift-off
+  // keeps the tool on its own axis and comes back from the hover.
+  struct Result {
+    pipeline::CleaningReport<double> rep;
+    double off_at_loss = -1, peak_speed = 0;
+    pipeline::Stage after_loss = pipeline::Stage::explore;
+    bool dropped = false;
+    Run r;
+  };
+  auto with = [](double lift_distance) {
+    Result out;
+    sim::CleaningWorld world(small_plate());
+    const auto chain = robot::panda<double>(world.robot().flange_M_tool());
+    auto opt = quick_options(world, chain);
+    opt.remeasure_steps = 0;
+    opt.time_limit = 40;
+    opt.loss_lift_distance = lift_distance;
+    Task task(chain, world.sensor(), world.camera(), opt);
+    const Eigen::Isometry3d start = world.scene().object_pose();
+    sim::MujocoRobot::Jacobian j;
+    double pull_from = -1, lost_at = -1;
+    Eigen::Vector3d last_tool = Eigen::Vector3d::Zero();
+    Eigen::Matrix<double, 7, 1> prev = Eigen::Matrix<double, 7, 1>::Zero();
+    bool have = false;
+    auto law = [&](const hw::RobotState<double, 7>& s, hw::TorqueCommand<double, 7>& c) {
+      task(s, c);
+      const auto& rep = task.report();
+      if (pull_from < 0 && task.stage() == pipeline::Stage::explore && rep.exploration_steps > 20) pull_from = s.time;
+      // 25 N sideways (world +y) at the tool while exploring, for 1.5 s; then the table with the
+      // plate sinks by 10 mm (told to the task, as tec-clean --drop-table).
+      if (pull_from >= 0 && rep.contact_losses == 0 && task.stage() == pipeline::Stage::explore) {
+        world.robot().site_jacobian(j);
+        Eigen::Matrix<double, 6, 1> w = Eigen::Matrix<double, 6, 1>::Zero();
+        w(4) = 25;
+        c.tau += j.transpose() * w;
+        if (!out.dropped && s.time - pull_from > 1.5) {
+          out.dropped = true;
+          mjModel* m = world.scene().sim().model();
+          m->geom_pos[3 * world.scene().sim().id(mjOBJ_GEOM, sim::names::table_geom) + 2] -= 0.01;
+          world.scene().set_object_pose(Eigen::Translation3d(0, 0, -0.01) * start);
+          task.set_object_pose(Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.01)));
+        }
+      }
+      if (lost_at < 0 && rep.contact_losses > 0) {
+        lost_at = s.time;
+        out.after_loss = task.stage();
+        out.off_at_loss = task.line_controller().last_line_error().tail<3>().norm();
+      }
+      const Eigen::Vector3d tool = world.robot().world_T_tool().translation();
+      if (lost_at >= 0 && s.time - lost_at <= 1.0) out.peak_speed = std::max(out.peak_speed, (tool - last_tool).norm() / 0.001);
+      last_tool = tool;
+      if (!c.tau.allFinite()) ++out.r.non_finite;
+      if (have) out.r.max_rate = std::max(out.r.max_rate, (c.tau - prev).cwiseAbs().maxCoeff() / 0.001);
+      prev = c.tau;
+      have = true;
+      for (int i = 0; i < 7; ++i)
+        if (s.q(i) <= chain.limits().q_min(i) || s.q(i) >= chain.limits().q_max(i)) ++out.r.limit_hits;
+      out.r.max_true_force = std::max(out.r.max_true_force, world.truth().normal_force);
+    };
+    hw::RunOptions ro;
+    ro.max_ticks = 40000;
+    (void)hw::run(world.robot(), law, ro);
+    out.rep = task.report();
+    return out;
+  };
+  const Result on = with(pipeline::CleaningOptions<double, 7>{}.loss_lift_distance);
+  const Result off = with(0);
+  INFO("lift on: " << on.rep.message << ", " << on.off_at_loss * 1000 << " mm off the line at the loss, peak tool speed in the 1 s after "
+                   << on.peak_speed << " m/s, contacts " << on.rep.contacts << "; off: " << off.rep.message << ", " << off.off_at_loss * 1000
+                   << " mm, peak " << off.peak_speed << " m/s");
+  REQUIRE(on.dropped);
+  REQUIRE(off.dropped);
+  CHECK(on.off_at_loss > pipeline::CleaningOptions<double, 7>{}.loss_lift_distance);
+  CHECK(off.off_at_loss > pipeline::CleaningOptions<double, 7>{}.loss_lift_distance);
+  // Without the lift-off: the approach along the far line, and the tool swung at it.
+  CHECK(off.after_loss == pipeline::Stage::approach);
+  CHECK(off.rep.loss_lifts == 0);
+  // With it: straight to the retract, the tool never fast, contact made again from the hover.
+  CHECK(on.after_loss == pipeline::Stage::retract);
+  CHECK(on.rep.loss_lifts == 1);
+  CHECK(on.rep.contacts >= 2);
+  CHECK(on.rep.outcome != pipeline::Outcome::failed);
+  CHECK(on.peak_speed < 0.5 * off.peak_speed);
+  check_safe(on.r);
+}
+
 TEST_CASE("The approach makes progress against a force along the tool axis that the line law does not model (progress_stiffness)") {
   // A pull of 2.5 N out of the surface at the tool, put on the joints (J^T f: the F/T sensor
   // does not see it, as it does not see the posture term's leak), during every approach. The
@@ -758,6 +848,11 @@ TEST_CASE("Cleaning options out of range are refused by name") {
   opt.domain_leash = 0.003;
   opt.domain_tilt_margin = std::nan("");
   CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("domain_tilt_margin"));
+  opt.domain_tilt_margin = -1;
+  opt.loss_lift_distance = -0.01;
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("loss_lift_distance"));
+  opt.loss_lift_distance = std::nan("");
+  CHECK_THROWS_WITH(Task(chain, world.sensor(), world.camera(), opt), Catch::Contains("loss_lift_distance"));
 }
 
 TEST_CASE("check_reach names a tool part that would sit on the table: the upright cup with the 45° holder, not with the 90° one") {

@@ -120,6 +120,8 @@ class CleaningContext {
                             std::to_string(double(opt_.lift_speed)) + " m/s must be finite and > 0, approach_margin = " +
                             std::to_string(double(opt_.approach_margin)) + " m in [0, view_lift), lift_min_rise = " +
                             std::to_string(double(opt_.lift_min_rise)) + " rad in [0, 1.5), pad_radius and pad_margin in [0, 1) m");
+    if (!(opt_.loss_lift_distance >= Scalar(0)) || !std::isfinite(double(opt_.loss_lift_distance)))
+      throw InvalidArgument("CleaningTask: loss_lift_distance = " + std::to_string(double(opt_.loss_lift_distance)) + " m must be finite and >= 0");
     if (!(opt_.descent_contact_time >= 0) || !std::isfinite(opt_.descent_contact_time))
       throw InvalidArgument("CleaningTask: descent_contact_time = " + std::to_string(opt_.descent_contact_time) + " s must be finite and >= 0");
     if (opt_.tare_min_samples < 1 || !(opt_.tare_max_change > Scalar(0)))

@@ -83,6 +83,22 @@ class ExploreStage : public Base {
       if (now_ - below_since_ >= double(opt_.contact_lost_time)) {
         ++report_.contact_losses;
         below_since_ = -1;
+        // Far off its line the line law's pull would fling the tool at the line, not along it
+        // (down the outside of a bowl's rim onto the table): lift off and come back from the
+        // hover over the agent instead.
+        if (const Scalar off = line_.last_line_error().template tail<3>().norm();
+            opt_.loss_lift_distance > Scalar(0) && off > opt_.loss_lift_distance) {
+          ++report_.loss_lifts;
+          event("contact_lost_off_line", double(off));
+          steps_since_measure_ = 0;
+          in_place_ = false;
+          remeasure_start_ = -1;
+          resume_line_ = line_now_;
+          start_line_stage(s, c, Stage::retract);
+          lift_origin_ = stage_origin_;
+          lift_line_ = line_now_;
+          return;
+        }
         // Approach again along the current line.
         robot::update_kinematics(chain_, data_, s.q);
         line_.set_force_loop(false);

@@ -103,6 +103,14 @@ struct CleaningOptions {
   Scalar contact_threshold{1.0};           ///< N: contact made
   Scalar contact_lost_threshold{0.3};      ///< N ...
   Scalar contact_lost_time{0.05};          ///< ... for this long (s): contact lost
+  /// A contact lost with the tool this far (m) off its line is not approached again along that
+  /// line: the task lifts off (retract, picture) and comes back down from the hover over the
+  /// agent. The line law pulls the tool to its line with the lateral stiffness: from 5 cm off a
+  /// line tilted 55° (the bowl under camera noise, 25 Dec 2026, the wrist held at q5's limit and
+  /// the pad on the rim's outer edge) that pull points mostly down, and once the pad slipped off
+  /// the rim it drove the pad down the outside of the bowl onto the table at 36 N within 0.3 s.
+  /// 0: off (always approach again along the line).
+  Scalar loss_lift_distance{0.02};
   Scalar retract_distance{0.10};           ///< m straight up (world +z) before the move to the picture pose
   Scalar retract_speed{0.03};              ///< m/s
   /// s to turn the tool vertical while retracting; 0: keep the tool's orientation (the default:

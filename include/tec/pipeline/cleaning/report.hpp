@@ -90,6 +90,7 @@ struct CleaningReport {
   std::string message;                 ///< why it failed, or a summary
   Index initial_target_points = 0, target_points = 0;
   int measurements = 0, contacts = 0, contact_losses = 0, reseeds = 0, normal_turns_rejected = 0;
+  int loss_lifts = 0;                  ///< contact losses far off the line that lifted off (loss_lift_distance)
   std::uint64_t ticks = 0, wrench_issue_ticks = 0, dropped_samples = 0, exploration_steps = 0;
   double acquisition_seconds = 0, laplacian_seconds = 0, eigen_seconds = 0;
   Index model_points = 0;
