@@ -466,7 +466,7 @@ TEST_CASE("Contact lost with the tool far off its line: the task lifts off, the 
   // keeps the tool on its own axis and comes back from the hover.
   struct Result {
     pipeline::CleaningReport<double> rep;
-    double off_at_loss = -1, peak_speed = 0;
+    double off_at_loss = -1, side = 0;  ///< m off the line at the loss; the most the tool moved sideways in the 1 s after
     pipeline::Stage after_loss = pipeline::Stage::explore;
     bool dropped = false;
     Run r;
@@ -483,11 +483,16 @@ TEST_CASE("Contact lost with the tool far off its line: the task lifts off, the 
     const Eigen::Isometry3d start = world.scene().object_pose();
     sim::MujocoRobot::Jacobian j;
     double pull_from = -1, lost_at = -1;
-    Eigen::Vector3d last_tool = Eigen::Vector3d::Zero();
+    Eigen::Vector3d tool_at_loss = Eigen::Vector3d::Zero();
     Eigen::Matrix<double, 7, 1> prev = Eigen::Matrix<double, 7, 1>::Zero();
     bool have = false;
     auto law = [&](const hw::RobotState<double, 7>& s, hw::TorqueCommand<double, 7>& c) {
       task(s, c);
+      // The task's own command (the pull below is the world's, not the task's).
+      if (!c.tau.allFinite()) ++out.r.non_finite;
+      if (have) out.r.max_rate = std::max(out.r.max_rate, (c.tau - prev).cwiseAbs().maxCoeff() / 0.001);
+      prev = c.tau;
+      have = true;
       const auto& rep = task.report();
       if (pull_from < 0 && task.stage() == pipeline::Stage::explore && rep.exploration_steps > 20) pull_from = s.time;
       // 25 N sideways (world +y) at the tool while exploring, for 1.5 s; then the table with the
@@ -509,14 +514,10 @@ TEST_CASE("Contact lost with the tool far off its line: the task lifts off, the 
         lost_at = s.time;
         out.after_loss = task.stage();
         out.off_at_loss = task.line_controller().last_line_error().tail<3>().norm();
+        tool_at_loss = world.robot().world_T_tool().translation();
       }
-      const Eigen::Vector3d tool = world.robot().world_T_tool().translation();
-      if (lost_at >= 0 && s.time - lost_at <= 1.0) out.peak_speed = std::max(out.peak_speed, (tool - last_tool).norm() / 0.001);
-      last_tool = tool;
-      if (!c.tau.allFinite()) ++out.r.non_finite;
-      if (have) out.r.max_rate = std::max(out.r.max_rate, (c.tau - prev).cwiseAbs().maxCoeff() / 0.001);
-      prev = c.tau;
-      have = true;
+      if (lost_at >= 0 && s.time - lost_at <= 1.0)
+        out.side = std::max(out.side, (world.robot().world_T_tool().translation() - tool_at_loss).head<2>().norm());
       for (int i = 0; i < 7; ++i)
         if (s.q(i) <= chain.limits().q_min(i) || s.q(i) >= chain.limits().q_max(i)) ++out.r.limit_hits;
       out.r.max_true_force = std::max(out.r.max_true_force, world.truth().normal_force);
@@ -529,9 +530,10 @@ TEST_CASE("Contact lost with the tool far off its line: the task lifts off, the 
   };
   const Result on = with(pipeline::CleaningOptions<double, 7>{}.loss_lift_distance);
   const Result off = with(0);
-  INFO("lift on: " << on.rep.message << ", " << on.off_at_loss * 1000 << " mm off the line at the loss, peak tool speed in the 1 s after "
-                   << on.peak_speed << " m/s, contacts " << on.rep.contacts << "; off: " << off.rep.message << ", " << off.off_at_loss * 1000
-                   << " mm, peak " << off.peak_speed << " m/s");
+  INFO("lift on: " << pipeline::to_string(on.rep.outcome) << " " << on.rep.message << ", " << on.off_at_loss * 1000
+                   << " mm off the line at the loss, sideways in the 1 s after " << on.side * 1000 << " mm, contacts " << on.rep.contacts
+                   << "; off: " << pipeline::to_string(off.rep.outcome) << " " << off.rep.message << ", " << off.off_at_loss * 1000
+                   << " mm, sideways " << off.side * 1000 << " mm");
   REQUIRE(on.dropped);
   REQUIRE(off.dropped);
   CHECK(on.off_at_loss > pipeline::CleaningOptions<double, 7>{}.loss_lift_distance);
@@ -539,12 +541,13 @@ TEST_CASE("Contact lost with the tool far off its line: the task lifts off, the 
   // Without the lift-off: the approach along the far line, and the tool swung at it.
   CHECK(off.after_loss == pipeline::Stage::approach);
   CHECK(off.rep.loss_lifts == 0);
+  CHECK(off.side > 0.5 * off.off_at_loss);
   // With it: straight to the retract, the tool never fast, contact made again from the hover.
   CHECK(on.after_loss == pipeline::Stage::retract);
   CHECK(on.rep.loss_lifts == 1);
   CHECK(on.rep.contacts >= 2);
   CHECK(on.rep.outcome != pipeline::Outcome::failed);
-  CHECK(on.peak_speed < 0.5 * off.peak_speed);
+  CHECK(on.side < 0.25 * off.side);
   check_safe(on.r);
 }
 
