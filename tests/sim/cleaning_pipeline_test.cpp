@@ -545,6 +545,10 @@ TEST_CASE("Contact lost with the tool far off its line: the task lifts off, the 
   // With it: straight to the retract, the tool never fast, contact made again from the hover.
   CHECK(on.after_loss == pipeline::Stage::retract);
   CHECK(on.rep.loss_lifts == 1);
+  // Logged as a loss (tec-clean's force goal and clean-robustness read the event), its value the distance.
+  const auto lost = std::find_if(on.rep.events.begin(), on.rep.events.end(), [](const auto& e) { return std::string(e.what) == "contact_lost"; });
+  REQUIRE(lost != on.rep.events.end());
+  CHECK(lost->value == Approx(on.off_at_loss).margin(0.002));
   CHECK(on.rep.contacts >= 2);
   CHECK(on.rep.outcome != pipeline::Outcome::failed);
   CHECK(on.side < 0.25 * off.side);

@@ -89,7 +89,7 @@ class ExploreStage : public Base {
         if (const Scalar off = line_.last_line_error().template tail<3>().norm();
             opt_.loss_lift_distance > Scalar(0) && off > opt_.loss_lift_distance) {
           ++report_.loss_lifts;
-          event("contact_lost_off_line", double(off));
+          event("contact_lost", double(off));  // the value: m off the line (0 for a loss approached again)
           steps_since_measure_ = 0;
           in_place_ = false;
           remeasure_start_ = -1;
