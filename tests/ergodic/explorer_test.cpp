@@ -78,6 +78,21 @@ double field_rel_diff(const tec::Explorerd& a, const tec::Explorerd& b) {
   return (ua - ub).cwiseAbs().maxCoeff() / ub.cwiseAbs().maxCoeff();
 }
 
+// A flat 61 x 31 grid of spacing sp (2 mm: 120 x 60 mm) whose target is a straight stroke of
+// 3 rows (6 mm wide, 80 mm long) along its middle: narrower than the disks of the cases below.
+constexpr Index stroke_nx = 61, stroke_ny = 31;
+std::pair<Eigen::Matrix3Xd, Vec> stroke_sheet(double sp) {
+  Eigen::Matrix3Xd X(3, stroke_nx * stroke_ny);
+  Vec p = Vec::Zero(stroke_nx * stroke_ny);
+  for (Index iy = 0; iy < stroke_ny; ++iy)
+    for (Index ix = 0; ix < stroke_nx; ++ix) {
+      const Index i = iy * stroke_nx + ix;
+      X.col(i) = Eigen::Vector3d(sp * double(ix), sp * double(iy), 0.0);
+      if (ix >= 10 && ix <= 50 && std::abs(iy - 15) <= 1) p[i] = 1.0;
+    }
+  return {X, p};
+}
+
 }  // namespace
 
 TEST_CASE("incremental, SpectralHeatState and literal two-pass loops agree over 300 ticks") {
@@ -476,15 +491,10 @@ TEST_CASE("bring your own robot: explorer → LineImpedanceController → adapte
 // stroke. Spill = the share of the explorer's coverage that falls off the target.
 TEST_CASE("look-ahead drive: less spill on a stroke narrower than the disk and no allocation") {
   const double sp = 2e-3;
-  const Index nx = 61, ny = 31;
-  Eigen::Matrix3Xd X(3, nx * ny);
-  Vec p = Vec::Zero(nx * ny);
-  for (Index iy = 0; iy < ny; ++iy)
-    for (Index ix = 0; ix < nx; ++ix) {
-      const Index i = iy * nx + ix;
-      X.col(i) = Eigen::Vector3d(sp * double(ix), sp * double(iy), 0.0);
-      if (ix >= 10 && ix <= 50 && std::abs(iy - 15) <= 1) p[i] = 1.0;  // 3 rows: 6 mm wide, 80 mm long
-    }
+  const Index nx = stroke_nx;
+  const std::pair<Eigen::Matrix3Xd, Vec> sheet = stroke_sheet(sp);
+  const Eigen::Matrix3Xd& X = sheet.first;
+  const Vec& p = sheet.second;
   const Eigen::Matrix3Xd normals = Eigen::Vector3d::UnitZ().replicate(1, X.cols());
   const tec::KdTree<double> tree(X);
   const tec::Eigenbasisd basis = tec::compute_eigenbasis(tec::point_cloud_laplacian(X), 80);
@@ -520,15 +530,10 @@ TEST_CASE("look-ahead drive: less spill on a stroke narrower than the disk and n
 // episode's ticks and the tour's record allocate nothing; bad options and goals are refused.
 TEST_CASE("oracle tour: the receding re-solve beats the one-shot plan given the same coverage, no allocation") {
   const double sp = 2e-3, r_a = 5e-3;
-  const Index nx = 61, ny = 31;
-  Eigen::Matrix3Xd X(3, nx * ny);
-  Vec p = Vec::Zero(nx * ny);
-  for (Index iy = 0; iy < ny; ++iy)
-    for (Index ix = 0; ix < nx; ++ix) {
-      const Index i = iy * nx + ix;
-      X.col(i) = Eigen::Vector3d(sp * double(ix), sp * double(iy), 0.0);
-      if (ix >= 10 && ix <= 50 && std::abs(iy - 15) <= 1) p[i] = 1.0;  // 3 rows: 6 mm wide, 80 mm long
-    }
+  const Index nx = stroke_nx;
+  const std::pair<Eigen::Matrix3Xd, Vec> sheet = stroke_sheet(sp);
+  const Eigen::Matrix3Xd& X = sheet.first;
+  const Vec& p = sheet.second;
   const Eigen::Matrix3Xd normals = Eigen::Vector3d::UnitZ().replicate(1, X.cols());
   const tec::KdTree<double> tree(X);
   const Index T = 200, t0 = 40;
