@@ -55,12 +55,18 @@ struct ObjectSetup {
   // The line's normal (CleaningOptions::line_normal_radius, line_normal_first_order).
   double normal_radius = tec::pipeline::CleaningOptions<double, 7>{}.line_normal_radius;
   bool normal_first_order = false;
+  double tool_extension = 0;   // m: the holder made longer (SceneOptions::tool_extension)
+  double view_lift = tec::pipeline::CleaningOptions<double, 7>{}.view_lift;  // m: the in-place re-measurement's lift
 };
 const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
   static const ObjectSetup plate{"plate", 0.45, 0, 0.03, 30, 5, 0.5, 0, 6, 0, default_angular_ff_time, false, 0, 0, 0.42, {0.0, 0.0, 0.0}, true};
   // The bowl's line normal over 18 mm, corrected to first order: under camera noise the 12 mm
   // mean was 2.3° off on the 50-60° wall, beside the cloud's holes (docs/closed-loop.md, "Robustness").
-  static const ObjectSetup bowl{"bowl", 0.45, 0, 0.02, 60, 10, 3, 45, 4, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}, false, false, 0.018, true};
+  // The holder 80 mm longer than the shipped one, so that the camera body and the flange stay
+  // above the rim while the pad presses on the lower wall (the tool's parts solid: the shipped
+  // holder put them into the rim at 54 of 200 points); the in-place lift then needs only 0.10 m.
+  static const ObjectSetup bowl{"bowl", 0.45, 0, 0.02, 60, 10, 3, 45, 4, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}, true, true, 0.018, true,
+                                0.08, 0.10};
   // Lying cup (the paper's experiment): the X is on the upward wall. 0.4 m in front of the robot
   // and 7 cm high the arm is folded (q4 near its limit) and a straight tool brings the wrist
   // near q6 = pi: the bowl's 45° holder, posture and speed; 3° tiles on the 36 mm cylinder.
@@ -217,14 +223,15 @@ struct Args {
   double progress_stiffness = tec::pipeline::CleaningOptions<double, 7>{}.progress_stiffness;
   // NaN: the object's default, set after parsing (the bowl has its own set-up).
   double k_null = std::nan(""), d_null = 0.5, object_x = std::nan(""), object_y = 0, tool_tilt_deg = std::nan(""), facet_deg = std::nan(""),
-         max_tilt_deg = std::nan(""), angular_ff_time = std::nan(""), limit_margin = default_limit_margin, limit_gain = default_limit_gain;
+         max_tilt_deg = std::nan(""), tool_extension = std::nan(""), angular_ff_time = std::nan(""), limit_margin = default_limit_margin, limit_gain = default_limit_gain;
   int angular_ff = -1;  // -1: on for the curved objects (bowl, cup), off on the plate
+  bool solid_tool = false, pad_only = false, tool_collides = false;  // the object's set-up unless given
   bool quiet = false, background = false, angular_ff_on = false, angular_ff_off = false, figure = false;
   std::string remeasure_at = "in-place";
   double predict_wipe = 0;
   int pictures_every = 1;
   double reach_lift_margin = 0.02;
-  double view_lift = tec::pipeline::CleaningOptions<double, 7>{}.view_lift, lift_speed = tec::pipeline::CleaningOptions<double, 7>{}.lift_speed;
+  double view_lift = std::nan(""), lift_speed = tec::pipeline::CleaningOptions<double, 7>{}.lift_speed;
   // The explorer's settings (CleaningOptions::explorer, ::footprint; docs/closed-loop.md).
   std::string potential = tec::pipeline::CleaningOptions<double, 7>{}.explorer.potential == tec::PotentialModel::screened ? "screened" : "accumulating";
   std::string drive = tec::pipeline::CleaningOptions<double, 7>{}.explorer.limits.drive == tec::GradientDrive::unit ? "unit" : "raw";
@@ -286,6 +293,13 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.real("--facet", a.facet_deg, "facet angle of the curved objects' collision tiles (bowl 4)", "deg", 0, 45, true)->default_str("6");
   cli.real("--tool-tilt", a.tool_tilt_deg, "sponge holder turned about the flange y axis (bowl 45: it keeps the wrist away "
                                            "from its singularity on the bowl's far wall)", "deg", -90, 90)->default_str("0");
+  cli.flag("--solid-tool", a.solid_tool, "the holder, the F/T housing, the camera body and the flange collide with the scene "
+                                        "as well as the pad (the default for every object; SceneOptions::tool_collides)");
+  cli.flag("--pad-only", a.pad_only, "only the pad collides: the tool's rigid parts pass through the object (not a clean run; "
+                                     "for diagnosis)");
+  cli.real("--tool-extension", a.tool_extension, "the sponge holder made this much longer: the pad and the tool point move out "
+           "along it, the camera and the flange stay (SceneOptions::tool_extension; bowl 0.08: the camera body and the flange "
+           "clear the rim)", "m", 0, 0.3)->default_str("0");
   cli.group("Exploration (Eqs. 19-21, Table II)");
   cli.count<int>("--n-eigen", a.n_eigen, "eigenfunctions nK", 2, 2000);
   cli.real("--alpha", a.alpha, "diffusion time step dt = alpha h^2", "", 0, 1e6, true);
@@ -293,7 +307,8 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.text("--remeasure-at", a.remeasure_at, "where a re-measurement takes its picture: back at the picture pose, or in place "
                                              "(the tool backs off --view-lift along its axis, looks, and comes back)", {"picture", "in-place"}, "WHERE");
   cli.real("--view-lift", a.view_lift, "in-place re-measurement: how far the pad backs off along the tool axis (the camera "
-                                       "then sees the surface 43.5 mm farther; its minimum range is 0.16 m)", "m", 0.05, 0.5);
+                                       "then sees the surface 43.5 mm + the holder's extension farther; its minimum range is 0.16 m; "
+                                       "bowl 0.10)", "m", 0.05, 0.5)->default_str(tec::tools::show(double(tec::pipeline::CleaningOptions<double, 7>{}.view_lift)));
   cli.real("--predict-wipe", a.predict_wipe, "predict the dirt removed: model points this close to the tool in contact count "
                                              "as clean at the next re-measurement (0 = off; the simulated pad wipes 0.012)", "m", 0, 0.1);
   cli.count<int>("--pictures-every", a.pictures_every, "with --predict-wipe: a picture at every n-th re-measurement only, "
@@ -364,14 +379,18 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   if (a.angular_ff_on && a.angular_ff_off) return cli.bad_input("--angular-ff and --no-angular-ff exclude each other");
   a.angular_ff = a.angular_ff_on ? 1 : a.angular_ff_off ? 0 : -1;
   if (a.limit_margin > 1) return cli.bad_input("--limit-zone (M) = " + tec::tools::show(a.limit_margin) + " is outside [0, 1] rad");
+  if (a.solid_tool && a.pad_only) return cli.bad_input("--solid-tool and --pad-only exclude each other");
   if (a.upright_cup && a.object != "cup") return cli.bad_input("--upright-cup needs --object cup");
   if (a.normal_first_order_on && a.normal_first_order_off) return cli.bad_input("--normal-first-order and --no-normal-first-order exclude each other");
   // The object's set-up (setup_of, docs/closed-loop.md): every value an option did not set.
   const ObjectSetup& o = setup_of(a.object, a.upright_cup);
   if (std::isnan(a.agent_speed)) a.agent_speed = o.agent_speed;
+  a.tool_collides = a.solid_tool || (!a.pad_only && o.tool_collides);
   if (std::isnan(a.k_rot)) a.k_rot = o.k_rot;  // damping 10 either way
   if (std::isnan(a.k_null)) a.k_null = o.k_null, a.d_null = o.d_null;
   if (std::isnan(a.tool_tilt_deg)) a.tool_tilt_deg = o.tool_tilt_deg;
+  if (std::isnan(a.tool_extension)) a.tool_extension = o.tool_extension;
+  if (std::isnan(a.view_lift)) a.view_lift = o.view_lift;
   if (std::isnan(a.facet_deg)) a.facet_deg = o.facet_deg;
   if (std::isnan(a.max_tilt_deg)) a.max_tilt_deg = o.max_tilt_deg;
   if (std::isnan(a.angular_ff_time)) a.angular_ff_time = o.angular_ff_time;
@@ -416,6 +435,9 @@ int main(int argc, char** argv) try {
   wopt.scene.object = args.object == "plate" ? tec::sim::ObjectKind::plate : args.object == "bowl" ? tec::sim::ObjectKind::bowl : tec::sim::ObjectKind::cup;
   const ObjectSetup& setup = setup_of(args.object, args.upright_cup);
   const double yaw = args.object_yaw_deg * M_PI / 180;
+  // The dirt of the paper's experiment: the plate's drawn shapes, the bowl's "RLI", the cup's X.
+  if (args.object == "plate") wopt.scene.plate = tec::sim::drawn_plate_params();
+  if (args.object == "bowl") wopt.scene.bowl = tec::sim::lettered_bowl_params();
   if (args.object == "cup" && !args.upright_cup) {
     wopt.scene.cup = tec::sim::lying_cup_params();
     wopt.scene.world_T_object = tec::sim::lying_cup_pose(wopt.scene.cup, args.object_x, args.object_y, yaw);
@@ -425,7 +447,8 @@ int main(int argc, char** argv) try {
   }
   apply_perturbations(args.perturb, wopt);
   wopt.scene.tool_mount_angle = args.tool_tilt_deg * 3.14159265358979323846 / 180.0;
-  wopt.scene.tool_collides = setup.tool_collides;
+  wopt.scene.tool_collides = args.tool_collides;
+  wopt.scene.tool_extension = args.tool_extension;
   wopt.scene.facet_angle = args.facet_deg * 3.14159265358979323846 / 180.0;
   tec::sim::CleaningWorld world(wopt);
   auto& robot = world.robot();
@@ -881,12 +904,13 @@ int main(int argc, char** argv) try {
     std::printf("  time to 95 %% of the dirt removed       %6.1f s        <= %.1f s (30 %% below the 18 Dec %.1f s)\n", t95, t95_target, t95_baseline);
   else
     std::printf("  time to 95 %% of the dirt removed       %6.1f s\n", t95);
-  if (setup.tool_collides && hits.object_steps == 0)
+  if (args.tool_collides && hits.object_steps == 0)
     std::printf("  tool (not pad) contacts with the object %5lu steps   0 (none; table %lu steps)\n", 0ul,
                 (unsigned long)hits.table_steps);
-  else if (setup.tool_collides)
-    std::printf("  tool (not pad) contacts with the object %5lu steps   0 (max %.2f N, first at %.2f s: %s; table %lu steps)\n",
-                (unsigned long)hits.object_steps, hits.max_object_force, hits.first_time, hits.first_geom.c_str(), (unsigned long)hits.table_steps);
+  else if (args.tool_collides)
+    std::printf("  tool (not pad) contacts with the object %5lu steps   0 (max %.2f N, first at %.2f s: %s at (%.3f, %.3f, %.3f) m; "
+                "table %lu steps)\n", (unsigned long)hits.object_steps, hits.max_object_force, hits.first_time, hits.first_geom.c_str(),
+                hits.first_point.x(), hits.first_point.y(), hits.first_point.z(), (unsigned long)hits.table_steps);
   else
     std::printf("  tool (not pad) contacts with the object   not simulated (only the pad collides on the %s: docs/closed-loop.md)\n",
                 setup.name);
@@ -929,7 +953,7 @@ int main(int argc, char** argv) try {
        {"dirt removed", ">= 95 %", std::to_string(removed) + " %", removed >= 95},
        {"re-measurement cost (max)", "<= 3 s", std::to_string(remeasure_max) + " s", !(remeasure_max > 3)},
        {"tool (holder, sensor, camera, flange) contacts with the object", "0 steps",
-        setup.tool_collides ? std::to_string(hits.object_steps) + " steps" : std::string("not simulated (pad-only)"), hits.object_steps == 0},
+        args.tool_collides ? std::to_string(hits.object_steps) + " steps" : std::string("not simulated (pad-only)"), hits.object_steps == 0},
        {"tool contacts off the object (the pad, or a rigid part, on the table)", "0 steps", std::to_string(hits.off_object_steps) + " steps",
         hits.off_object_steps == 0},
        {"max torque rate", "<= 1000 Nm/s", std::to_string(max_rate) + " Nm/s", max_rate <= 1000 * (1 + 1e-9)},
@@ -966,6 +990,7 @@ int main(int argc, char** argv) try {
                       {"tool_tilt_deg", args.tool_tilt_deg},
                       {"facet_deg", args.facet_deg},
                       {"max_tilt_deg", args.max_tilt_deg},
+                      {"tool_extension", args.tool_extension},
                       {"angular_feedforward", opt.angular_feedforward},
                       {"remeasure_at", args.remeasure_at},
                       {"view_lift_m", args.view_lift},

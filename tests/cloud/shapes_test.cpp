@@ -220,6 +220,103 @@ TEST_CASE("dirt is painted red on the cleanable surface and read back by pure_re
   CHECK_THROWS_AS(tec::plate_cloud(red), tec::InvalidArgument);
 }
 
+TEST_CASE("text_strokes cover exactly the lit cells of the block font, bowl_text_strokes write upright on the wall") {
+  using Seg = tec::Dirt<double>::Segment;
+  const auto flat = tec::text_strokes<double>("RLI", [](double u, double v) { return Eigen::Vector3d(u, v, 0); });
+  auto distance = [&](const Eigen::Vector3d& x) {
+    double best = 1e9;
+    for (const Seg& s : flat) {
+      const Eigen::Vector3d ab = s.b - s.a;
+      const double t = ab.squaredNorm() > 0 ? std::clamp((x - s.a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+      best = std::min(best, (x - s.a - t * ab).norm());
+    }
+    return best;
+  };
+  // "R" row 4 is "#.#..": lit cells on the strokes, unlit ones at least a cell away.
+  const char* glyphs[3] = {"####.#...##...#####.#.#..#..#.#...#", "#....#....#....#....#....#....#####", ".###...#....#....#....#....#...###."};
+  int lit = 0;
+  for (int k = 0; k < 3; ++k)
+    for (int r = 0; r < 7; ++r)
+      for (int c = 0; c < 5; ++c) {
+        const Eigen::Vector3d centre(6.0 * k + c + 0.5, 6.5 - r, 0);
+        if (glyphs[k][r * 5 + c] == '#') {
+          ++lit;
+          CHECK(distance(centre) < 1e-12);
+        } else {
+          CHECK(distance(centre) > 0.999);
+        }
+      }
+  CHECK(lit == 18 + 11 + 11);
+  CHECK_THROWS_AS(tec::text_strokes<double>("R~", [](double u, double v) { return Eigen::Vector3d(u, v, 0); }), tec::InvalidArgument);
+
+  const tec::BowlParams<double> bowl;
+  const tec::BowlGeometry<double> g = tec::bowl_geometry(bowl);
+  const auto wall = tec::bowl_text_strokes<double>(bowl, "RLI", 0.0, 0.018, 0.037);
+  REQUIRE(wall.size() == flat.size());
+  const Eigen::Vector3d centre(0, 0, g.center_z);
+  double z_lo = 1, z_hi = 0, phi_first = 0, phi_last = 0;
+  for (std::size_t i = 0; i < wall.size(); ++i) {
+    for (const Eigen::Vector3d& x : {wall[i].a, wall[i].b}) {
+      CHECK(std::abs((x - centre).norm() - g.inner_radius) < 1e-12);  // on the inner sphere
+      z_lo = std::min(z_lo, x.z()), z_hi = std::max(z_hi, x.z());
+    }
+    // Read from the axis looking at the +x wall: "R" on the left (+y), "I" on the right.
+    if (flat[i].a.x() < 5) phi_first += std::atan2(wall[i].a.y(), wall[i].a.x());
+    if (flat[i].a.x() > 12) phi_last += std::atan2(wall[i].a.y(), wall[i].a.x());
+  }
+  CHECK(phi_first > 0);
+  CHECK(phi_last < 0);
+  CHECK(z_lo > 0.018);  // cell centres: half a cell inside the letters' span
+  CHECK(z_hi < 0.037);
+  // Cells are square on the wall: a vertical and a horizontal piece of one cell are as long.
+  double up = 0, across = 0;
+  for (std::size_t i = 0; i < wall.size(); ++i) {
+    const Eigen::Vector3d d = flat[i].b - flat[i].a;
+    if (std::abs(d.y()) > 0.5 && std::abs(flat[i].a.y() - 3.5) < 0.6) up = (wall[i].b - wall[i].a).norm();
+    if (std::abs(d.x()) > 0.5 && std::abs(flat[i].a.y() - 3.5) < 0.6) across = (wall[i].b - wall[i].a).norm();
+  }
+  CHECK(up == Approx(across).epsilon(0.05));
+  CHECK(up == Approx(0.004).epsilon(0.05));
+  CHECK_THROWS_AS(tec::bowl_text_strokes<double>(bowl, "RLI", 0.0, 0.037, 0.018), tec::InvalidArgument);
+  CHECK_THROWS_AS(tec::bowl_text_strokes<double>(bowl, "RLI", 0.0, 0.018, 0.09), tec::InvalidArgument);
+
+  // The dirt on the cloud: only inner-wall points within the strokes' half-width.
+  tec::BowlParams<double> lettered;
+  lettered.dirt = tec::Dirt<double>::strokes(wall, 0.0035);
+  const tec::PointCloudd cloud = tec::bowl_cloud(lettered, 0.002);
+  const Eigen::VectorXd t = cloud.field("target")->values;
+  CHECK(t.sum() > 100);
+  CHECK(t.mean() < 0.05);
+  for (tec::Index i = 0; i < cloud.size(); ++i)
+    if (t(i) == 1.0) REQUIRE((cloud.point(i).z() > 0.0145 && cloud.point(i).z() < 0.0405));
+}
+
+TEST_CASE("plate_shape_strokes: separate blobs and strokes with their own widths, on the flat part") {
+  const tec::PlateParams<double> p;
+  const auto segs = tec::plate_shape_strokes(p);
+  tec::Dirt<double> dirt = tec::Dirt<double>::strokes(segs, 0.0);  // every segment has its own half-width
+  const double z = p.thickness;
+  CHECK(dirt.contains(Eigen::Vector3d(0.035 + 0.019, 0.030, z)));   // inside the 40 mm blob
+  CHECK(!dirt.contains(Eigen::Vector3d(0.035 + 0.021, 0.030, z)));
+  CHECK(dirt.contains(Eigen::Vector3d(-0.040, -0.040 + 0.011, z)));  // the 24 mm blob
+  CHECK(!dirt.contains(Eigen::Vector3d(-0.040, -0.040 + 0.013, z)));
+  CHECK(dirt.contains(Eigen::Vector3d(0.030, -0.035 + 0.0045, z)));  // the bent stroke's corner, 10 mm wide
+  CHECK(!dirt.contains(Eigen::Vector3d(0.0, 0.0, z)));               // between the shapes
+  for (const auto& s : segs) {
+    CHECK(s.radius > 0);
+    CHECK(s.radius <= 0.020);
+    CHECK(std::hypot(s.a.x(), s.a.y()) + s.radius <= 0.0801);
+  }
+  tec::PlateParams<double> drawn = p;
+  drawn.dirt = dirt;
+  const Eigen::VectorXd t = tec::plate_cloud(drawn, 0.002).field("target")->values;
+  CHECK(t.mean() > 0.03);
+  CHECK(t.mean() < 0.15);
+  tec::PlateParams<double> small = p;
+  small.base_diameter = 0.12;
+  CHECK_THROWS_AS(tec::plate_shape_strokes(small), tec::InvalidArgument);
+}
+
 TEST_CASE("partial_view of a sphere keeps only the visible cap") {
   // Fibonacci sphere of radius 0.05 at the origin, outward normals.
   tec::PointCloudd sphere;

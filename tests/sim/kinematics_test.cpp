@@ -122,6 +122,44 @@ TEST_CASE("MuJoCo's flange/tool poses and site Jacobians equal tec::robot::panda
   check_fk_against_mujoco(robot);
 }
 
+TEST_CASE("a longer holder (SceneOptions::tool_extension) moves the pad and the tool point out, the camera stays") {
+  tec::sim::SceneOptions o;
+  o.object = tec::sim::ObjectKind::none;
+  tec::sim::Scene straight(o);
+  const tec::sim::MujocoRobot straight_robot(straight.sim());
+  o.tool_extension = 0.08;
+  o.tool_mount_angle = 45.0 * 3.14159265358979323846 / 180.0;
+  tec::sim::Scene scene(o);
+  tec::sim::MujocoRobot robot(scene.sim());
+  // With the 45° mount the tool point is 0.07 + 0.08 m along the turned axis from the mount.
+  const double a = o.tool_mount_angle, l = 0.07 + o.tool_extension;
+  CHECK(tec::test::max_abs_diff(robot.flange_T_tool().translation(), Eigen::Vector3d(l * std::sin(a), 0, 0.03 + l * std::cos(a))) < 1e-9);
+  check_fk_against_mujoco(robot);
+  const mjModel* m = scene.sim().model();
+  const int holder = mj_name2id(m, mjOBJ_GEOM, tec::sim::names::sponge_holder_geom);
+  const int cam = mj_name2id(m, mjOBJ_SITE, tec::sim::names::wrist_camera);
+  REQUIRE(holder >= 0);
+  REQUIRE(cam >= 0);
+  // The holder reaches the sponge (0.04 + 0.08 m long, from the mount), its bounding sphere with it.
+  CHECK(m->geom_size[3 * holder + 1] == Approx(0.06).margin(1e-12));
+  CHECK(m->geom_pos[3 * holder + 2] == Approx(0.06).margin(1e-12));
+  CHECK(m->geom_rbound[holder] >= 0.06);
+  // The camera stays on the mount: camera to tool point grows by the extension along the tool axis.
+  CHECK(m->site_pos[3 * cam + 2] == Approx(straight.sim().model()->site_pos[3 * cam + 2]).margin(1e-12));
+  CHECK(straight_robot.flange_T_tool().translation().z() == Approx(0.10).margin(1e-9));
+  // The pad still presses along the sponge's joint: the pad site sits at the tool point at rest.
+  scene.sim().reset(tec::sim::names::home_key);
+  mj_forward(scene.sim().model(), scene.sim().data());
+  const int pad = mj_name2id(m, mjOBJ_SITE, tec::sim::names::pad_site), tool = mj_name2id(m, mjOBJ_SITE, tec::sim::names::tool_site);
+  const double* d_pad = scene.sim().data()->site_xpos + 3 * pad;
+  const double* d_tool = scene.sim().data()->site_xpos + 3 * tool;
+  CHECK(std::hypot(d_pad[0] - d_tool[0], d_pad[1] - d_tool[1], d_pad[2] - d_tool[2]) < 1e-6);
+  o.tool_extension = -0.01;
+  CHECK_THROWS_AS(tec::sim::Scene(o), tec::InvalidArgument);
+  o.tool_extension = std::nan("");
+  CHECK_THROWS_AS(tec::sim::Scene(o), tec::InvalidArgument);
+}
+
 TEST_CASE("an angled tool mount (SceneOptions::tool_mount_angle) turns the tool frame, FK still equals MuJoCo") {
   tec::sim::SceneOptions o;
   o.object = tec::sim::ObjectKind::none;

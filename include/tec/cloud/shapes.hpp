@@ -46,7 +46,9 @@
 /// cup's outer wall and lip instead with `CupParams::dirt_outside`): a blob (points within
 /// `radius` of `center`, 3-D distance), a band (z_min ≤ z ≤ z_max), or strokes (points within
 /// `radius` of any of the segments, 3-D distance: drawn letters and marks, e.g. the X of the
-/// paper's cup, `cup_x_strokes`).
+/// paper's cup, `cup_x_strokes`; a segment may carry its own half-width, so a blob is a
+/// segment of length 0: the plate's drawn shapes, `plate_shape_strokes`, and text on the
+/// bowl's wall, `bowl_text_strokes`).
 ///
 /// ## Partial views
 /// `partial_view(cloud, camera)` keeps what a depth camera at `camera` looking at `look_at`
@@ -72,6 +74,7 @@
 /// Eigen::VectorXd p = tec::target_from_colors(view, tec::rules::pure_red());
 /// \endcode
 
+#include <tec/cloud/mask.hpp>
 #include <tec/cloud/point_cloud.hpp>
 #include <tec/cloud/sampling.hpp>
 #include <tec/cloud/target.hpp>
@@ -88,6 +91,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -100,6 +104,7 @@ struct Dirt {
   /// A straight piece of a stroke, from `a` to `b` (object frame).
   struct Segment {
     Vector3<Scalar> a = Vector3<Scalar>::Zero(), b = Vector3<Scalar>::Zero();
+    Scalar radius = Scalar(-1);  ///< this segment's half-width (< 0: the strokes' `radius`)
   };
   Kind kind = Kind::none;
   Vector3<Scalar> center = Vector3<Scalar>::Zero();  ///< blob centre
@@ -122,7 +127,8 @@ struct Dirt {
     d.z_max = hi;
     return d;
   }
-  /// Strokes of half-width `r` along `segs` (each a polyline piece; a curved stroke is many).
+  /// Strokes of half-width `r` along `segs` (each a polyline piece; a curved stroke is many;
+  /// a segment with its own `radius` ≥ 0 keeps it).
   [[nodiscard]] static Dirt strokes(std::vector<Segment> segs, Scalar r) {
     Dirt d;
     d.kind = Kind::strokes;
@@ -139,7 +145,8 @@ struct Dirt {
           const Vector3<Scalar> ab = s.b - s.a;
           const Scalar l2 = ab.squaredNorm();
           const Scalar t = l2 > Scalar(0) ? std::clamp((x - s.a).dot(ab) / l2, Scalar(0), Scalar(1)) : Scalar(0);
-          if ((x - s.a - t * ab).squaredNorm() <= radius * radius) return true;
+          const Scalar r = s.radius >= Scalar(0) ? s.radius : radius;
+          if ((x - s.a - t * ab).squaredNorm() <= r * r) return true;
         }
         return false;
       case Kind::none: break;
@@ -461,6 +468,99 @@ template <RealScalar Scalar>
       const Scalar p1 = azimuth + Scalar(side) * half_angle * (Scalar(2) * t1 - Scalar(1));
       out.push_back({at(p0, z_low + t0 * (z_high - z_low)), at(p1, z_low + t1 * (z_high - z_low))});
     }
+  return out;
+}
+
+/// Text in tec's block font (mask.hpp: 5 × 7 cells a glyph, `letter_spacing` empty columns
+/// between glyphs) as dirt strokes on a surface: every run of lit cells in a row and in a
+/// column becomes a stroke through the cells' centres, one straight piece per cell, so a
+/// curved surface is followed to within the sagitta of one cell. `to_surface(u, v)` maps font
+/// coordinates (u in cells from the text's left edge, v in cells up from its bottom edge) to
+/// the object frame. Give the strokes a half-width of at least 0.71 cell (`Dirt::strokes`) to
+/// join a glyph's diagonal cells (R's leg). Throws for a character the font lacks.
+template <RealScalar Scalar, class ToSurface>
+[[nodiscard]] std::vector<typename Dirt<Scalar>::Segment> text_strokes(std::string_view text, ToSurface&& to_surface,
+                                                                     int letter_spacing = 1) {
+  constexpr int cols = detail::glyph_columns, rows = detail::glyph_rows;
+  std::vector<typename Dirt<Scalar>::Segment> out;
+  auto piece = [&](Scalar u0, Scalar v0, Scalar u1, Scalar v1) { out.push_back({to_surface(u0, v0), to_surface(u1, v1)}); };
+  for (std::size_t k = 0; k < text.size(); ++k) {
+    const detail::Glyph* g = detail::find_glyph(text[k]);
+    if (g == nullptr) throw InvalidArgument(std::string("text_strokes: the block font has no glyph for '") + text[k] + "'");
+    const Scalar left = Scalar(k) * Scalar(cols + letter_spacing);
+    auto lit = [&](int r, int c) { return r >= 0 && r < rows && c >= 0 && c < cols && g->rows[r * cols + c] == '#'; };
+    auto centre_u = [&](int c) { return left + Scalar(c) + Scalar(0.5); };
+    auto centre_v = [&](int r) { return Scalar(rows - 1 - r) + Scalar(0.5); };  // row 0 is the top
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c) {
+        if (!lit(r, c)) continue;
+        const bool joined = lit(r, c + 1) || lit(r, c - 1) || lit(r + 1, c) || lit(r - 1, c);
+        if (lit(r, c + 1)) piece(centre_u(c), centre_v(r), centre_u(c + 1), centre_v(r));
+        if (lit(r + 1, c)) piece(centre_u(c), centre_v(r), centre_u(c), centre_v(r + 1));
+        if (!joined) piece(centre_u(c), centre_v(r), centre_u(c), centre_v(r));  // a lone cell: a dot
+      }
+  }
+  return out;
+}
+
+/// `text` written on a bowl's inner wall (object frame; pass it to `Dirt::strokes`): the
+/// glyphs stand upright on the wall, from height `z_low` to `z_high` (the 7 font rows span that
+/// arc of the meridian; a cell is as wide as it is high, measured on the circle at mid height),
+/// centred on azimuth `azimuth` (rad about the bowl's axis from +x), and read from left to
+/// right by someone looking at that wall from the bowl's axis. Throws as `bowl_geometry`, for
+/// heights outside the wall (bottom thickness < z_low < z_high < rim) and as `text_strokes`.
+template <RealScalar Scalar>
+[[nodiscard]] std::vector<typename Dirt<Scalar>::Segment> bowl_text_strokes(const BowlParams<Scalar>& p, std::string_view text,
+                                                                          Scalar azimuth, Scalar z_low, Scalar z_high) {
+  const BowlGeometry<Scalar> g = bowl_geometry(p);
+  if (!(z_low > p.bottom_thickness && z_low < z_high && z_high < g.rim_z))
+    throw InvalidArgument("bowl_text_strokes: need " + std::to_string(double(p.bottom_thickness)) + " < z_low = " +
+                          std::to_string(double(z_low)) + " < z_high = " + std::to_string(double(z_high)) + " < rim " +
+                          std::to_string(double(g.rim_z)) + " m");
+  // Polar angle from the bowl's lowest point: z = z_c − R_i cos θ.
+  const Scalar th_low = std::acos((g.center_z - z_low) / g.inner_radius), th_high = std::acos((g.center_z - z_high) / g.inner_radius);
+  const Scalar cell = g.inner_radius * (th_high - th_low) / Scalar(detail::glyph_rows);  // m of wall per cell
+  const Scalar r_mid = g.inner_radius * std::sin((th_low + th_high) / 2);
+  const Scalar width = Scalar(text.empty() ? 0 : Scalar(text.size()) * Scalar(detail::glyph_columns + 1) - Scalar(1));
+  return text_strokes<Scalar>(text, [&](Scalar u, Scalar v) {
+    const Scalar phi = azimuth - (u - width / 2) * cell / r_mid;  // seen from the axis, +u runs clockwise from above
+    const Scalar th = th_low + v * cell / g.inner_radius;
+    return Vector3<Scalar>(g.inner_radius * std::sin(th) * std::cos(phi), g.inner_radius * std::sin(th) * std::sin(phi),
+                           g.center_z - g.inner_radius * std::cos(th));
+  });
+}
+
+/// Drawn shapes on a plate's flat part (object frame; pass them to `Dirt::strokes` with any
+/// half-width: every segment carries its own): two round blobs, one 40 mm across and one
+/// 24 mm (narrower than a 30 mm pad), a wavy stroke 8 mm wide and a bent stroke 10 mm wide,
+/// 26 mm or more apart. They lie within 80 mm of the centre, on the flat part of the default
+/// plate (base_diameter 180 mm). Throws if the flat part is smaller than 170 mm across.
+template <RealScalar Scalar>
+[[nodiscard]] std::vector<typename Dirt<Scalar>::Segment> plate_shape_strokes(const PlateParams<Scalar>& p) {
+  if (!(p.base_diameter >= Scalar(0.17)))
+    throw InvalidArgument("plate_shape_strokes: the plate's flat part is " + std::to_string(double(p.base_diameter)) +
+                          " m across; the shapes need 0.17 m");
+  using V = Vector3<Scalar>;
+  const Scalar z = p.thickness;
+  std::vector<typename Dirt<Scalar>::Segment> out;
+  out.push_back({V(Scalar(0.035), Scalar(0.030), z), V(Scalar(0.035), Scalar(0.030), z), Scalar(0.020)});    // blob, 40 mm
+  out.push_back({V(Scalar(-0.040), Scalar(-0.040), z), V(Scalar(-0.040), Scalar(-0.040), z), Scalar(0.012)});  // blob, 24 mm
+  // A wave of one and a half periods, 8 mm wide, from (−0.065, 0.010) to (−0.005, 0.060).
+  constexpr int pieces = 16;
+  const Scalar pi = Scalar(3.14159265358979323846);
+  for (int k = 0; k < pieces; ++k) {
+    auto at = [&](int i) {
+      const Scalar t = Scalar(i) / Scalar(pieces);
+      const V a(Scalar(-0.065), Scalar(0.010), z), b(Scalar(-0.005), Scalar(0.060), z);
+      const V along = b - a, across = V(-along.y(), along.x(), Scalar(0)).normalized();
+      return V(a + t * along + Scalar(0.010) * std::sin(Scalar(3) * pi * t) * across);
+    };
+    out.push_back({at(k), at(k + 1), Scalar(0.004)});
+  }
+  // A bent stroke (a tick mark), 10 mm wide.
+  const V t0(Scalar(0.010), Scalar(-0.060), z), t1(Scalar(0.030), Scalar(-0.035), z), t2(Scalar(0.060), Scalar(-0.045), z);
+  out.push_back({t0, t1, Scalar(0.005)});
+  out.push_back({t1, t2, Scalar(0.005)});
   return out;
 }
 

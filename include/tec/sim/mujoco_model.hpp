@@ -61,6 +61,7 @@ inline constexpr const char* tool_site = "tool_site";     ///< tool point, fixed
 inline constexpr const char* wrist_camera = "wrist_camera";  ///< +z view direction, +x right, +y down
 inline constexpr const char* sponge_body = "sponge";      ///< the pad's body (moves along the tool axis)
 inline constexpr const char* sponge_joint = "sponge";     ///< slide joint, qpos < 0 = compressed
+inline constexpr const char* sponge_holder_geom = "sponge_holder";  ///< cylinder on the mount, the sponge at its end
 inline constexpr const char* pad_geom = "pad";            ///< sphere, radius 15 mm, the only robot collider
 /// The tool's rigid geoms that collide with the environment besides the pad: any contact of
 /// theirs with the object is a collision, not cleaning.

@@ -266,6 +266,23 @@ inline void check_facet(double facet) {
   return c;
 }
 
+/// The plate of the paper's experiment (§V-C, Fig. 12): drawn shapes on its flat part, two
+/// blobs and two strokes, some narrower than the pad (`plate_shape_strokes`).
+[[nodiscard]] inline PlateParams<double> drawn_plate_params() {
+  PlateParams<double> p;
+  p.dirt = Dirt<double>::strokes(plate_shape_strokes(p), 0.0);
+  return p;
+}
+
+/// The bowl of the paper's experiment: the letters "RLI" on its inner wall, from 18 to 37 mm
+/// high (the wall 35-54° from vertical), centred on the object's +x wall (the one facing the
+/// robot at yaw 0), 7 mm strokes on 4 mm font cells (`bowl_text_strokes`).
+[[nodiscard]] inline BowlParams<double> lettered_bowl_params() {
+  BowlParams<double> b;
+  b.dirt = Dirt<double>::strokes(bowl_text_strokes<double>(b, "RLI", 0.0, 0.018, 0.037), 0.0035);
+  return b;
+}
+
 /// The harder case: the same cup standing, the X on its side wall facing world −x (towards
 /// the robot at yaw 0), the handle on the far side (object +x). The tool must then lie almost
 /// horizontal, pointing away from the robot.
@@ -307,6 +324,13 @@ struct SceneOptions {
   /// MujocoRobot reads the turned flange → tool transform from it. Why a bowl wants it:
   /// docs/closed-loop.md. Must be finite and within ±π/2.
   double tool_mount_angle = 0.0;
+  /// m: the sponge holder made this much longer (the sponge, the pad and the tool point move
+  /// out along the holder's axis; the F/T sensor, the camera and the flange stay). 0 = the
+  /// shipped 40 mm holder. A deep object wants it: in a bowl the flange and the camera body
+  /// stay above the rim while the pad presses on the lower wall (docs/closed-loop.md, "Set-up
+  /// per object"). Applied to the loaded model like tool_mount_angle; MujocoRobot reads the
+  /// longer flange → tool transform. Must be finite, in [0, 0.3].
+  double tool_extension = 0.0;
   /// false: only the pad collides, as in the shipped file. true: the tool's rigid parts near
   /// the surface (names::tool_colliders: F/T housing, sponge holder, camera body, flange end)
   /// collide with the table and the object too, so a run that drives them into the object is
@@ -329,6 +353,7 @@ struct SurfaceDeviation {
 class Scene {
  public:
   explicit Scene(const SceneOptions& options = {}) : options_(options), sim_(load(options_, mjcf_)) {
+    if (options_.tool_extension != 0.0) extend_tool(options_.tool_extension);
     if (options_.tool_mount_angle != 0.0) turn_tool_mount(options_.tool_mount_angle);
     if (options_.tool_collides) make_tool_collide();
     object_body_ = sim_.find(mjOBJ_BODY, names::object_body);
@@ -456,6 +481,33 @@ class Scene {
       m->geom_contype[g] = 0;
       m->geom_conaffinity[g] = pad_conaffinity;
     }
+  }
+
+  // Every model quantity the holder's length enters: the sponge body's and the tool point's
+  // offsets on the mount, the holder cylinder's half-length, centre and bounding sphere (the
+  // broad phase reads geom_rbound); mj_setConst then recomputes what the compiler derived from
+  // the old tree (the constraint solver's inverse weights at the home pose).
+  void extend_tool(double extension) {
+    if (!std::isfinite(extension) || extension < 0 || extension > 0.3)
+      throw InvalidArgument("tec::sim::Scene: tool_extension = " + std::to_string(extension) + " m must be finite and in [0, 0.3]");
+    mjModel* m = sim_.model();
+    const auto need = [&](mjtObj type, const char* name) {
+      const int id = mj_name2id(m, type, name);
+      if (id < 0)
+        throw InvalidArgument(std::string("tec::sim::Scene: tool_extension needs \"") + name + "\" in the robot file " +
+                              (options_.robot_file.empty() ? panda_scene_path() : options_.robot_file));
+      return id;
+    };
+    const int sponge = need(mjOBJ_BODY, names::sponge_body), tool = need(mjOBJ_SITE, names::tool_site),
+              holder = need(mjOBJ_GEOM, names::sponge_holder_geom);
+    m->body_pos[3 * sponge + 2] += extension;
+    m->site_pos[3 * tool + 2] += extension;
+    m->geom_size[3 * holder + 1] += extension / 2;
+    m->geom_pos[3 * holder + 2] += extension / 2;
+    m->geom_rbound[holder] = std::hypot(m->geom_size[3 * holder + 0], m->geom_size[3 * holder + 1]);
+    sim_.reset(names::home_key);
+    mj_setConst(m, sim_.data());
+    sim_.reset(names::home_key);
   }
 
   void turn_tool_mount(double angle) {

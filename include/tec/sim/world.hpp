@@ -80,6 +80,7 @@ struct ToolCollisions {
   double max_object_force = 0;     ///< N, largest Σ tool–object normal force in one step
   double first_time = -1;          ///< s, first tool–object contact (−1: none)
   std::string first_geom;          ///< its tool geom's name (a copy: the report may outlive the model)
+  Eigen::Vector3d first_point = Eigen::Vector3d::Constant(std::nan(""));  ///< m, world: where it touched first
   /// Physics steps with a contact of the pad with anything but the object (the table, or any
   /// other environment geom): the pad is then not cleaning but pushing on the scene, and the
   /// F/T sensor's force is partly that push (the upright cup low on its wall: 34.5 N on the
@@ -164,6 +165,7 @@ class CleaningWorld {
     bool table_hit = false;
     double strongest = 0;
     int pad_other = -1;
+    Eigen::Vector3d hit_point = Eigen::Vector3d::Zero();
     for (int i = 0; i < d->ncon; ++i) {
       const mjContact& c = d->contact[i];
       if (c.efc_address < 0) continue;
@@ -176,7 +178,10 @@ class CleaningWorld {
           mj_contactForce(m, d, i, f);
           const double fn = std::max(0.0, f[0]);
           t.tool_object_force += fn;
-          if (t.tool_object_geom < 0 || fn > strongest) t.tool_object_geom = rigid, strongest = fn;
+          if (t.tool_object_geom < 0 || fn > strongest) {
+            t.tool_object_geom = rigid, strongest = fn;
+            hit_point = Eigen::Vector3d(c.pos[0], c.pos[1], c.pos[2]);
+          }
         }
         continue;
       }
@@ -222,6 +227,7 @@ class CleaningWorld {
         collisions_.first_time = t.time;
         const char* name = mj_id2name(m, mjOBJ_GEOM, t.tool_object_geom);
         collisions_.first_geom = name ? name : "(unnamed tool geom)";
+        collisions_.first_point = hit_point;
       }
     }
     truth_ = t;
