@@ -65,7 +65,7 @@ const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
   // The holder 80 mm longer than the shipped one, so that the camera body and the flange stay
   // above the rim while the pad presses on the lower wall (the tool's parts solid: the shipped
   // holder put them into the rim at 54 of 200 points); the in-place lift then needs only 0.10 m.
-  static const ObjectSetup bowl{"bowl", 0.45, 0, 0.02, 60, 10, 3, 45, 4, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}, true, true, 0.018, true,
+  static const ObjectSetup bowl{"bowl", 0.45, 0, 0.015, 60, 10, 3, 45, 3, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}, true, true, 0.018, true,
                                 0.08, 0.10};
   // Lying cup (the paper's experiment): the X is on the upward wall. 0.4 m in front of the robot
   // and 7 cm high the arm is folded (q4 near its limit) and a straight tool brings the wrist
@@ -290,7 +290,7 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
                                                 "dirt), print the report and exit (0 reachable, 2 not)");
   cli.real("--reach-lift-margin", a.reach_lift_margin, "the reachability check's in-place lift (with --remeasure-at in-place) "
                                                        "must keep this inside every joint limit", "rad", 0, 0.9);
-  cli.real("--facet", a.facet_deg, "facet angle of the curved objects' collision tiles (bowl 4)", "deg", 0, 45, true)->default_str("6");
+  cli.real("--facet", a.facet_deg, "facet angle of the curved objects' collision tiles (bowl and cup 3)", "deg", 0, 45, true)->default_str("6");
   cli.real("--tool-tilt", a.tool_tilt_deg, "sponge holder turned about the flange y axis (bowl 45: it keeps the wrist away "
                                            "from its singularity on the bowl's far wall)", "deg", -90, 90)->default_str("0");
   cli.flag("--solid-tool", a.solid_tool, "the holder, the F/T housing, the camera body and the flange collide with the scene "
