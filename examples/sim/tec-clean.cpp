@@ -65,7 +65,7 @@ const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
   // The holder 80 mm longer than the shipped one, so that the camera body and the flange stay
   // above the rim while the pad presses on the lower wall (the tool's parts solid: the shipped
   // holder put them into the rim at 54 of 200 points); the in-place lift then needs only 0.10 m.
-  static const ObjectSetup bowl{"bowl", 0.45, 0, 0.015, 60, 10, 3, 45, 3, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}, true, true, 0.018, true,
+  static const ObjectSetup bowl{"bowl", 0.50, 0, 0.015, 60, 10, 3, 45, 3, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}, true, true, 0.018, true,
                                 0.08, 0.10};
   // Lying cup (the paper's experiment): the X is on the upward wall. 0.4 m in front of the robot
   // and 7 cm high the arm is folded (q4 near its limit) and a straight tool brings the wrist
@@ -282,7 +282,7 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
              "azimuth AZ deg in the object's frame (turned with --object-yaw; upright cup: 30,0,0.3, onto the side wall from "
              "the robot's side)", "TILT,AZ[,D]", "0,0");
   pair("--object-at", a.object_x, a.object_y, "X", "Y", -2, 2, "put the object's centre at (X, Y) on the table (m, robot base frame; "
-       "plate and bowl 0.45,0, the lying cup 0.4,0, the upright cup 0.55,0)", "");
+       "the plate 0.45,0, the bowl 0.5,0, the lying cup 0.4,0, the upright cup 0.55,0)", "");
   cli.real("--object-yaw", a.object_yaw_deg, "turn the object about the vertical through its centre", "deg", -360, 360);
   cli.flag("--upright-cup", a.upright_cup, "the cup standing, its X on the side wall facing the robot (default: lying on its "
                                           "side, the X on the upward wall, as in the paper's experiment)");
@@ -791,17 +791,29 @@ int main(int argc, char** argv) try {
     if (std::string_view(x.what) == "contact_lost") loss_times.push_back(x.time);
   const double lost_time = double(task.options().contact_lost_time);
   std::vector<double> ferr_all;
-  double settle_from = -1;
+  // "After 0.5 s": of contact in the explore stage. A gap in the contact (the sensor below the
+  // contact-lost threshold), detected as a loss or too short for that (a table that sinks under
+  // a tilted tool: 40-90 ms), starts the 0.5 s again, so a regained contact's settling counts
+  // alike whether the task saw the loss or not. rms_all keeps only the stage's first 0.5 s out.
+  const double lost_threshold = double(task.options().contact_lost_threshold);
+  double settle_from = -1, contact_from = -1;
+  int contact_gaps = 0;  // explore-stage gaps after the first 0.5 s
+  bool in_gap = false;
   for (std::size_t i = 0; i < rep.ticks_log.size(); ++i) {
     const auto& t = rep.ticks_log[i];
     if (t.stage != tec::pipeline::Stage::explore) {
-      settle_from = -1;
+      settle_from = contact_from = -1;
+      in_gap = false;
       continue;
     }
-    if (settle_from < 0) settle_from = t.time;
+    if (settle_from < 0) settle_from = contact_from = t.time;
+    const bool gap = t.force < lost_threshold;
+    if (gap) contact_from = t.time;
+    if (gap && !in_gap && t.time - settle_from >= 0.5) ++contact_gaps;
+    in_gap = gap;
     if (t.time - settle_from < 0.5) continue;
     ferr_all.push_back(t.force - t.desired_force);
-    bool in_loss = false;
+    bool in_loss = t.time - contact_from < 0.5;
     for (double tl : loss_times) in_loss = in_loss || (t.time >= tl - lost_time - 1e-9 && t.time < tl);
     if (!in_loss) ferr.push_back(t.force - t.desired_force);
     fabs_explore.push_back(t.force);
@@ -877,8 +889,10 @@ int main(int argc, char** argv) try {
   std::printf("  agent re-seeded at the tool %d times, fitted-normal turns not followed %d, contact losses off the line lifted off %d\n",
               rep.reseeds, rep.normal_turns_rejected, rep.loss_lifts);
   std::printf("  goal                                   measured        target\n");
-  std::printf("  force RMS error after 0.5 s (sensor)   %6.3f N        <= %.2f N (10 %%)%s\n", rms, 0.1 * args.force,
-              loss_times.empty() ? "" : ", the ticks of detected contact losses left out");
+  const std::string gaps_note = contact_gaps == 0 && loss_times.empty() ? std::string()
+      : ", 0.5 s after each of " + std::to_string(contact_gaps) + " contact gaps left out (" + std::to_string(loss_times.size()) +
+        " detected as losses)";
+  std::printf("  force RMS error after 0.5 s (sensor)   %6.3f N        <= %.2f N (10 %%)%s\n", rms, 0.1 * args.force, gaps_note.c_str());
   std::printf("  force RMS error (true contact force)   %6.3f N\n", true_rms);
   if (!loss_times.empty())
     std::printf("  force RMS error, loss ticks counted    %6.3f N        (diagnostic: the %zu contact losses' %.0f ms below %.1f N in the sensor RMS)\n",
@@ -1025,7 +1039,7 @@ int main(int argc, char** argv) try {
   record["perturbations"] = perturbation.json();
   const double f = args.force;
   record.goal("force RMS error after 0.5 s (sensor)", rms, "N",
-              "<= " + tec::tools::show(0.1 * f) + " N (10 %)" + (loss_times.empty() ? "" : ", the ticks of detected contact losses left out"),
+              "<= " + tec::tools::show(0.1 * f) + " N (10 %)" + gaps_note,
               rms <= 0.1 * f);
   record.goal("force RMS error (true contact force)", true_rms, "N");
   record.goal("force RMS error after 0.5 s, contact-loss ticks counted (sensor)", rms_all, "N");

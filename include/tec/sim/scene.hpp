@@ -335,7 +335,8 @@ struct SceneOptions {
   /// the surface (names::tool_colliders: F/T housing, sponge holder, camera body, flange end)
   /// collide with the table and the object too, so a run that drives them into the object is
   /// seen (CleaningWorld::tool_collisions) and check_reach can test them. tec-clean turns it on
-  /// for the plate and the cup; the bowl's wall is out of reach with it (docs/closed-loop.md).
+  /// for every object (the bowl with an 80 mm longer holder, tool_extension: with the shipped
+  /// one the camera body and the flange hit the rim; docs/closed-loop.md).
   bool tool_collides = false;
 };
 
