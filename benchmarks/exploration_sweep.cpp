@@ -30,7 +30,8 @@
 //                   [--sharpness S] [--vmax MM] [--amax MM] [--h-scale F] [--accumulating]
 //                   [--screening N] [--leash MM] [--first-order] [--lookahead N]
 //                   [--target-deconvolution F [--deconvolution-spread F] [--deconvolution-mix MU]]
-//                   [--oracle-tour T0 [--oracle-replan K] [--oracle-rho MM] [--oracle-dwell N] [--oracle-mix MU]]
+//                   [--oracle-tour T0 [--oracle-replan K] [--oracle-rho MM] [--oracle-dwell N] [--oracle-mix MU]
+//                    [--oracle-executor greedy|path [--oracle-sigma MM] [--oracle-path-iterations N]]]
 //                   (tec::OracleTour, the receding oracle tour from tick T0; docs/exploration.md)
 //     experiment (replaces tec's explorer): [--tour RHO_MM [--tour-dwell N] [--tour-mix MU]
 //                   [--tour-touch T1] [--tour-touch-bias B] [--tour-horizon H] [--tour-after T0]]
@@ -249,6 +250,12 @@ int main(int argc, char** argv) {
   cli.count("--oracle-dwell", st.tec.oracle_dwell, "with --oracle-tour: release a goal after N ticks within rho (0 = when paid)", 0, 100000);
   cli.real("--oracle-mix", st.tec.oracle_mix, "with --oracle-tour: share of the budget on the residual demand", "MU", 0, 1);
   cli.real("--oracle-rho", oracle_rho_mm, "with --oracle-tour: a centre's neighbourhood", "mm", 0, 1000, true);
+  std::string oracle_executor = "greedy";
+  double oracle_sigma_mm = 1;
+  cli.text("--oracle-executor", oracle_executor, "with --oracle-tour: greedy goals, or a path optimised on eps at each re-plan",
+           {"greedy", "path"}, "MODE");
+  cli.real("--oracle-sigma", oracle_sigma_mm, "with --oracle-executor path: width of the logistic disk of the gradient", "mm", 0, 1000, true);
+  cli.count("--oracle-path-iterations", st.tec.oracle_path_iterations, "with --oracle-executor path: gradient iterations per re-plan", 0, 100000);
   cli.count("--tour-dwell", st.tec.tour_dwell, "with --tour: release a goal after N ticks within RHO of it (0 = when its budget is spent)", 0, 100000);
   cli.count("--tour-horizon", st.tec.tour_horizon, "with --tour: at tick t only the share (t + H) / T of a budget is due (0 = all)", 0, 100000);
   cli.count("--tour-after", st.tec.tour_after, "with --tour: tec's explorer runs the first T0 ticks, the tour the rest", 0, 100000);
@@ -265,7 +272,8 @@ int main(int argc, char** argv) {
                                    "--raw-gradient", "--first-order", "--accumulating", "--screening", "--leash",
                                    "--lookahead", "--target-deconvolution", "--deconvolution-spread",
                                    "--deconvolution-mix", "--tour", "--tour-dwell", "--tour-mix", "--tour-horizon", "--tour-after", "--tour-touch", "--tour-touch-bias",
-                                   "--oracle-tour", "--oracle-replan", "--oracle-dwell", "--oracle-mix", "--oracle-rho"};
+                                   "--oracle-tour", "--oracle-replan", "--oracle-dwell", "--oracle-mix", "--oracle-rho",
+                                   "--oracle-executor", "--oracle-sigma", "--oracle-path-iterations"};
   const std::vector<const char*> study_only = {"--quick", "--headline", "--agents"};
   for (const char* o : scan_mode ? study_only : scan_only)
     if (cli.given(o))
@@ -285,6 +293,8 @@ int main(int argc, char** argv) {
     st.run_tec = !ref_only;
     st.tec.tour = 1e-3 * tour_mm;
     st.tec.oracle_rho = 1e-3 * oracle_rho_mm;
+    st.tec.oracle_path = oracle_executor == "path";
+    st.tec.oracle_sigma = 1e-3 * oracle_sigma_mm;
     st.run_ref = !tec_only;
     st.tec.laplacian = laplacian == "compat" ? tec::LaplacianMode::compat : tec::LaplacianMode::accurate;
     st.tec.transport = !no_transport;

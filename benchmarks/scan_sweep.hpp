@@ -66,6 +66,9 @@ struct TecSwitches {
   double oracle_rho = 3e-3;         // --oracle-rho MM
   int oracle_dwell = 2;             // --oracle-dwell N
   double oracle_mix = 0.1;          // --oracle-mix MU
+  bool oracle_path = false;         // --oracle-executor path: the optimised path instead of greedy goals
+  double oracle_sigma = 1e-3;       // --oracle-sigma MM
+  int oracle_path_iterations = 60;  // --oracle-path-iterations N
 };
 
 struct Settings {
@@ -104,15 +107,15 @@ void with_tec_explorer(const TecSwitches& sw, const tec::KdTree<double>& tree, c
 
 inline std::string describe(const TecSwitches& s) {
   char buf[512];
-  char dec[160] = "";
+  char dec[200] = "";
   if (s.tour > 0) {
     std::snprintf(buf, sizeof buf, "NOT tec's explorer: the oracle tour (run_tour), rho %.1f mm, v_max %.1f mm, a_max %.1f mm",
                   1e3 * s.tour, 1e3 * s.v_max, 1e3 * s.a_max);
     return buf;
   }
   if (s.oracle_tour >= 0)
-    std::snprintf(dec, sizeof dec, ", receding oracle tour from tick %d (re-plan every %d, rho %.1f mm, dwell %d, mix %g)", s.oracle_tour,
-                  s.oracle_replan, 1e3 * s.oracle_rho, s.oracle_dwell, s.oracle_mix);
+    std::snprintf(dec, sizeof dec, ", receding oracle tour from tick %d (re-plan every %d, rho %.1f mm, dwell %d, mix %g%s)", s.oracle_tour,
+                  s.oracle_replan, 1e3 * s.oracle_rho, s.oracle_dwell, s.oracle_mix, s.oracle_path ? ", optimised path" : "");
   if (s.deconvolve > 0)
     std::snprintf(dec, sizeof dec, ", deconvolved target (explorer disk %g r_a, spread %g r_a, mix %g)", s.deconvolve,
                   s.deconvolve_spread >= 0 ? s.deconvolve_spread : s.deconvolve, s.deconvolve_mix);
@@ -227,14 +230,24 @@ inline Run run_tec(const Scan& s, double radius, const Settings& st, int start) 
                                      tec::OracleTourOptions<double>{.radius = radius, .ticks = st.steps, .start_tick = st.tec.oracle_tour,
                                                                     .replan_every = st.tec.oracle_replan, .rho = st.tec.oracle_rho,
                                                                     .dwell = st.tec.oracle_dwell, .mix = st.tec.oracle_mix,
-                                                                    .reach = st.tec.v_max + 0.5 * st.tec.a_max});
+                                                                    .reach = st.tec.v_max + 0.5 * st.tec.a_max,
+                                                                    .executor = st.tec.oracle_path ? tec::OracleExecutor::path
+                                                                                                   : tec::OracleExecutor::greedy,
+                                                                    .v_max = st.tec.v_max, .a_max = st.tec.a_max,
+                                                                    .sigma = st.tec.oracle_sigma,
+                                                                    .path_iterations = st.tec.oracle_path_iterations,
+                                                                    .path_variants = !std::getenv("TEC_NOVAR"),
+                                                                    .path_continuation = !std::getenv("TEC_NOCONT"),
+                                                                    .path_margin = std::getenv("TEC_MARGIN") ? std::atof(std::getenv("TEC_MARGIN")) : 0.8});
                       for (int t = 0; t < st.steps; ++t) {
                         if (tour && tour->replan_due()) {
+                          tour->set_agent_state(ex.agent_position(0), ex.agent_velocity(0));
                           const auto rep = tour->replan();  // between ticks, timed apart from the step
                           r.replan_s += rep.seconds;
                           if (std::getenv("TEC_TOUR_LOG"))  // each re-plan's bound on stderr (docs/exploration.md)
-                            std::fprintf(stderr, "replan start %d tick %ld: %d it, %.3f s, eps now %.4f, oracle bound at T %.4f\n", start,
-                                         static_cast<long>(rep.tick), rep.iterations, rep.seconds, rep.epsilon_now, rep.epsilon);
+                            std::fprintf(stderr, "replan start %d tick %ld: %d it, %.3f s, eps now %.4f, oracle bound at T %.4f, path %.4f -> %.4f (%d steps)\n", start,
+                                         static_cast<long>(rep.tick), rep.iterations, rep.seconds, rep.epsilon_now, rep.epsilon,
+                                         rep.path_start, rep.path_epsilon, rep.path_steps);
                           ++r.replans;
                           if (tour->has_goal()) ex.set_goal(0, tour->goal());
                           else ex.clear_goal(0);
@@ -245,7 +258,20 @@ inline Run run_tec(const Scan& s, double radius, const Settings& st, int start) 
                         const auto& o = ex.output(0);
                         if (tour) {
                           const auto b = tec::bench::Clock::now();
+                          if (std::getenv("TEC_DEV") && st.tec.oracle_path && !tour->path().empty()) {
+                            const long j = static_cast<long>(tour->ticks()) + 1 - static_cast<long>(tour->path_tick());
+                            if (j >= 0 && j < static_cast<long>(tour->path().size()))
+                              std::fprintf(stderr, "dev %d %d %.3f\n", start, t, 1e3 * (tour->path()[static_cast<std::size_t>(j)] - o.position).norm());
+                            if (std::getenv("TEC_DEV2") && j >= 0 && j < static_cast<long>(tour->path().size()) && t < 230) {
+                              const auto& P = tour->path()[static_cast<std::size_t>(j)];
+                              std::fprintf(stderr, "  t %d applied %.2f %.2f %.2f plan %.2f %.2f %.2f | state %.2f %.2f %.2f v %.2f %.2f %.2f goal? %d\n", t,
+                                1e3*o.position.x(), 1e3*o.position.y(), 1e3*o.position.z(), 1e3*P.x(), 1e3*P.y(), 1e3*P.z(),
+                                1e3*ex.agent_position(0).x(), 1e3*ex.agent_position(0).y(), 1e3*ex.agent_position(0).z(),
+                                1e3*ex.agent_velocity(0).x(), 1e3*ex.agent_velocity(0).y(), 1e3*ex.agent_velocity(0).z(), int(ex.has_goal(0)));
+                            }
+                          }
                           tour->record(o.position);
+                          if (!std::getenv("TEC_NOSTATE")) tour->set_agent_state(ex.agent_position(0), ex.agent_velocity(0));
                           if (tour->has_goal()) ex.set_goal(0, tour->goal());
                           else ex.clear_goal(0);
                           t_record += tec::bench::seconds_since(b);

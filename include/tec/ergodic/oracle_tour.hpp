@@ -48,16 +48,25 @@
 #include <tec/core/types.hpp>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <string>
 #include <vector>
 
 namespace tec {
+
+/// How the tour turns the oracle's plan into motion.
+enum class OracleExecutor {
+  greedy,  ///< goals one at a time: the owed centre with the best owed / (1 + distance / reach)
+  path,    ///< an explicit path x_t, t = now..T, optimised on the protocol's ε at each re-plan
+};
 
 /// Options of `OracleTour` (defaults: the settings measured in docs/exploration.md).
 template <RealScalar Scalar>
@@ -73,6 +82,18 @@ struct OracleTourOptions {
   int iterations = 1500;          ///< iterations of the first solve
   int replan_iterations = 300;    ///< iterations of a warm-started re-solve
   Scalar tolerance = Scalar(1e-10);  ///< stop when G falls by less than tolerance · G over 50 iterations
+  /// `path`: at each re-plan the greedy goal sequence is simulated forward through the agent's
+  /// dynamics and then optimised as an explicit path (docs/exploration.md, "The optimised path").
+  OracleExecutor executor = OracleExecutor::greedy;
+  Scalar v_max = Scalar(3e-3);    ///< path: the agent's speed limit per tick (the explorer's limits.v_max)
+  Scalar a_max = Scalar(6e-3);    ///< path: the agent's acceleration limit per tick² (limits.a_max)
+  Scalar sigma = Scalar(1e-3);    ///< path: width of the logistic disk 1/(1 + exp((d − r_a)/σ)) of the gradient
+  int path_iterations = 60;       ///< path: projected-gradient iterations per re-plan (and per σ)
+  bool path_variants = true;      ///< path: warm-start from the best of 9 greedy simulations (dwell × reach)
+  bool path_continuation = true;  ///< path: descend with 3σ first, then σ
+  /// path: the path is planned within this share of v_max and a_max, so that the explorer,
+  /// whose state drifts from the plan's (its own surface projection), can catch up
+  Scalar path_margin = Scalar(0.8);
 
   void validate() const {
     auto positive = [](Scalar v) { return v > Scalar(0) && std::isfinite(static_cast<double>(v)); };
@@ -87,6 +108,13 @@ struct OracleTourOptions {
                             std::to_string(dwell) + " must be >= 0");
     if (!(mix >= Scalar(0) && mix <= Scalar(1)))
       throw InvalidArgument("OracleTourOptions: mix = " + std::to_string(double(mix)) + " must be in [0, 1]");
+    if (!positive(v_max) || !positive(a_max) || !positive(sigma))
+      throw InvalidArgument("OracleTourOptions: v_max = " + std::to_string(double(v_max)) + ", a_max = " + std::to_string(double(a_max)) +
+                            " and sigma = " + std::to_string(double(sigma)) + " must be > 0");
+    if (!(path_margin > Scalar(0) && path_margin <= Scalar(1)))
+      throw InvalidArgument("OracleTourOptions: path_margin = " + std::to_string(double(path_margin)) + " must be in (0, 1]");
+    if (path_iterations < 0)
+      throw InvalidArgument("OracleTourOptions: path_iterations = " + std::to_string(path_iterations) + " must be >= 0");
     if (iterations < 1 || replan_iterations < 1)
       throw InvalidArgument("OracleTourOptions: iterations = " + std::to_string(iterations) + " and replan_iterations = " +
                             std::to_string(replan_iterations) + " must be >= 1");
@@ -100,6 +128,10 @@ struct OracleReplan {
   double seconds = 0;     ///< wall time of the call
   double epsilon = 0;     ///< ε at T if the rest were the oracle's teleporting time-sharing (a bound)
   double epsilon_now = 0; ///< ε of the coverage recorded so far
+  // executor = path only (else 0): ε at T of the planned path, scored with the true disk
+  double path_start = 0;  ///< of the warm start (the better of the greedy simulation and the last path)
+  double path_epsilon = 0;  ///< of the optimised path (≤ path_start: a worse result is not kept)
+  int path_steps = 0;       ///< accepted gradient steps
 };
 
 template <RealScalar Scalar>
@@ -148,6 +180,26 @@ class OracleTour {
     active_.reserve(m);
     rec_nb_.reserve(n);
     nn_.reserve(1);
+    if (opt_.executor == OracleExecutor::path) {  // the path's surface: each point's PCA normal and the spacing
+      normals_.resize(3, n);
+      const Index k = std::min<Index>(10, n);
+      Scalar hs(0);
+      for (Index i = 0; i < n; ++i) {
+        tree.knn(tree.positions().col(i), k, nb);
+        Vector3<Scalar> mean = Vector3<Scalar>::Zero();
+        for (const Index j : nb.indices) mean += tree.positions().col(j);
+        mean /= Scalar(nb.indices.size());
+        Eigen::Matrix<Scalar, 3, 3> cov = Eigen::Matrix<Scalar, 3, 3>::Zero();
+        for (const Index j : nb.indices) {
+          const Vector3<Scalar> d = tree.positions().col(j) - mean;
+          cov.noalias() += d * d.transpose();
+        }
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix<Scalar, 3, 3>> es(cov);
+        normals_.col(i) = es.eigenvectors().col(0);
+        if (nb.sq_distances.size() > 1) hs += std::sqrt(nb.sq_distances[1]);
+      }
+      spacing_ = n > 0 ? hs / Scalar(n) : Scalar(0);
+    }
   }
 
   OracleTour(const KdTree<Scalar>&& tree, const Vector& p, const OracleTourOptions<Scalar>& options) = delete;
@@ -177,11 +229,34 @@ class OracleTour {
     if (!planned_) return true;
     return opt_.replan_every > 0 && ticks_ - last_plan_ >= opt_.replan_every;
   }
-  [[nodiscard]] bool has_goal() const noexcept { return goal_ >= 0; }
-  /// The current goal (a cloud point, object frame); valid while `has_goal()`.
-  [[nodiscard]] Vector3<Scalar> goal() const noexcept {
-    return has_goal() ? Vector3<Scalar>(tree_->positions().col(disks_.centre[static_cast<std::size_t>(goal_)])) : Vector3<Scalar>::Zero();
+  [[nodiscard]] bool has_goal() const noexcept {
+    if (opt_.executor == OracleExecutor::path) return planned_ && path_goal() < static_cast<Index>(path_.size());
+    return goal_ >= 0;
   }
+  /// The current goal (object frame; greedy: a cloud point, path: the planned position two
+  /// ticks on, which the explorer's dead-beat pull reaches in one step); valid while `has_goal()`.
+  [[nodiscard]] Vector3<Scalar> goal() const noexcept {
+    if (!has_goal()) return Vector3<Scalar>::Zero();
+    if (opt_.executor == OracleExecutor::path) {
+      const auto i = static_cast<std::size_t>(path_goal());
+      if (state_tick_ != ticks_ || i + 1 >= path_.size()) return path_[i];
+      // Two-tick dead-beat on position and velocity from the agent's state (x, v): the first
+      // acceleration a1 = X2 − x − 1.5 v − 0.5 V2 puts it on the plan (X2, V2) a tick later,
+      // so that the velocity error of the explorer's own projection does not accumulate.
+      const Vector3<Scalar> a1 = path_[i + 1] - state_x_ - Scalar(1.5) * state_v_ - Scalar(0.5) * path_v_[i + 1];
+      return state_x_ + state_v_ + Scalar(0.5) * a1;
+    }
+    return Vector3<Scalar>(tree_->positions().col(disks_.centre[static_cast<std::size_t>(goal_)]));
+  }
+  /// The agent's state for the next `replan` of the `path` executor: its (unprojected) position
+  /// and velocity after the last step (`Explorer::agent_position` / `agent_velocity`). Without
+  /// it the path starts at the last recorded point at rest. Allocation-free.
+  void set_agent_state(const Vector3<Scalar>& position, const Vector3<Scalar>& velocity) noexcept {
+    if (position.allFinite() && velocity.allFinite()) state_x_ = position, state_v_ = velocity, state_tick_ = ticks_;
+  }
+  /// The planned path (executor = path): the positions of ticks path_tick()..T, 1-based.
+  [[nodiscard]] const std::vector<Vector3<Scalar>>& path() const noexcept { return path_; }
+  [[nodiscard]] Index path_tick() const noexcept { return path_tick0_; }
   /// The oracle's current time shares w (per point, Σ = 1 once planned).
   [[nodiscard]] Vector weights() const {
     Vector w = Vector::Zero(p_hat_.size());
@@ -203,7 +278,7 @@ class OracleTour {
     total_ += static_cast<Scalar>(rec_nb_.indices.size());
     ++ticks_;
     last_x_ = x;
-    if (!planned_) return;
+    if (!planned_ || opt_.executor == OracleExecutor::path) return;
     tree_->knn(x, 1, nn_);
     const Index at = nn_.indices[0];
     tree_->radius(X.col(at), opt_.rho, n, rec_nb_);
@@ -257,11 +332,223 @@ class OracleTour {
       tree_->knn(last_x_or_centroid(), 1, nn_);
       choose_goal(tree_->positions().col(nn_.indices[0]));
     }
+    if (opt_.executor == OracleExecutor::path) plan_path(rep);
     rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rep;
   }
 
  private:
+  // ---- executor = path (docs/exploration.md, "The optimised path") ----
+  using Path = std::vector<Vector3<Scalar>>;
+  [[nodiscard]] Index path_goal() const noexcept { return ticks_ + 2 - path_tick0_; }
+
+  // onto the surface: the plane of the nearest point (its PCA normal), at most 2h from it
+  Vector3<Scalar> project(const Vector3<Scalar>& x, Vector3<Scalar>& normal) const {
+    Neighbors<Scalar> nb;
+    tree_->knn(x, 1, nb);
+    const Vector3<Scalar> y = tree_->positions().col(nb.indices[0]);
+    normal = normals_.col(nb.indices[0]);
+    Vector3<Scalar> d = x - y;
+    d -= d.dot(normal) * normal;
+    const Scalar lim = Scalar(2) * spacing_, len = d.norm();
+    if (len > lim) d *= lim / len;
+    return y + d;
+  }
+  static Vector3<Scalar> tangent(const Vector3<Scalar>& v, const Vector3<Scalar>& n) {
+    const Scalar len = v.norm();
+    Vector3<Scalar> t = v - v.dot(n) * n;
+    const Scalar tl = t.norm();
+    return tl > Scalar(0) ? Vector3<Scalar>(t * (len / tl)) : Vector3<Scalar>::Zero();
+  }
+  // One tick of the explorer's second-order agent with its dead-beat pull toward `goal`
+  // (x ← x + v + ½a, v ← clip(v + a, v_max), |a| ≤ a_max in the tangent plane; no goal:
+  // brake), then onto the plane of the nearest point along its normal (not tangentially, so
+  // that tracking a path this made gives the same path up to the change of normal: the
+  // projection of the optimisation is then nearly idempotent). Off the surface a ball of r_a
+  // would hold less of the cloud, which the objective would exploit.
+  void track(Vector3<Scalar>& x, Vector3<Scalar>& v, const Vector3<Scalar>* goal) const {
+    Neighbors<Scalar> nb;
+    tree_->knn(x, 1, nb);
+    Vector3<Scalar> n = normals_.col(nb.indices[0]);
+    Vector3<Scalar> a = goal ? Vector3<Scalar>(Scalar(2) * (*goal - x - v)) : Vector3<Scalar>(-Scalar(2) * v);
+    a -= a.dot(n) * n;
+    const Scalar am = opt_.path_margin * opt_.a_max, vm = opt_.path_margin * opt_.v_max;
+    if (a.norm() > am) a *= am / a.norm();
+    x += v + Scalar(0.5) * a;
+    v += a;
+    if (v.norm() > vm) v *= vm / v.norm();
+    tree_->knn(x, 1, nb);
+    n = normals_.col(nb.indices[0]);
+    x -= (x - tree_->positions().col(nb.indices[0])).dot(n) * n;
+    v = tangent(v, n);
+  }
+  void start_state(Vector3<Scalar>& x, Vector3<Scalar>& v) const {
+    Vector3<Scalar> n;
+    x = project(start_x_, n);
+    v = tangent(start_v_, n);
+  }
+  // The projection: the path the agent makes from the start state tracking the curve `want`
+  // (want[j] the goal of tick j); out[0] is the start.
+  void follow(const Path& want, Path& out, Path* vel = nullptr) const {
+    Vector3<Scalar> x, v;
+    start_state(x, v);
+    out.resize(want.size());
+    if (vel) vel->resize(want.size());
+    if (out.empty()) return;
+    out[0] = x;
+    if (vel) (*vel)[0] = v;
+    for (std::size_t j = 1; j < want.size(); ++j) {
+      track(x, v, &want[j]);
+      out[j] = x;
+      if (vel) (*vel)[j] = v;
+    }
+  }
+  // the normal of the nearest point
+  [[nodiscard]] Vector3<Scalar> normal_at(const Vector3<Scalar>& x) const {
+    Neighbors<Scalar> nb;
+    tree_->knn(x, 1, nb);
+    return normals_.col(nb.indices[0]);
+  }
+  // G = Σ max(p̂ − ĉ, 0)² at T with the true disks of r_a along `path` after the past coverage.
+  [[nodiscard]] Scalar true_objective(const Path& path) const {
+    Vector q = coverage_;
+    Scalar total = total_;
+    Neighbors<Scalar> nb;
+    for (const auto& x : path) {
+      tree_->radius(x, opt_.radius, tree_->size(), nb);
+      for (const Index i : nb.indices) q[i] += Scalar(1);
+      total += static_cast<Scalar>(nb.indices.size());
+    }
+    Scalar g(0);
+    for (Index i = 0; i < q.size(); ++i) {
+      const Scalar r = std::max(p_hat_[i] - (total > Scalar(0) ? q[i] / total : Scalar(0)), Scalar(0));
+      g += r * r;
+    }
+    return g;
+  }
+  // The surrogate: the logistic disk k(d) = 1/(1 + exp((d − r_a)/σ)); G and, with grad, ∂G/∂x_j
+  // = −(2/C) Σ_i k'(d_ij) (x_j − y_i)/d_ij (r_i − K), r = max(p̂ − ĉ, 0), K = Σ r ĉ.
+  Scalar surrogate(const Path& path, Path* grad, Scalar s) const {
+    // cut at r_a + 6σ and shifted to 0 there: a jump at the cut would defeat the line search
+    const Scalar reach = opt_.radius + Scalar(6) * s;
+    const Scalar k0 = Scalar(1) / (Scalar(1) + std::exp(Scalar(6))), kscale = Scalar(1) / (Scalar(1) - k0);
+    Vector q = coverage_;
+    Scalar total = total_;
+    Neighbors<Scalar> nb;
+    std::vector<Index> start{0}, idx;
+    std::vector<Scalar> dk;  // k'(d)/d
+    const auto& X = tree_->positions();
+    for (const auto& x : path) {
+      tree_->radius(x, reach, tree_->size(), nb);
+      for (std::size_t e = 0; e < nb.indices.size(); ++e) {
+        const Scalar d = std::sqrt(nb.sq_distances[e]);
+        const Scalar l = Scalar(1) / (Scalar(1) + std::exp((d - opt_.radius) / s)), k = std::max(l - k0, Scalar(0)) * kscale;
+        q[nb.indices[e]] += k;
+        total += k;
+        if (grad) idx.push_back(nb.indices[e]), dk.push_back(d > Scalar(0) ? -kscale * l * (Scalar(1) - l) / (s * d) : Scalar(0));
+      }
+      if (grad) start.push_back(static_cast<Index>(idx.size()));
+    }
+    Scalar g(0), K(0);
+    Vector r(q.size());
+    for (Index i = 0; i < q.size(); ++i) {
+      const Scalar c = total > Scalar(0) ? q[i] / total : Scalar(0);
+      r[i] = std::max(p_hat_[i] - c, Scalar(0));
+      g += r[i] * r[i];
+      K += r[i] * c;
+    }
+    if (grad) {
+      grad->assign(path.size(), Vector3<Scalar>::Zero());
+      for (std::size_t j = 0; j < path.size(); ++j)
+        for (Index e = start[j]; e < start[j + 1]; ++e) {
+          const Index i = idx[static_cast<std::size_t>(e)];
+          (*grad)[j] -= (Scalar(2) / total) * dk[static_cast<std::size_t>(e)] * (r[i] - K) * (path[j] - X.col(i));
+        }
+    }
+    return g;
+  }
+  // The greedy executor simulated forward from the start state on a copy of the tour.
+  void simulate_greedy(Path& out, Index dwell, Scalar reach) const {
+    OracleTour sim = *this;
+    sim.opt_.executor = OracleExecutor::greedy;
+    sim.opt_.dwell = dwell;
+    sim.opt_.reach = reach;
+    Vector3<Scalar> x, v;
+    start_state(x, v);
+    for (std::size_t j = 0; j < out.size(); ++j) {
+      out[j] = x;
+      const Vector3<Scalar> g = sim.goal();
+      track(x, v, sim.has_goal() ? &g : nullptr);
+      sim.record(out[j]);
+    }
+  }
+  // Projected gradient descent on the surrogate with disk width `sigma` from `cur`; keeps in
+  // `best` the path of the lowest true G seen. Returns the accepted steps.
+  int descend(Path& cur, Scalar sigma, int iterations, Path& best, Scalar& best_true) const {
+    Path grad, cg, cand, want, normals(cur.size());
+    Scalar cur_s = surrogate(cur, &grad, sigma);
+    for (std::size_t j = 0; j < cur.size(); ++j) normals[j] = normal_at(cur[j]);
+    Scalar eta = Scalar(0.5) * opt_.v_max;  // the largest move of a goal in a step
+    int steps = 0;
+    for (int it = 0; it < iterations && cur.size() > 1; ++it) {
+      Scalar gmax(0);
+      for (std::size_t j = 1; j < cur.size(); ++j) gmax = std::max(gmax, grad[j].norm());
+      if (!(gmax > Scalar(0))) break;
+      want = cur;  // move the goals along the tangential gradient, then re-track (the projection)
+      for (std::size_t j = 1; j < cur.size(); ++j) want[j] -= (eta / gmax) * (grad[j] - grad[j].dot(normals[j]) * normals[j]);
+      follow(want, cand);
+      const Scalar cs = surrogate(cand, &cg, sigma);
+      if (cs < cur_s) {
+        cur.swap(cand), grad.swap(cg), cur_s = cs, eta *= Scalar(1.5);
+        ++steps;
+        for (std::size_t j = 0; j < cur.size(); ++j) normals[j] = normal_at(cur[j]);
+        const Scalar t = true_objective(cur);
+        if (t < best_true) best_true = t, best = cur;
+      } else {
+        eta *= Scalar(0.5);
+        if (eta < Scalar(1e-3) * opt_.v_max) break;
+      }
+    }
+    return steps;
+  }
+  void plan_path(OracleReplan& rep) {
+    const Index R = opt_.ticks - ticks_;  // ticks ticks_+1..T
+    // the start: the agent's state if given at this tick, else the last point at rest
+    if (state_tick_ == ticks_) start_x_ = state_x_, start_v_ = state_v_;
+    else start_x_ = last_x_or_centroid(), start_v_.setZero();
+    // Warm starts: the greedy executor simulated forward with a few dwell / reach settings
+    // (cheap: no solve), and the last path shifted to now; the best by the true disk.
+    Path best, cand(static_cast<std::size_t>(R)), want;
+    Scalar best_true = std::numeric_limits<Scalar>::infinity();
+    const Index dwells[] = {opt_.dwell, 1, 3};
+    const Scalar reaches[] = {opt_.reach, Scalar(0.5) * opt_.reach, Scalar(2) * opt_.reach};
+    for (const Index dw : dwells)
+      for (const Scalar re : reaches) {
+        simulate_greedy(cand, dw, re);
+        const Scalar t = true_objective(cand);
+        if (t < best_true) best_true = t, best = cand;
+        if (!opt_.path_variants) break;
+      }
+    if (!path_.empty()) {  // the last path, shifted to now and re-tracked from the actual state
+      want.resize(static_cast<std::size_t>(R));
+      for (Index j = 0; j < R; ++j) {
+        const Index old = std::min<Index>(ticks_ + 1 + j - path_tick0_, static_cast<Index>(path_.size()) - 1);
+        want[static_cast<std::size_t>(j)] = path_[static_cast<std::size_t>(std::max<Index>(old, 0))];
+      }
+      follow(want, cand);
+      const Scalar t = true_objective(cand);
+      if (t < best_true) best_true = t, best = cand;
+    }
+    const Scalar norm = p_hat_.norm();
+    rep.path_start = static_cast<double>(std::sqrt(best_true) / norm);
+    Path cur = best;
+    if (opt_.path_continuation) rep.path_steps += descend(cur, Scalar(3) * opt_.sigma, opt_.path_iterations, best, best_true);
+    rep.path_steps += descend(cur, opt_.sigma, opt_.path_iterations, best, best_true);
+    rep.path_epsilon = static_cast<double>(std::sqrt(best_true) / norm);
+    follow(best, path_, &path_v_);  // the same path (tracking is idempotent) and its velocities
+    path_tick0_ = ticks_ + 1;
+  }
+
   // what is still owed within rho of centre k
   [[nodiscard]] Scalar left(std::size_t k) const noexcept {
     Scalar s(0);
@@ -305,6 +592,13 @@ class OracleTour {
   long goal_ = -1;
   Index at_goal_ = 0;
   bool planned_ = false;
+  // executor = path
+  Eigen::Matrix<Scalar, 3, Eigen::Dynamic> normals_;
+  Scalar spacing_ = Scalar(0);
+  Path path_, path_v_;
+  Index path_tick0_ = 0, state_tick_ = -1;
+  Vector3<Scalar> state_x_ = Vector3<Scalar>::Zero(), state_v_ = Vector3<Scalar>::Zero();
+  Vector3<Scalar> start_x_ = Vector3<Scalar>::Zero(), start_v_ = Vector3<Scalar>::Zero();
 };
 
 }  // namespace tec
