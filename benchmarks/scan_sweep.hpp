@@ -235,10 +235,7 @@ inline Run run_tec(const Scan& s, double radius, const Settings& st, int start) 
                                                                                                    : tec::OracleExecutor::greedy,
                                                                     .v_max = st.tec.v_max, .a_max = st.tec.a_max,
                                                                     .sigma = st.tec.oracle_sigma,
-                                                                    .path_iterations = st.tec.oracle_path_iterations,
-                                                                    .path_variants = !std::getenv("TEC_NOVAR"),
-                                                                    .path_continuation = !std::getenv("TEC_NOCONT"),
-                                                                    .path_margin = std::getenv("TEC_MARGIN") ? std::atof(std::getenv("TEC_MARGIN")) : 0.8});
+                                                                    .path_iterations = st.tec.oracle_path_iterations});
                       for (int t = 0; t < st.steps; ++t) {
                         if (tour && tour->replan_due()) {
                           tour->set_agent_state(ex.agent_position(0), ex.agent_velocity(0));
@@ -258,20 +255,7 @@ inline Run run_tec(const Scan& s, double radius, const Settings& st, int start) 
                         const auto& o = ex.output(0);
                         if (tour) {
                           const auto b = tec::bench::Clock::now();
-                          if (std::getenv("TEC_DEV") && st.tec.oracle_path && !tour->path().empty()) {
-                            const long j = static_cast<long>(tour->ticks()) + 1 - static_cast<long>(tour->path_tick());
-                            if (j >= 0 && j < static_cast<long>(tour->path().size()))
-                              std::fprintf(stderr, "dev %d %d %.3f\n", start, t, 1e3 * (tour->path()[static_cast<std::size_t>(j)] - o.position).norm());
-                            if (std::getenv("TEC_DEV2") && j >= 0 && j < static_cast<long>(tour->path().size()) && t < 230) {
-                              const auto& P = tour->path()[static_cast<std::size_t>(j)];
-                              std::fprintf(stderr, "  t %d applied %.2f %.2f %.2f plan %.2f %.2f %.2f | state %.2f %.2f %.2f v %.2f %.2f %.2f goal? %d\n", t,
-                                1e3*o.position.x(), 1e3*o.position.y(), 1e3*o.position.z(), 1e3*P.x(), 1e3*P.y(), 1e3*P.z(),
-                                1e3*ex.agent_position(0).x(), 1e3*ex.agent_position(0).y(), 1e3*ex.agent_position(0).z(),
-                                1e3*ex.agent_velocity(0).x(), 1e3*ex.agent_velocity(0).y(), 1e3*ex.agent_velocity(0).z(), int(ex.has_goal(0)));
-                            }
-                          }
                           tour->record(o.position);
-                          if (!std::getenv("TEC_NOSTATE")) tour->set_agent_state(ex.agent_position(0), ex.agent_velocity(0));
                           if (tour->has_goal()) ex.set_goal(0, tour->goal());
                           else ex.clear_goal(0);
                           t_record += tec::bench::seconds_since(b);

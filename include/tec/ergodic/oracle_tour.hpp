@@ -91,9 +91,6 @@ struct OracleTourOptions {
   int path_iterations = 60;       ///< path: projected-gradient iterations per re-plan (and per σ)
   bool path_variants = true;      ///< path: warm-start from the best of 9 greedy simulations (dwell × reach)
   bool path_continuation = true;  ///< path: descend with 3σ first, then σ
-  /// path: the path is planned within this share of v_max and a_max, so that the explorer,
-  /// whose state drifts from the plan's (its own surface projection), can catch up
-  Scalar path_margin = Scalar(0.8);
 
   void validate() const {
     auto positive = [](Scalar v) { return v > Scalar(0) && std::isfinite(static_cast<double>(v)); };
@@ -111,8 +108,6 @@ struct OracleTourOptions {
     if (!positive(v_max) || !positive(a_max) || !positive(sigma))
       throw InvalidArgument("OracleTourOptions: v_max = " + std::to_string(double(v_max)) + ", a_max = " + std::to_string(double(a_max)) +
                             " and sigma = " + std::to_string(double(sigma)) + " must be > 0");
-    if (!(path_margin > Scalar(0) && path_margin <= Scalar(1)))
-      throw InvalidArgument("OracleTourOptions: path_margin = " + std::to_string(double(path_margin)) + " must be in (0, 1]");
     if (path_iterations < 0)
       throw InvalidArgument("OracleTourOptions: path_iterations = " + std::to_string(path_iterations) + " must be >= 0");
     if (iterations < 1 || replan_iterations < 1)
@@ -237,15 +232,7 @@ class OracleTour {
   /// ticks on, which the explorer's dead-beat pull reaches in one step); valid while `has_goal()`.
   [[nodiscard]] Vector3<Scalar> goal() const noexcept {
     if (!has_goal()) return Vector3<Scalar>::Zero();
-    if (opt_.executor == OracleExecutor::path) {
-      const auto i = static_cast<std::size_t>(path_goal());
-      if (state_tick_ != ticks_ || i + 1 >= path_.size()) return path_[i];
-      // Two-tick dead-beat on position and velocity from the agent's state (x, v): the first
-      // acceleration a1 = X2 − x − 1.5 v − 0.5 V2 puts it on the plan (X2, V2) a tick later,
-      // so that the velocity error of the explorer's own projection does not accumulate.
-      const Vector3<Scalar> a1 = path_[i + 1] - state_x_ - Scalar(1.5) * state_v_ - Scalar(0.5) * path_v_[i + 1];
-      return state_x_ + state_v_ + Scalar(0.5) * a1;
-    }
+    if (opt_.executor == OracleExecutor::path) return path_[static_cast<std::size_t>(path_goal())];
     return Vector3<Scalar>(tree_->positions().col(disks_.centre[static_cast<std::size_t>(goal_)]));
   }
   /// The agent's state for the next `replan` of the `path` executor: its (unprojected) position
@@ -372,7 +359,7 @@ class OracleTour {
     Vector3<Scalar> n = normals_.col(nb.indices[0]);
     Vector3<Scalar> a = goal ? Vector3<Scalar>(Scalar(2) * (*goal - x - v)) : Vector3<Scalar>(-Scalar(2) * v);
     a -= a.dot(n) * n;
-    const Scalar am = opt_.path_margin * opt_.a_max, vm = opt_.path_margin * opt_.v_max;
+    const Scalar am = opt_.a_max, vm = opt_.v_max;
     if (a.norm() > am) a *= am / a.norm();
     x += v + Scalar(0.5) * a;
     v += a;
@@ -389,18 +376,15 @@ class OracleTour {
   }
   // The projection: the path the agent makes from the start state tracking the curve `want`
   // (want[j] the goal of tick j); out[0] is the start.
-  void follow(const Path& want, Path& out, Path* vel = nullptr) const {
+  void follow(const Path& want, Path& out) const {
     Vector3<Scalar> x, v;
     start_state(x, v);
     out.resize(want.size());
-    if (vel) vel->resize(want.size());
     if (out.empty()) return;
     out[0] = x;
-    if (vel) (*vel)[0] = v;
     for (std::size_t j = 1; j < want.size(); ++j) {
       track(x, v, &want[j]);
       out[j] = x;
-      if (vel) (*vel)[j] = v;
     }
   }
   // the normal of the nearest point
@@ -545,7 +529,7 @@ class OracleTour {
     if (opt_.path_continuation) rep.path_steps += descend(cur, Scalar(3) * opt_.sigma, opt_.path_iterations, best, best_true);
     rep.path_steps += descend(cur, opt_.sigma, opt_.path_iterations, best, best_true);
     rep.path_epsilon = static_cast<double>(std::sqrt(best_true) / norm);
-    follow(best, path_, &path_v_);  // the same path (tracking is idempotent) and its velocities
+    path_ = std::move(best);
     path_tick0_ = ticks_ + 1;
   }
 
@@ -595,7 +579,7 @@ class OracleTour {
   // executor = path
   Eigen::Matrix<Scalar, 3, Eigen::Dynamic> normals_;
   Scalar spacing_ = Scalar(0);
-  Path path_, path_v_;
+  Path path_;
   Index path_tick0_ = 0, state_tick_ = -1;
   Vector3<Scalar> state_x_ = Vector3<Scalar>::Zero(), state_v_ = Vector3<Scalar>::Zero();
   Vector3<Scalar> start_x_ = Vector3<Scalar>::Zero(), start_v_ = Vector3<Scalar>::Zero();
