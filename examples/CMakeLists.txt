@@ -137,11 +137,17 @@ if(TEC_BUILD_TESTS AND TARGET tec-explore)
   tec_explore_rejects("--oracle-tour with several agents" "--oracle-tour steers one agent: --agents must be 1, not 2"
                       ${in} --oracle-tour 5 --agents 2)
   tec_explore_rejects("--oracle-replan without --oracle-tour" "--oracle-replan applies with --oracle-tour only" ${in} --oracle-replan 5)
+  tec_explore_rejects("--oracle-executor without --oracle-tour" "--oracle-executor applies with --oracle-tour only" ${in} --oracle-executor path)
   tec_explore_test("the receding oracle tour" CODE 0
-                   EXPECT "oracle tour from tick 20: [0-9]+ re-plan.s., [0-9.]+ s in all|epsilon as the protocol scores it"
+                   EXPECT "oracle tour from tick 20 .greedy executor.: [0-9]+ re-plan.s., [0-9.]+ s in all|epsilon as the protocol scores it"
                    CLEAN ${tec_cli_work}/tour
                    ARGS --in ${tec_cli_cloud} --scale 0.001 --out ${tec_cli_work}/tour --voxel 0.003 --nk 20 --steps 60
                         --oracle-tour 20 --oracle-replan 20)
+  tec_explore_test("the receding oracle tour, optimised path" CODE 0
+                   EXPECT "oracle tour from tick 20 .path executor.: [0-9]+ re-plan.s., [0-9.]+ s in all|epsilon as the protocol scores it"
+                   CLEAN ${tec_cli_work}/tour_path
+                   ARGS --in ${tec_cli_cloud} --scale 0.001 --out ${tec_cli_work}/tour_path --voxel 0.003 --nk 20 --steps 60
+                        --oracle-tour 20 --oracle-replan 20 --oracle-executor path)
   tec_explore_test("a study of two starts" CODE 0
                    EXPECT "voxel grid 3 mm: 1600 -> [0-9]+ points|target .red.: [0-9]+ points|compat Laplacian|run seed 1: start index [0-9]+|run seed 2: start index [0-9]+|summary over 2 runs|tick +100: epsilon"
                    FILES "${tec_cli_work}/study/runs.csv|${tec_cli_work}/study/seed_1/trajectory.csv|${tec_cli_work}/study/seed_2/epsilon.csv"

@@ -294,6 +294,10 @@ int main(int argc, char** argv) try {
                   "oracle's disk time-sharing, re-solved for the remaining ticks given the coverage so far (-1 = off; "
                   "a departure from the paper's drive; one agent)", -1, 10000000, "ticks");
   cli.count<long>("--oracle-replan", oracle_replan, "with --oracle-tour: re-solve every K ticks (0 = once, at T0)", 0, 10000000, "ticks");
+  std::string oracle_executor = "greedy";
+  cli.text("--oracle-executor", oracle_executor,
+           "with --oracle-tour: greedy goals one at a time, or a path optimised on the protocol's epsilon at each re-plan "
+           "(docs/exploration.md, \"The optimised path\")", {"greedy", "path"}, "MODE");
   cli.flag("--quiet", quiet, "no progress display");
   if (const int code = cli.parse(argc, argv); code >= 0) return code;
 
@@ -310,6 +314,7 @@ int main(int argc, char** argv) try {
   if (oracle_tour >= steps)
     fail("--oracle-tour " + std::to_string(oracle_tour) + " must be below --steps " + std::to_string(steps) + " (the tour starts at tick T0)");
   if (cli.given("--oracle-replan") && oracle_tour < 0) fail("--oracle-replan applies with --oracle-tour only");
+  if (cli.given("--oracle-executor") && oracle_tour < 0) fail("--oracle-executor applies with --oracle-tour only");
   if (n_starts > 0 && !seeds.empty()) fail("--starts and --seeds both choose the runs: give one");
   const bool study = n_starts > 0 || !seeds.empty();
   if (study && (start_index || start_point))
@@ -516,12 +521,13 @@ int main(int argc, char** argv) try {
       // itself, so one OracleTour serves as the scorer too (started never when the tour is off).
       tec::OracleTour<double> scorer(tree, p, tec::OracleTourOptions<double>{
           .radius = radius, .ticks = std::max<long>(steps, 1) + 1, .start_tick = oracle_tour >= 0 ? oracle_tour : steps,
-          .replan_every = oracle_replan, .reach = vmax + 0.5 * amax});
+          .replan_every = oracle_replan, .reach = vmax + 0.5 * amax,
+          .executor = oracle_executor == "path" ? tec::OracleExecutor::path : tec::OracleExecutor::greedy, .v_max = vmax, .a_max = amax});
       if (oracle_tour < 0 && s == seeds.front() && scorer.median_target_share() < 0.5) {
         char note[320];
         std::snprintf(note, sizeof note,
                       "a disk of r_a centred on a target point holds a median %.0f %% target: the target is narrower than the "
-                      "disk, where --oracle-tour %ld (0.4 x the ticks) gave a lower epsilon (docs/exploration.md, parameter guide)",
+                      "disk, where --oracle-tour %ld (0.4 x the ticks) --oracle-executor path gave a lower epsilon (docs/exploration.md, parameter guide)",
                       100 * scorer.median_target_share(), static_cast<long>(0.4 * double(steps)));
         std::fprintf(stderr, "note: %s\n", note);
         record["inputs"]["warnings"].push_back(std::string(note));
@@ -538,6 +544,7 @@ int main(int argc, char** argv) try {
           eps_protocol.push_back(scorer.epsilon());
         }
         if (oracle_tour < 0) return;
+        scorer.set_agent_state(e.agent_position(0), e.agent_velocity(0));  // the path executor starts its path there
         if (scorer.replan_due() && t < steps) {  // between ticks, timed apart from the step
           replan_s += scorer.replan().seconds;
           ++replans;
@@ -553,8 +560,8 @@ int main(int argc, char** argv) try {
       std::printf("  epsilon as the protocol scores it (flat disk of r_a at each applied position, +1 per tick): %.4f\n",
                   eps_protocol.back());
       if (oracle_tour >= 0)
-        std::printf("  oracle tour from tick %ld: %ld re-plan(s), %.2f s in all (outside the ticks); its record %.1f us per tick\n",
-                    oracle_tour, replans, replan_s, rec.ticks > 0 ? 1e6 * record_s / double(rec.ticks) : 0.0);
+        std::printf("  oracle tour from tick %ld (%s executor): %ld re-plan(s), %.2f s in all (outside the ticks); its record %.1f us per tick\n",
+                    oracle_tour, oracle_executor.c_str(), replans, replan_s, rec.ticks > 0 ? 1e6 * record_s / double(rec.ticks) : 0.0);
       summary.epsilon_protocol = eps_protocol;
       tec::tools::Json at = tec::tools::Json::array();
       for (const long t : report_ticks) {

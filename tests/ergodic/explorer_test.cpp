@@ -626,3 +626,81 @@ TEST_CASE("oracle tour: the receding re-solve beats the one-shot plan given the 
   ex.clear_goal(0);
   CHECK_FALSE(ex.has_goal(0));
 }
+
+// OracleTour's path executor (docs/exploration.md, "The optimised path"): on the same sheet and
+// thin stroke, from the same explorer ticks and the same re-solved plan, the path optimised on
+// the protocol's ε ends lower than the greedy goals; the planned path keeps the agent's limits,
+// its re-plan never ends worse than its warm start, and the steered ticks allocate nothing.
+TEST_CASE("oracle tour: the optimised path beats the greedy executor given the same plan, no allocation") {
+  const double sp = 2e-3, r_a = 5e-3;
+  const Index nx = stroke_nx;
+  const std::pair<Eigen::Matrix3Xd, Vec> sheet = stroke_sheet(sp);
+  const Eigen::Matrix3Xd& X = sheet.first;
+  const Vec& p = sheet.second;
+  const Eigen::Matrix3Xd normals = Eigen::Vector3d::UnitZ().replicate(1, X.cols());
+  const tec::KdTree<double> tree(X);
+  const Index T = 200, t0 = 40;
+  const tec::Eigenbasisd basis = tec::compute_eigenbasis(tec::point_cloud_laplacian(X), 80);
+  const tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(10.0, tec::point_spacing(tree)));
+  tec::ExplorerOptions<double> opt;
+  opt.limits.a_max = 6e-3;  // the scan protocol's limits (v_max 3 mm per tick)
+  opt.lookahead = 16;
+  struct Episode {
+    double eps = 1;
+    long allocations = 0, steered = 0;
+    std::vector<tec::OracleReplan> replans;
+    double max_step = 0;  // the largest step between consecutive planned positions
+  };
+  auto episode = [&](tec::OracleExecutor executor) {
+    const std::vector<Eigen::Vector3d> starts{X.col(15 * nx + 12)};
+    tec::Explorer<double, tec::DiskFootprintd> ex(tree, heat, p, tec::DiskFootprintd(r_a), opt, starts, &normals);
+    tec::OracleTour<double> tour(tree, p,
+                                 {.radius = r_a, .ticks = T, .start_tick = t0, .replan_every = 40, .reach = 6e-3, .executor = executor,
+                                  .v_max = opt.limits.v_max, .a_max = opt.limits.a_max});
+    Episode e;
+    for (Index t = 0; t < T; ++t) {
+      if (tour.replan_due()) {
+        tour.set_agent_state(ex.agent_position(0), ex.agent_velocity(0));
+        e.replans.push_back(tour.replan());
+        for (std::size_t j = 1; j < tour.path().size(); ++j)
+          e.max_step = std::max(e.max_step, (tour.path()[j] - tour.path()[j - 1]).norm());
+      }
+      if (tour.has_goal()) REQUIRE(ex.set_goal(0, tour.goal()));
+      else ex.clear_goal(0);
+      e.steered += ex.has_goal(0);
+      const long before = tec::test::allocation_count();
+      Eigen::internal::set_is_malloc_allowed(false);
+      ex.step();
+      tour.record(ex.output(0).position);
+      tour.set_agent_state(ex.agent_position(0), ex.agent_velocity(0));
+      Eigen::internal::set_is_malloc_allowed(true);
+      e.allocations += tec::test::allocation_count() - before;
+    }
+    e.eps = tour.epsilon();
+    return e;
+  };
+  const Episode greedy = episode(tec::OracleExecutor::greedy), path = episode(tec::OracleExecutor::path);
+  INFO("protocol eps at T: greedy " << greedy.eps << ", path " << path.eps << "; first re-plan: bound " << path.replans[0].epsilon
+                                    << ", warm start " << path.replans[0].path_start << ", optimised " << path.replans[0].path_epsilon);
+  CHECK(greedy.allocations == 0);
+  CHECK(path.allocations == 0);
+  CHECK(path.steered > (T - t0) / 2);
+  REQUIRE(path.replans.size() == greedy.replans.size());
+  CHECK(path.replans[0].epsilon == Approx(greedy.replans[0].epsilon).epsilon(1e-12));  // the same plan
+  for (const auto& r : path.replans) {
+    CHECK(r.path_epsilon <= r.path_start + 1e-12);
+    CHECK(r.path_epsilon >= r.epsilon - 0.02);  // a path cannot beat the teleporting oracle by much
+  }
+  CHECK(path.replans[0].path_epsilon < path.replans[0].path_start - 0.003);  // the descent works: 0.315 -> 0.309 (2026-12-25)
+  CHECK(path.max_step <= opt.limits.v_max + 0.5 * opt.limits.a_max + 1e-9);
+  CHECK(path.eps < greedy.eps - 0.01);  // measured 0.303 against 0.323 (2026-12-25)
+
+  auto bad = [&](auto change) {
+    tec::OracleTourOptions<double> o{.radius = r_a, .ticks = T, .start_tick = t0, .executor = tec::OracleExecutor::path};
+    change(o);
+    return tec::OracleTour<double>(tree, p, o);
+  };
+  REQUIRE_THROWS_WITH(bad([](auto& o) { o.sigma = 0; }), Catch::Contains("sigma"));
+  REQUIRE_THROWS_WITH(bad([](auto& o) { o.a_max = -1; }), Catch::Contains("a_max"));
+  REQUIRE_THROWS_WITH(bad([](auto& o) { o.path_iterations = -1; }), Catch::Contains("path_iterations"));
+}

@@ -24,8 +24,24 @@
 /// `rho` of a centre over 1 + distance / `reach`. When nothing is owed, there is no goal and
 /// the explorer's own drive leads.
 ///
+/// **The path executor** (`executor = path`; docs/exploration.md, "The optimised path"). Instead
+/// of greedy goals, each `replan` computes an explicit path x_j of the remaining ticks and
+/// `goal()` is its position two ticks on (the explorer's dead-beat pull reaches it in one step).
+/// The path starts at the agent's state (`set_agent_state`) and is a rollout of the explorer's
+/// own second-order agent tracking a goal curve (|a| ≤ a_max in the tangent plane, |v| ≤ v_max,
+/// each position put back on the plane of its nearest point), so it is feasible by construction.
+/// Warm start: the best, by the protocol's ε with the true disk, of the greedy executor simulated
+/// forward with 3 dwells × 3 reaches and of the last path shifted to now. Then projected gradient
+/// descent on G = Σ max(p̂ − ĉ, 0)², ĉ from the past coverage plus a logistic disk
+/// 1/(1 + exp((d − r_a)/σ)) at each x_j (∂G/∂x_j = −(2/C) Σ_i k'(d_ij)(x_j − y_i)/d_ij (r_i − K),
+/// r = max(p̂ − ĉ, 0), K = Σ r ĉ): the goal curve moves along the tangential gradient, the
+/// rollout re-tracks it, a step is kept when the surrogate falls (step ×1.5, else ×0.5), first
+/// with 3σ then with σ; the path kept is the one with the lowest true-disk ε seen.
+///
 /// **Cost.** The constructor builds the disks (one radius query per point) and `replan` runs
-/// the solve: 0.9 s cold on the 6883-point plate at r_a = 15 mm, a few hundred ms warm. Both
+/// the solve: 0.9 s cold on the 6883-point plate at r_a = 15 mm, a few hundred ms warm; the path
+/// executor adds its planning (0.3-2 s a re-plan there under load) and a normal per point at
+/// construction. Both
 /// allocate and are NOT for the control tick: a caller runs `replan` between ticks (when
 /// `replan_due()`), and times it apart from the step. `record` and `goal` allocate nothing:
 /// `record` costs one radius query of r_a, one of `rho` and, when a goal is released, a pass
@@ -36,6 +52,7 @@
 /// for (int t = 0; t < 500; ++t) {
 ///   explorer.step();
 ///   tour.record(explorer.output(0).position);
+///   tour.set_agent_state(explorer.agent_position(0), explorer.agent_velocity(0));  // executor = path
 ///   if (tour.replan_due()) tour.replan();          // outside the 1 kHz step
 ///   if (tour.has_goal()) explorer.set_goal(0, tour.goal()); else explorer.clear_goal(0);
 /// }
