@@ -138,6 +138,14 @@ if(TEC_BUILD_TESTS AND TARGET tec-explore)
                       ${in} --oracle-tour 5 --agents 2)
   tec_explore_rejects("--oracle-replan without --oracle-tour" "--oracle-replan applies with --oracle-tour only" ${in} --oracle-replan 5)
   tec_explore_rejects("--oracle-executor without --oracle-tour" "--oracle-executor applies with --oracle-tour only" ${in} --oracle-executor path)
+  tec_explore_rejects("--oracle-tour with --no-oracle-tour" "--oracle-tour and --no-oracle-tour exclude each other"
+                      ${in} --oracle-tour 5 --no-oracle-tour)
+  # Auto: the tour turns itself on where the target is narrower than the disk (the plate's
+  # strokes at r_a = 15 mm: a disk at a target point holds a median 41 % target).
+  tec_explore_test("the oracle tour on by itself where the target is narrower than the disk" CODE 0
+                   EXPECT "oracle tour on .auto.: a disk of r_a centred on a target point holds a median [0-9]+ % target|oracle tour from tick 16 .path executor.: [0-9]+ re-plan"
+                   CLEAN ${tec_cli_work}/tour_auto
+                   ARGS --in ${PROJECT_SOURCE_DIR}/data/scans/plate.ply --radius 0.015 --out ${tec_cli_work}/tour_auto --nk 20 --steps 40)
   tec_explore_test("the receding oracle tour" CODE 0
                    EXPECT "oracle tour from tick 20 .greedy executor.: [0-9]+ re-plan.s., [0-9.]+ s in all|epsilon as the protocol scores it"
                    CLEAN ${tec_cli_work}/tour

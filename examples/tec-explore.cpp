@@ -221,6 +221,8 @@ int main(int argc, char** argv) try {
   double screening = 10, leash = 0.004;
   long lookahead = 16;  // the tools' default since 24 Dec 2026 (docs/exploration.md); the library's is 0
   long oracle_tour = -1, oracle_replan = 50;  // --oracle-tour T0 (tec::OracleTour; -1 = off), --oracle-replan K
+  bool no_oracle_tour = false;  // --no-oracle-tour; neither given: auto (below)
+  constexpr long auto_tour_max_ticks = 20000;  // auto: a re-plan's path grows with the ticks left
   bool disk_flag = false, gaussian_flag = false, quiet = false;
   constexpr double huge = 1e6;
   constexpr auto seed_max = std::numeric_limits<unsigned long long>::max();
@@ -292,7 +294,10 @@ int main(int argc, char** argv) try {
   cli.count<long>("--oracle-tour", oracle_tour,
                   "receding oracle tour (tec::OracleTour, docs/exploration.md): from tick T0 on follow the centres of the "
                   "oracle's disk time-sharing, re-solved for the remaining ticks given the coverage so far (-1 = off; "
-                  "a departure from the paper's drive; one agent)", -1, 10000000, "ticks");
+                  "a departure from the paper's drive; one agent). Not given: auto, on from 0.4 x the ticks with the path "
+                  "executor when the target is narrower than the disk (a disk of r_a centred on a target point holds a median "
+                  "below 50 % target), one agent, at most 20000 ticks", -1, 10000000, "ticks")->default_str("auto");
+  cli.flag("--no-oracle-tour", no_oracle_tour, "no oracle tour, also where auto would use it (the paper's drive alone)");
   cli.count<long>("--oracle-replan", oracle_replan, "with --oracle-tour: re-solve every K ticks (0 = once, at T0)", 0, 10000000, "ticks");
   std::string oracle_executor = "greedy";
   cli.text("--oracle-executor", oracle_executor,
@@ -310,6 +315,8 @@ int main(int argc, char** argv) try {
   unit = !raw;
   if (nj < nn) fail("--nj " + std::to_string(nj) + " must be at least --nn " + std::to_string(nn));
   if (start_index && start_point) fail("--start-index and --start both set agent 0's start: give one");
+  if (no_oracle_tour && cli.given("--oracle-tour")) fail("--oracle-tour and --no-oracle-tour exclude each other");
+  const bool auto_tour = !no_oracle_tour && !cli.given("--oracle-tour");
   if (oracle_tour >= 0 && agents != 1) fail("--oracle-tour steers one agent: --agents must be 1, not " + std::to_string(agents));
   if (oracle_tour >= steps)
     fail("--oracle-tour " + std::to_string(oracle_tour) + " must be below --steps " + std::to_string(steps) + " (the tour starts at tick T0)");
@@ -485,6 +492,23 @@ int main(int argc, char** argv) try {
               lookahead > 0 ? (" with a " + std::to_string(lookahead) + "-direction look-ahead").c_str() : "",
               transport ? "transported" : "raw 3-D",
               accumulating ? "accumulating" : ("screened (kappa = " + show(screening) + " dt)").c_str(), leash, seeds.size());
+
+  // --oracle-tour auto: the tour where the parameter guide's rule asks for it (docs/exploration.md,
+  // "The optimised path": w < r_a), judged on the target's disks as the tour itself sees them.
+  if (auto_tour && agents == 1 && steps <= auto_tour_max_ticks && steps >= 10) {
+    const tec::OracleTour<double> probe(tree, p, tec::OracleTourOptions<double>{.radius = radius, .ticks = steps + 1, .start_tick = steps});
+    if (probe.median_target_share() < 0.5) {
+      oracle_tour = static_cast<long>(0.4 * double(steps));
+      oracle_executor = "path";
+      char note[320];
+      std::snprintf(note, sizeof note,
+                    "oracle tour on (auto): a disk of r_a centred on a target point holds a median %.0f %% target, so the "
+                    "tour follows an optimised path from tick %ld (--no-oracle-tour: the paper's drive alone)",
+                    100 * probe.median_target_share(), oracle_tour);
+      std::printf("%s\n", note);
+      record["inputs"]["oracle_tour"] = std::string(note);
+    }
+  }
 
   std::vector<long> report_ticks;
   for (const long t : {100L, 200L, 300L, 500L})
