@@ -48,9 +48,8 @@ struct ObjectSetup {
   bool angular_ff;
   double view_tilt_deg, view_azimuth_deg, view_distance;  // the picture: tilt from straight down, azimuth, distance
   Eigen::Vector3d look_at;     // object frame: where the camera looks
-  bool tool_collides;          // holder, sensor, camera and flange collide (SceneOptions::tool_collides)
   // The picture's camera x axis (and so the tool's spin at the hover pose) turns with
-  // --object-yaw; off for the round plate and bowl, whose turn changes nothing to clean.
+  // --object-yaw; off for the round plate, whose turn changes nothing to clean.
   bool spin_with_object = false;
   // The line's normal (CleaningOptions::line_normal_radius, line_normal_first_order).
   double normal_radius = tec::pipeline::CleaningOptions<double, 7>{}.line_normal_radius;
@@ -59,19 +58,19 @@ struct ObjectSetup {
   double view_lift = tec::pipeline::CleaningOptions<double, 7>{}.view_lift;  // m: the in-place re-measurement's lift
 };
 const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
-  static const ObjectSetup plate{"plate", 0.45, 0, 0.03, 30, 5, 0.5, 0, 6, 0, default_angular_ff_time, false, 0, 0, 0.42, {0.0, 0.0, 0.0}, true};
+  static const ObjectSetup plate{"plate", 0.45, 0, 0.03, 30, 5, 0.5, 0, 6, 0, default_angular_ff_time, false, 0, 0, 0.42, {0.0, 0.0, 0.0}};
   // The bowl's line normal over 18 mm, corrected to first order: under camera noise the 12 mm
   // mean was 2.3° off on the 50-60° wall, beside the cloud's holes (docs/closed-loop.md, "Robustness").
   // The holder 80 mm longer than the shipped one, so that the camera body and the flange stay
   // above the rim while the pad presses on the lower wall (the tool's parts solid: the shipped
   // holder put them into the rim at 54 of 200 points); the in-place lift then needs only 0.10 m.
-  static const ObjectSetup bowl{"bowl", 0.50, 0, 0.015, 60, 10, 3, 45, 3, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}, true, true, 0.018, true,
+  static const ObjectSetup bowl{"bowl", 0.50, 0, 0.015, 60, 10, 3, 45, 3, 55, 0.1, true, 0, 0, 0.42, {0.0, 0.0, 0.0}, true, 0.018, true,
                                 0.08, 0.10};
   // Lying cup (the paper's experiment): the X is on the upward wall. 0.4 m in front of the robot
   // and 7 cm high the arm is folded (q4 near its limit) and a straight tool brings the wrist
   // near q6 = pi: the bowl's 45° holder, posture and speed; 3° tiles on the 36 mm cylinder.
   static const ObjectSetup cup{"cup", 0.40, 0, 0.02, 60, 10, 3, 45, 3, 0, 0.1, true, 0, 0, 0.42,
-                               {0.0, 0.0, tec::sim::lying_cup_params().height / 2}, true, true};
+                               {0.0, 0.0, tec::sim::lying_cup_params().height / 2}, true};
   // Upright cup, X on the side wall facing the robot: the tool lies almost horizontal, pointing
   // away from the robot, so the holder is at 90° to the flange (the flange then points down,
   // well above the table). With the 45° holder the flange or the F/T housing would hit the
@@ -79,7 +78,7 @@ const ObjectSetup& setup_of(const std::string& object, bool upright_cup) {
   // 90° holder reaches every point, but the run ended at the force ceiling with the pad on the
   // table at the wall's foot (24 Dec 2026). The camera looks at the wall from the robot's side, 30° from straight
   // down (45° and 60° put it too close to the base to reach).
-  static const ObjectSetup upright{"cup (upright)", 0.55, 0, 0.02, 60, 10, 3, 90, 3, 0, 0.1, true, 30, 0, 0.30, {0.0, 0.0, 0.05}, true, true};
+  static const ObjectSetup upright{"cup (upright)", 0.55, 0, 0.02, 60, 10, 3, 90, 3, 0, 0.1, true, 30, 0, 0.30, {0.0, 0.0, 0.05}, true};
   if (object == "bowl") return bowl;
   if (object == "cup") return upright_cup ? upright : cup;
   return plate;
@@ -225,7 +224,7 @@ struct Args {
   double k_null = std::nan(""), d_null = 0.5, object_x = std::nan(""), object_y = 0, tool_tilt_deg = std::nan(""), facet_deg = std::nan(""),
          max_tilt_deg = std::nan(""), tool_extension = std::nan(""), angular_ff_time = std::nan(""), limit_margin = default_limit_margin, limit_gain = default_limit_gain;
   int angular_ff = -1;  // -1: on for the curved objects (bowl, cup), off on the plate
-  bool solid_tool = false, pad_only = false, tool_collides = false;  // the object's set-up unless given
+  bool pad_only = false;  // --pad-only: the tool's rigid parts do not collide (every object's are solid)
   bool quiet = false, background = false, angular_ff_on = false, angular_ff_off = false, figure = false;
   std::string remeasure_at = "in-place";
   double predict_wipe = 0;
@@ -293,10 +292,9 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   cli.real("--facet", a.facet_deg, "facet angle of the curved objects' collision tiles (bowl and cup 3)", "deg", 0, 45, true)->default_str("6");
   cli.real("--tool-tilt", a.tool_tilt_deg, "sponge holder turned about the flange y axis (bowl 45: it keeps the wrist away "
                                            "from its singularity on the bowl's far wall)", "deg", -90, 90)->default_str("0");
-  cli.flag("--solid-tool", a.solid_tool, "the holder, the F/T housing, the camera body and the flange collide with the scene "
-                                        "as well as the pad (the default for every object; SceneOptions::tool_collides)");
-  cli.flag("--pad-only", a.pad_only, "only the pad collides: the tool's rigid parts pass through the object (not a clean run; "
-                                     "for diagnosis)");
+  cli.flag("--pad-only", a.pad_only, "only the pad collides: the tool's rigid parts (holder, F/T housing, camera body, "
+                                     "flange), solid by default on every object, pass through the object (not a clean run; "
+                                     "for diagnosis; SceneOptions::tool_collides)");
   cli.real("--tool-extension", a.tool_extension, "the sponge holder made this much longer: the pad and the tool point move out "
            "along it, the camera and the flange stay (SceneOptions::tool_extension; bowl 0.08: the camera body and the flange "
            "clear the rim)", "m", 0, 0.3)->default_str("0");
@@ -379,13 +377,11 @@ int parse(tec::tools::Cli& cli, Args& a, int argc, char** argv) {
   if (a.angular_ff_on && a.angular_ff_off) return cli.bad_input("--angular-ff and --no-angular-ff exclude each other");
   a.angular_ff = a.angular_ff_on ? 1 : a.angular_ff_off ? 0 : -1;
   if (a.limit_margin > 1) return cli.bad_input("--limit-zone (M) = " + tec::tools::show(a.limit_margin) + " is outside [0, 1] rad");
-  if (a.solid_tool && a.pad_only) return cli.bad_input("--solid-tool and --pad-only exclude each other");
   if (a.upright_cup && a.object != "cup") return cli.bad_input("--upright-cup needs --object cup");
   if (a.normal_first_order_on && a.normal_first_order_off) return cli.bad_input("--normal-first-order and --no-normal-first-order exclude each other");
   // The object's set-up (setup_of, docs/closed-loop.md): every value an option did not set.
   const ObjectSetup& o = setup_of(a.object, a.upright_cup);
   if (std::isnan(a.agent_speed)) a.agent_speed = o.agent_speed;
-  a.tool_collides = a.solid_tool || (!a.pad_only && o.tool_collides);
   if (std::isnan(a.k_rot)) a.k_rot = o.k_rot;  // damping 10 either way
   if (std::isnan(a.k_null)) a.k_null = o.k_null, a.d_null = o.d_null;
   if (std::isnan(a.tool_tilt_deg)) a.tool_tilt_deg = o.tool_tilt_deg;
@@ -447,7 +443,7 @@ int main(int argc, char** argv) try {
   }
   apply_perturbations(args.perturb, wopt);
   wopt.scene.tool_mount_angle = args.tool_tilt_deg * 3.14159265358979323846 / 180.0;
-  wopt.scene.tool_collides = args.tool_collides;
+  wopt.scene.tool_collides = !args.pad_only;
   wopt.scene.tool_extension = args.tool_extension;
   wopt.scene.facet_angle = args.facet_deg * 3.14159265358979323846 / 180.0;
   tec::sim::CleaningWorld world(wopt);
@@ -797,7 +793,7 @@ int main(int argc, char** argv) try {
   // alike whether the task saw the loss or not. rms_all keeps only the stage's first 0.5 s out.
   const double lost_threshold = double(task.options().contact_lost_threshold);
   double settle_from = -1, contact_from = -1;
-  int contact_gaps = 0;  // explore-stage gaps after the first 0.5 s
+  int contact_gaps = 0;  // gaps regained within the explore stage (a declared loss leaves it)
   bool in_gap = false;
   for (std::size_t i = 0; i < rep.ticks_log.size(); ++i) {
     const auto& t = rep.ticks_log[i];
@@ -809,7 +805,7 @@ int main(int argc, char** argv) try {
     if (settle_from < 0) settle_from = contact_from = t.time;
     const bool gap = t.force < lost_threshold;
     if (gap) contact_from = t.time;
-    if (gap && !in_gap && t.time - settle_from >= 0.5) ++contact_gaps;
+    if (!gap && in_gap && t.time - settle_from >= 0.5) ++contact_gaps;
     in_gap = gap;
     if (t.time - settle_from < 0.5) continue;
     ferr_all.push_back(t.force - t.desired_force);
@@ -890,8 +886,8 @@ int main(int argc, char** argv) try {
               rep.reseeds, rep.normal_turns_rejected, rep.loss_lifts);
   std::printf("  goal                                   measured        target\n");
   const std::string gaps_note = contact_gaps == 0 && loss_times.empty() ? std::string()
-      : ", 0.5 s after each of " + std::to_string(contact_gaps) + " contact gaps left out (" + std::to_string(loss_times.size()) +
-        " detected as losses)";
+      : ", left out: " + std::to_string(loss_times.size()) + " declared contact losses and " + std::to_string(contact_gaps) +
+        " shorter contact gaps, with 0.5 s after each";
   std::printf("  force RMS error after 0.5 s (sensor)   %6.3f N        <= %.2f N (10 %%)%s\n", rms, 0.1 * args.force, gaps_note.c_str());
   std::printf("  force RMS error (true contact force)   %6.3f N\n", true_rms);
   if (!loss_times.empty())
@@ -918,10 +914,10 @@ int main(int argc, char** argv) try {
     std::printf("  time to 95 %% of the dirt removed       %6.1f s        <= %.1f s (30 %% below the 18 Dec %.1f s)\n", t95, t95_target, t95_baseline);
   else
     std::printf("  time to 95 %% of the dirt removed       %6.1f s\n", t95);
-  if (args.tool_collides && hits.object_steps == 0)
+  if (!args.pad_only && hits.object_steps == 0)
     std::printf("  tool (not pad) contacts with the object %5lu steps   0 (none; table %lu steps)\n", 0ul,
                 (unsigned long)hits.table_steps);
-  else if (args.tool_collides)
+  else if (!args.pad_only)
     std::printf("  tool (not pad) contacts with the object %5lu steps   0 (max %.2f N, first at %.2f s: %s at (%.3f, %.3f, %.3f) m; "
                 "table %lu steps)\n", (unsigned long)hits.object_steps, hits.max_object_force, hits.first_time, hits.first_geom.c_str(),
                 hits.first_point.x(), hits.first_point.y(), hits.first_point.z(), (unsigned long)hits.table_steps);
@@ -967,7 +963,7 @@ int main(int argc, char** argv) try {
        {"dirt removed", ">= 95 %", std::to_string(removed) + " %", removed >= 95},
        {"re-measurement cost (max)", "<= 3 s", std::to_string(remeasure_max) + " s", !(remeasure_max > 3)},
        {"tool (holder, sensor, camera, flange) contacts with the object", "0 steps",
-        args.tool_collides ? std::to_string(hits.object_steps) + " steps" : std::string("not simulated (pad-only)"), hits.object_steps == 0},
+        !args.pad_only ? std::to_string(hits.object_steps) + " steps" : std::string("not simulated (pad-only)"), hits.object_steps == 0},
        {"tool contacts off the object (the pad, or a rigid part, on the table)", "0 steps", std::to_string(hits.off_object_steps) + " steps",
         hits.off_object_steps == 0},
        {"max torque rate", "<= 1000 Nm/s", std::to_string(max_rate) + " Nm/s", max_rate <= 1000 * (1 + 1e-9)},

@@ -81,7 +81,7 @@ double field_rel_diff(const tec::Explorerd& a, const tec::Explorerd& b) {
 // A flat 61 x 31 grid of spacing sp (2 mm: 120 x 60 mm) whose target is a straight stroke of
 // 3 rows (6 mm wide, 80 mm long) along its middle: narrower than the disks of the cases below.
 constexpr Index stroke_nx = 61, stroke_ny = 31;
-std::pair<Eigen::Matrix3Xd, Vec> stroke_sheet(double sp) {
+std::pair<Eigen::Matrix3Xd, Vec> stroke_grid(double sp) {
   Eigen::Matrix3Xd X(3, stroke_nx * stroke_ny);
   Vec p = Vec::Zero(stroke_nx * stroke_ny);
   for (Index iy = 0; iy < stroke_ny; ++iy)
@@ -92,6 +92,23 @@ std::pair<Eigen::Matrix3Xd, Vec> stroke_sheet(double sp) {
     }
   return {X, p};
 }
+// That sheet with what the explorer needs of it: normals (+z), kd-tree, 80 eigenfunctions and
+// the heat integrator at α = 10. Built in place (the integrator refers to the basis).
+struct StrokeSheet {
+  explicit StrokeSheet(std::pair<Eigen::Matrix3Xd, Vec> grid)
+      : X(std::move(grid.first)), p(std::move(grid.second)), normals(Eigen::Vector3d::UnitZ().replicate(1, X.cols())), tree(X),
+        basis(tec::compute_eigenbasis(tec::point_cloud_laplacian(X), 80)),
+        heat(basis, tec::diffusion_time_step(10.0, tec::point_spacing(tree))) {}
+  explicit StrokeSheet(double sp) : StrokeSheet(stroke_grid(sp)) {}
+  StrokeSheet(const StrokeSheet&) = delete;
+  StrokeSheet& operator=(const StrokeSheet&) = delete;
+  const Eigen::Matrix3Xd X;
+  const Vec p;
+  const Eigen::Matrix3Xd normals;
+  const tec::KdTree<double> tree;
+  const tec::Eigenbasisd basis;
+  const tec::SpectralHeatIntegratord heat;
+};
 
 }  // namespace
 
@@ -492,13 +509,11 @@ TEST_CASE("bring your own robot: explorer → LineImpedanceController → adapte
 TEST_CASE("look-ahead drive: less spill on a stroke narrower than the disk and no allocation") {
   const double sp = 2e-3;
   const Index nx = stroke_nx;
-  const std::pair<Eigen::Matrix3Xd, Vec> sheet = stroke_sheet(sp);
-  const Eigen::Matrix3Xd& X = sheet.first;
-  const Vec& p = sheet.second;
-  const Eigen::Matrix3Xd normals = Eigen::Vector3d::UnitZ().replicate(1, X.cols());
-  const tec::KdTree<double> tree(X);
-  const tec::Eigenbasisd basis = tec::compute_eigenbasis(tec::point_cloud_laplacian(X), 80);
-  const tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(10.0, tec::point_spacing(tree)));
+  const StrokeSheet sheet(sp);
+  const Eigen::Matrix3Xd &X = sheet.X, &normals = sheet.normals;
+  const Vec& p = sheet.p;
+  const tec::KdTree<double>& tree = sheet.tree;
+  const tec::SpectralHeatIntegratord& heat = sheet.heat;
   auto spill = [&](Index lookahead, bool check_allocation) {
     double sum = 0;
     for (const Index start : {Index(15 * nx + 12), Index(15 * nx + 30), Index(5 * nx + 30)}) {
@@ -531,11 +546,11 @@ TEST_CASE("look-ahead drive: less spill on a stroke narrower than the disk and n
 TEST_CASE("oracle tour: the receding re-solve beats the one-shot plan given the same coverage, no allocation") {
   const double sp = 2e-3, r_a = 5e-3;
   const Index nx = stroke_nx;
-  const std::pair<Eigen::Matrix3Xd, Vec> sheet = stroke_sheet(sp);
-  const Eigen::Matrix3Xd& X = sheet.first;
-  const Vec& p = sheet.second;
-  const Eigen::Matrix3Xd normals = Eigen::Vector3d::UnitZ().replicate(1, X.cols());
-  const tec::KdTree<double> tree(X);
+  const StrokeSheet sheet(sp);
+  const Eigen::Matrix3Xd &X = sheet.X, &normals = sheet.normals;
+  const Vec& p = sheet.p;
+  const tec::KdTree<double>& tree = sheet.tree;
+  const tec::SpectralHeatIntegratord& heat = sheet.heat;
   const Index T = 200, t0 = 40;
   const tec::OracleTourOptions<double> tour_opt{.radius = r_a, .ticks = T, .start_tick = t0, .replan_every = 40, .reach = 6e-3};
   const Vec p_hat = p / p.sum();
@@ -579,8 +594,6 @@ TEST_CASE("oracle tour: the receding re-solve beats the one-shot plan given the 
   }
 
   // A steered episode: the explorer's own drive for t0 ticks, then the tour; no allocation per tick.
-  const tec::Eigenbasisd basis = tec::compute_eigenbasis(tec::point_cloud_laplacian(X), 80);
-  const tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(10.0, tec::point_spacing(tree)));
   tec::ExplorerOptions<double> opt;
   opt.limits.a_max = 6e-3;  // the scan protocol's limits (v_max 3 mm per tick)
   opt.lookahead = 16;
@@ -634,14 +647,12 @@ TEST_CASE("oracle tour: the receding re-solve beats the one-shot plan given the 
 TEST_CASE("oracle tour: the optimised path beats the greedy executor given the same plan, no allocation") {
   const double sp = 2e-3, r_a = 5e-3;
   const Index nx = stroke_nx;
-  const std::pair<Eigen::Matrix3Xd, Vec> sheet = stroke_sheet(sp);
-  const Eigen::Matrix3Xd& X = sheet.first;
-  const Vec& p = sheet.second;
-  const Eigen::Matrix3Xd normals = Eigen::Vector3d::UnitZ().replicate(1, X.cols());
-  const tec::KdTree<double> tree(X);
+  const StrokeSheet sheet(sp);
+  const Eigen::Matrix3Xd &X = sheet.X, &normals = sheet.normals;
+  const Vec& p = sheet.p;
+  const tec::KdTree<double>& tree = sheet.tree;
+  const tec::SpectralHeatIntegratord& heat = sheet.heat;
   const Index T = 200, t0 = 40;
-  const tec::Eigenbasisd basis = tec::compute_eigenbasis(tec::point_cloud_laplacian(X), 80);
-  const tec::SpectralHeatIntegratord heat(basis, tec::diffusion_time_step(10.0, tec::point_spacing(tree)));
   tec::ExplorerOptions<double> opt;
   opt.limits.a_max = 6e-3;  // the scan protocol's limits (v_max 3 mm per tick)
   opt.lookahead = 16;

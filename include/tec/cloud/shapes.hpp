@@ -521,13 +521,14 @@ template <RealScalar Scalar>
   const Scalar th_low = std::acos((g.center_z - z_low) / g.inner_radius), th_high = std::acos((g.center_z - z_high) / g.inner_radius);
   const Scalar cell = g.inner_radius * (th_high - th_low) / Scalar(detail::glyph_rows);  // m of wall per cell
   const Scalar r_mid = g.inner_radius * std::sin((th_low + th_high) / 2);
-  const Scalar width = Scalar(text.empty() ? 0 : Scalar(text.size()) * Scalar(detail::glyph_columns + 1) - Scalar(1));
+  constexpr int spacing = 1;  // empty columns between glyphs
+  const Scalar width = text.empty() ? Scalar(0) : Scalar(text.size()) * Scalar(detail::glyph_columns + spacing) - Scalar(spacing);
   return text_strokes<Scalar>(text, [&](Scalar u, Scalar v) {
     const Scalar phi = azimuth - (u - width / 2) * cell / r_mid;  // seen from the axis, +u runs clockwise from above
     const Scalar th = th_low + v * cell / g.inner_radius;
     return Vector3<Scalar>(g.inner_radius * std::sin(th) * std::cos(phi), g.inner_radius * std::sin(th) * std::sin(phi),
                            g.center_z - g.inner_radius * std::cos(th));
-  });
+  }, spacing);
 }
 
 /// Drawn shapes on a plate's flat part (object frame; pass them to `Dirt::strokes` with any

@@ -487,7 +487,7 @@ class Scene {
   // Every model quantity the holder's length enters: the sponge body's and the tool point's
   // offsets on the mount, the holder cylinder's half-length, centre and bounding sphere (the
   // broad phase reads geom_rbound); mj_setConst then recomputes what the compiler derived from
-  // the old tree (the constraint solver's inverse weights at the home pose).
+  // the old tree (the constraint solver's inverse weights at qpos0).
   void extend_tool(double extension) {
     if (!std::isfinite(extension) || extension < 0 || extension > 0.3)
       throw InvalidArgument("tec::sim::Scene: tool_extension = " + std::to_string(extension) + " m must be finite and in [0, 0.3]");
@@ -506,7 +506,6 @@ class Scene {
     m->geom_size[3 * holder + 1] += extension / 2;
     m->geom_pos[3 * holder + 2] += extension / 2;
     m->geom_rbound[holder] = std::hypot(m->geom_size[3 * holder + 0], m->geom_size[3 * holder + 1]);
-    sim_.reset(names::home_key);
     mj_setConst(m, sim_.data());
     sim_.reset(names::home_key);
   }
